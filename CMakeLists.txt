@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.22)
+project(bdrl VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release with native tuning by default; a portable build and sanitizers as options.
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+option(BDRL_NATIVE "Tune for this machine (-march=native)" ON)
+option(BDRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BDRL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(BDRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(BDRL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(BDRL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+# lcm.pc requires glib's .pc files, which liblcm-dev does not pull in: find the library directly.
+find_library(LCM_LIBRARY lcm REQUIRED)
+find_path(LCM_INCLUDE_DIR lcm/lcm.h REQUIRED)
+add_library(bdrl::lcm UNKNOWN IMPORTED)
+set_target_properties(bdrl::lcm PROPERTIES IMPORTED_LOCATION "${LCM_LIBRARY}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${LCM_INCLUDE_DIR}")
+set(LCM_INCLUDE_DIRS "${LCM_INCLUDE_DIR}")
+# Debian's mujocoConfig.cmake names /usr/include/libqhull_r/, which no package installs, so the
+# imported target is defined here; the header version is checked instead.
+find_library(MUJOCO_LIBRARY mujoco REQUIRED)
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
+file(STRINGS "${MUJOCO_INCLUDE_DIR}/mujoco/mujoco.h" MUJOCO_VERSION_LINE REGEX "define mjVERSION_HEADER")
+string(REGEX MATCH "[0-9]+" MUJOCO_VERSION_HEADER "${MUJOCO_VERSION_LINE}")
+if(MUJOCO_VERSION_HEADER LESS 220 OR MUJOCO_VERSION_HEADER GREATER_EQUAL 230)
+  message(FATAL_ERROR "MuJoCo 2.2.x required, found mjVERSION_HEADER ${MUJOCO_VERSION_HEADER}")
+endif()
+add_library(mujoco::mujoco UNKNOWN IMPORTED)
+set_target_properties(mujoco::mujoco PROPERTIES IMPORTED_LOCATION "${MUJOCO_LIBRARY}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${MUJOCO_INCLUDE_DIR}")
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Java COMPONENTS Development REQUIRED)
+find_program(LCM_GEN lcm-gen REQUIRED)
+
+# Warnings are errors on project code; generated and third-party headers come in with -isystem.
+add_library(bdrl_warnings INTERFACE)
+target_compile_options(bdrl_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
+  -Woverloaded-virtual -Wnull-dereference -Wformat=2 -Werror)
+
+# Paths the programs need at run time, baked in for a build-tree run; flags override them.
+set(BDRL_MODEL_DIR "${CMAKE_SOURCE_DIR}/sim_service/tasks")
+
+enable_testing()
+
+add_subdirectory(lcmtypes)
+add_subdirectory(common)
+add_subdirectory(sim_service)
+foreach(dir agent_service uncertainty_service logger)
+  if(EXISTS "${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+if(BDRL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(BDRL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,78 @@
+// The interfaces the trainer drives. Inputs are always normalised [observation, goal] rows
+// (the trainer owns the normalisers); actions are in [-1, 1]. No LCM here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/nn/tensor.h"
+
+namespace bdrl::agent {
+
+// Losses and diagnostics of the newest update (training_stats_t fields).
+struct TrainStats {
+  int64_t updates = 0;  // gradient updates so far
+  double actor_loss = 0.0;
+  double critic_loss = 0.0;  // mean of the twin critics; PPO: value loss
+  double mean_q = 0.0;       // PPO: mean value estimate
+  double alpha = 0.0;        // SAC temperature
+  double entropy = 0.0;      // policy entropy estimate (nats)
+};
+
+// One normalised minibatch of transitions (rows aligned; no done flags: truncation only).
+struct NormalizedBatch {
+  int size = 0;
+  const float* inputs = nullptr;       // size x input_dim, normalised [o_t, g]
+  const float* next_inputs = nullptr;  // size x input_dim, normalised [o_{t+1}, g]
+  const float* actions = nullptr;      // size x action_dim
+  const float* rewards = nullptr;      // size
+};
+
+// DDPG, TD3 and SAC.
+class OffPolicyAlgorithm {
+ public:
+  virtual ~OffPolicyAlgorithm() = default;
+  virtual std::string name() const = 0;
+  // explore = true adds the algorithm's own exploration (noise, random actions, sampling);
+  // explore = false is the deterministic policy of evaluation episodes.
+  virtual void Act(const float* inputs, int n, bool explore, float* actions) = 0;
+  // One gradient update (critics, and the actor / temperature when due).
+  virtual void Update(const NormalizedBatch& batch) = 0;
+  virtual TrainStats stats() const = 0;
+  // Every tensor a checkpoint needs (networks, targets, optimiser state); LoadedState() is
+  // called after they were filled from a file.
+  virtual std::vector<nn::NamedTensor> State() = 0;
+  virtual void LoadedState() = 0;
+};
+
+// One PPO rollout: T steps of N envs, row t * N + i.
+struct Rollout {
+  int num_steps = 0;               // T
+  int num_envs = 0;                // N
+  std::vector<float> inputs;       // T*N x input_dim
+  std::vector<float> actions;      // T*N x action_dim, the actions actually executed
+  std::vector<float> log_probs;    // T*N, log pi_old(a|s) of the executed action
+  std::vector<float> values;       // T*N, V_old(s)
+  std::vector<float> rewards;      // T*N
+  std::vector<float> last_values;  // N, V(s_T): bootstrap on truncation (pitfall 13)
+};
+
+// PPO.
+class OnPolicyAlgorithm {
+ public:
+  virtual ~OnPolicyAlgorithm() = default;
+  virtual std::string name() const = 0;
+  // Samples (explore) or takes the mean action; also returns log pi(a|s) and V(s).
+  virtual void Act(const float* inputs, int n, bool explore, float* actions, float* log_probs,
+                   float* values) = 0;
+  // log pi(a|s) and V(s) of given actions (executed actions the policy did not sample).
+  virtual void Evaluate(const float* inputs, const float* actions, int n, float* log_probs,
+                        float* values) = 0;
+  virtual void Update(const Rollout& rollout) = 0;
+  virtual TrainStats stats() const = 0;
+  virtual std::vector<nn::NamedTensor> State() = 0;
+  virtual void LoadedState() = 0;
+};
+
+}  // namespace bdrl::agent

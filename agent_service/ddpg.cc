@@ -1,0 +1,157 @@
+#include "agent_service/ddpg.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "common/nn/init.h"
+#include "common/nn/loss.h"
+
+namespace bdrl::agent {
+
+// ---------------------------------------------------------------------------------------------
+// Helpers shared by DDPG, TD3 and SAC
+
+std::vector<int> LayerSizes(int in, const std::vector<int>& hidden, int out) {
+  std::vector<int> sizes = {in};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(out);
+  return sizes;
+}
+
+nn::MlpConfig DeterministicActorConfig(int input_dim, int action_dim,
+                                       const std::vector<int>& hidden) {
+  return {LayerSizes(input_dim, hidden, action_dim), nn::Activation::kRelu,
+          nn::Activation::kTanh, 0.0f};
+}
+
+nn::MlpConfig CriticConfig(int input_dim, int action_dim, const std::vector<int>& hidden) {
+  return {LayerSizes(input_dim + action_dim, hidden, 1), nn::Activation::kRelu,
+          nn::Activation::kIdentity, 0.0f};
+}
+
+std::vector<nn::Parameter> JoinParameters(std::vector<nn::Parameter> a,
+                                          const std::vector<nn::Parameter>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+void BellmanTargets(const float* rewards, const float* next_q, int n, float gamma, bool clip,
+                    float* targets) {
+  const float lo = -1.0f / (1.0f - gamma);
+  for (int i = 0; i < n; ++i) {
+    const float y = rewards[i] + gamma * next_q[i];
+    targets[i] = clip ? std::clamp(y, lo, 0.0f) : y;
+  }
+}
+
+void ConcatInputsActions(const float* inputs, int input_dim, const float* actions,
+                         int action_dim, int n, nn::Matrix* sa) {
+  sa->resize(n, input_dim + action_dim);
+  sa->leftCols(input_dim) = nn::ConstMatrixMap(inputs, n, input_dim);
+  sa->rightCols(action_dim) = nn::ConstMatrixMap(actions, n, action_dim);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ddpg
+
+
+Ddpg::Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed)
+    : input_dim_(input_dim),
+      action_dim_(action_dim),
+      config_(std::move(config)),
+      rng_(seed),
+      actor_(DeterministicActorConfig(input_dim, action_dim, config_.hidden)),
+      critic_(CriticConfig(input_dim, action_dim, config_.hidden)),
+      actor_target_(DeterministicActorConfig(input_dim, action_dim, config_.hidden)),
+      critic_target_(CriticConfig(input_dim, action_dim, config_.hidden)) {
+  if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Ddpg: empty input or action");
+  // baselines initialises with Xavier (tf.contrib.layers.xavier_initializer).
+  nn::InitXavierUniform(actor_, 1.0f, rng_);
+  nn::InitXavierUniform(critic_, 1.0f, rng_);
+  nn::HardUpdate(actor_target_.parameters(), actor_.parameters());
+  nn::HardUpdate(critic_target_.parameters(), critic_.parameters());
+  actor_adam_ = std::make_unique<nn::Adam>(actor_.parameters(), nn::AdamConfig{config_.actor_lr});
+  critic_adam_ =
+      std::make_unique<nn::Adam>(critic_.parameters(), nn::AdamConfig{config_.critic_lr});
+}
+
+void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
+  nn::MatrixMap a(actions, n, action_dim_);
+  a = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
+  if (!explore) return;
+  // baselines _get_actions: Gaussian noise, clip, then w.p. random_eps a uniform action.
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < action_dim_; ++k) {
+      const auto noise = static_cast<float>(nn::StandardNormal(rng_));
+      a(i, k) = std::clamp(a(i, k) + config_.noise_eps * noise, -1.0f, 1.0f);
+    }
+    if (nn::UniformFloat(rng_) < config_.random_eps) {
+      for (int k = 0; k < action_dim_; ++k) a(i, k) = nn::Uniform(rng_, -1.0f, 1.0f);
+    }
+  }
+}
+
+void Ddpg::Update(const NormalizedBatch& batch) {
+  UpdateCritic(batch);
+  UpdateActor(batch);
+  nn::SoftUpdate(actor_target_.parameters(), actor_.parameters(), config_.tau);
+  nn::SoftUpdate(critic_target_.parameters(), critic_.parameters(), config_.tau);
+  ++stats_.updates;
+}
+
+void Ddpg::UpdateCritic(const NormalizedBatch& b) {
+  // y = clip(r + gamma Q'(s', pi'(s'))).
+  const nn::ConstMatrixMap next_a =
+      actor_target_.Forward(nn::ConstMatrixMap(b.next_inputs, b.size, input_dim_));
+  ConcatInputsActions(b.next_inputs, input_dim_, next_a.data(), action_dim_, b.size, &sa_);
+  const nn::ConstMatrixMap next_q = critic_target_.Forward(sa_);
+  target_.resize(b.size, 1);
+  BellmanTargets(b.rewards, next_q.data(), b.size, config_.gamma, config_.clip_target,
+                 target_.data());
+  // L_Q = mean (Q(s, a) - y)^2; first-layer input grads are not needed.
+  ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
+  const nn::ConstMatrixMap q = critic_.Forward(sa_);
+  grad_q_.resize(b.size, 1);
+  stats_.critic_loss = nn::MseLoss(q, target_, grad_q_);
+  stats_.mean_q = q.mean();
+  critic_.Backward(grad_q_);
+  critic_adam_->Step();
+}
+
+void Ddpg::UpdateActor(const NormalizedBatch& b) {
+  const nn::ConstMatrixMap pi = actor_.Forward(nn::ConstMatrixMap(b.inputs, b.size, input_dim_));
+  ConcatInputsActions(b.inputs, input_dim_, pi.data(), action_dim_, b.size, &sa_);
+  const nn::ConstMatrixMap q = critic_.Forward(sa_);
+  const float inv_b = 1.0f / static_cast<float>(b.size);
+  const float l2_scale = config_.action_l2 / static_cast<float>(b.size * action_dim_);
+  stats_.actor_loss = -q.mean() + l2_scale * pi.squaredNorm();
+  // dL/da = -dQ/da / B through the critic (no critic weight grads) + 2 action_l2 a / (B k).
+  grad_q_.setConstant(b.size, 1, -inv_b);
+  critic_.Backward(grad_q_, {false, false, true, input_dim_});
+  grad_action_ = critic_.input_grad() + 2.0f * l2_scale * pi;
+  actor_.Backward(grad_action_);
+  actor_adam_->Step();
+}
+
+std::vector<nn::NamedTensor> Ddpg::State() {
+  updates_(0, 0) = static_cast<float>(stats_.updates);
+  std::vector<nn::NamedTensor> state = {{"updates", &updates_}};
+  auto append = [&state](std::vector<nn::NamedTensor> more) {
+    state.insert(state.end(), more.begin(), more.end());
+  };
+  append(nn::ValuesOf(actor_.parameters("actor.")));
+  append(nn::ValuesOf(critic_.parameters("critic.")));
+  append(nn::ValuesOf(actor_target_.parameters("actor_target.")));
+  append(nn::ValuesOf(critic_target_.parameters("critic_target.")));
+  append(actor_adam_->state("actor_adam."));
+  append(critic_adam_->state("critic_adam."));
+  return state;
+}
+
+void Ddpg::LoadedState() {
+  stats_.updates = static_cast<int64_t>(updates_(0, 0));
+  actor_adam_->LoadedState();
+  critic_adam_->LoadedState();
+}
+
+}  // namespace bdrl::agent

@@ -1,0 +1,86 @@
+// DDPG (Lillicrap et al. 2016, arXiv 1509.02971) with the HER-era settings of OpenAI baselines
+// (Plappert et al. 2018; rl-references section 2): deterministic actor pi(s) = tanh(.), critic
+// Q(s, a), target networks, Gaussian + uniform-random exploration and an action L2 penalty.
+//
+//   critic   y = clip(r + gamma Q'(s', pi'(s')), -1/(1-gamma), 0)      (Alg. 1; pitfall 5)
+//            L_Q = mean (Q(s, a) - y)^2
+//   actor    L_pi = -mean Q(s, pi(s)) + action_l2 mean pi(s)^2        (Eq. 6; baselines)
+//   targets  theta' <- (1 - tau) theta' + tau theta                    (Alg. 1)
+// Inputs are normalised [o, g] rows; the critic sees [o, g, a]. No done flags (pitfall 4).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agent_service/algorithm.h"
+#include "common/nn/mlp.h"
+#include "common/nn/optim.h"
+#include "common/nn/rng.h"
+
+namespace bdrl::agent {
+
+struct DdpgConfig {
+  std::vector<int> hidden = {256, 256, 256};  // ReLU hidden layers of actor and critic (3x256)
+  float actor_lr = 1e-3f;                     // pi_lr
+  float critic_lr = 1e-3f;                    // Q_lr
+  float gamma = 0.98f;                        // 1 - 1/T for T = 50
+  // Polyak rate per Update(). baselines uses polyak 0.95 (tau 0.05) once per cycle of 40
+  // updates; here the target moves after every update, one per env step. 0.05 per update
+  // (as the zoo's HER configs, tau 0.05) tracks faster than baselines (about 0.00128 per update
+  // would match its time constant) and worked better on the point-mass tests; SB3 uses 0.005.
+  float tau = 0.05f;
+  float action_l2 = 1.0f;     // actor loss += action_l2 * mean(pi^2)
+  float noise_eps = 0.2f;     // exploration: a + N(0, noise_eps^2), clipped to [-1, 1]
+  float random_eps = 0.3f;    // then with this probability a uniform random action (per row)
+  bool clip_target = true;    // clip y to [-1/(1-gamma), 0] (rewards are in [-1, 0])
+};
+
+class Ddpg : public OffPolicyAlgorithm {
+ public:
+  Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed);
+
+  std::string name() const override { return "ddpg"; }
+  void Act(const float* inputs, int n, bool explore, float* actions) override;
+  void Update(const NormalizedBatch& batch) override;
+  TrainStats stats() const override { return stats_; }
+  std::vector<nn::NamedTensor> State() override;
+  void LoadedState() override;
+  const DdpgConfig& config() const { return config_; }
+
+ private:
+  void UpdateCritic(const NormalizedBatch& batch);
+  void UpdateActor(const NormalizedBatch& batch);
+
+  int input_dim_, action_dim_;
+  DdpgConfig config_;
+  nn::Rng rng_;
+  nn::Mlp actor_, critic_, actor_target_, critic_target_;
+  std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
+  TrainStats stats_;
+  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);  // checkpointed update count
+  // Workspaces, sized by the largest batch (no allocation after the first Update).
+  nn::Matrix sa_, target_, grad_q_, grad_action_;
+};
+
+// Helpers shared with TD3 and SAC.
+// The [in, hidden..., out] layer list.
+std::vector<int> LayerSizes(int in, const std::vector<int>& hidden, int out);
+// ReLU actor [o, g] -> tanh action, and ReLU critic [o, g, a] -> Q.
+nn::MlpConfig DeterministicActorConfig(int input_dim, int action_dim,
+                                       const std::vector<int>& hidden);
+nn::MlpConfig CriticConfig(int input_dim, int action_dim, const std::vector<int>& hidden);
+// a followed by b (one optimiser or one Polyak update over two networks).
+std::vector<nn::Parameter> JoinParameters(std::vector<nn::Parameter> a,
+                                          const std::vector<nn::Parameter>& b);
+
+// y_i = r_i + gamma * next_q_i, clipped to [-1/(1-gamma), 0] when clip (pitfall 5).
+void BellmanTargets(const float* rewards, const float* next_q, int n, float gamma, bool clip,
+                    float* targets);
+
+// Writes [inputs | actions] rows (n x (input_dim + action_dim)) into sa.
+void ConcatInputsActions(const float* inputs, int input_dim, const float* actions,
+                         int action_dim, int n, nn::Matrix* sa);
+
+}  // namespace bdrl::agent

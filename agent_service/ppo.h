@@ -1,0 +1,92 @@
+// PPO (Schulman et al. 2017, arXiv 1707.06347) with GAE (Schulman et al. 2016, arXiv
+// 1506.02438), following SB3 ppo.py / CleanRL ppo_continuous_action.py.
+//
+//   delta_t = r_t + gamma V(s_{t+1}) - V(s_t),  A_t = sum_l (gamma lambda)^l delta_{t+l}  (GAE Eq. 16)
+//   R_t = A_t + V(s_t)
+//   ratio = pi(a|s) / pi_old(a|s);  L_clip = -mean min(ratio A, clip(ratio, 1-eps, 1+eps) A)  (Eq. 7)
+//   L_V = mean (V(s) - R)^2 (optionally clipped around V_old, CleanRL);  L = L_clip + c_V L_V - c_H H
+// with A normalised per minibatch (pitfall 12) and one global gradient-norm clip.
+//
+// Policy: a diagonal Gaussian N(mu(s), exp(log_std)) with a state-independent log_std.
+// Squashing: none. Act() returns the *unclipped* sample and its log-prob; the environment
+// executes clip(a, -1, 1) (FetchEnv and PointMassEnv clip), and the rollout stores the unclipped
+// sample, so the ratio compares log-probs of the same action (SB3's convention: the clip is part
+// of the environment). Actions the policy did not sample get their log-prob from Evaluate().
+//
+// Truncation (pitfall 13): a rollout holds T steps per env with no terminals; the step after the
+// last is bootstrapped with Rollout::last_values = V(s_T). Every Fetch episode ends by
+// truncation, so a rollout must end where its episodes end (T = max_steps), or a step inside it
+// would be bootstrapped from the next episode's first state.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agent_service/algorithm.h"
+#include "common/nn/mlp.h"
+#include "common/nn/optim.h"
+#include "common/nn/rng.h"
+
+namespace bdrl::agent {
+
+struct PpoConfig {
+  std::vector<int> hidden = {64, 64};  // tanh layers of pi and V (SB3/CleanRL); try 256x256 on
+                                       // Fetch (zoo's tuned MuJoCo PPO)
+  float lr = 3e-4f;                    // one Adam (eps 1e-5) over pi, V and log_std
+  float gamma = 0.98f;                 // 1 - 1/T for Fetch (SB3 0.99)
+  float gae_lambda = 0.95f;
+  float clip_range = 0.2f;             // eps of L_clip
+  float clip_range_vf = 0.0f;          // > 0: clip V around V_old by this much (SB3 None = 0)
+  float vf_coef = 0.5f;                // c_V on the MSE value loss (SB3)
+  float ent_coef = 0.0f;               // c_H
+  float max_grad_norm = 0.5f;          // global L2 clip of all gradients
+  int num_epochs = 10;                 // passes over each rollout
+  int minibatch_size = 64;             // SB3 batch_size; the last minibatch may be smaller
+  float log_std_init = 0.0f;
+  bool normalize_advantage = true;     // per minibatch, (A - mean) / (std + 1e-8)
+};
+
+// GAE over a rollout of T steps x N envs (row t * N + i) without terminals: step T-1 is
+// bootstrapped with last_values[i] = V(s_T). Writes advantages and returns = A + V (T*N each).
+void ComputeGae(const float* rewards, const float* values, const float* last_values, int T,
+                int N, float gamma, float lambda, float* advantages, float* returns);
+
+class Ppo : public OnPolicyAlgorithm {
+ public:
+  Ppo(int input_dim, int action_dim, PpoConfig config, uint64_t seed);
+
+  std::string name() const override { return "ppo"; }
+  // explore: a ~ N(mu, std) (unclipped, see above); otherwise a = mu. log_probs of a, V(s).
+  void Act(const float* inputs, int n, bool explore, float* actions, float* log_probs,
+           float* values) override;
+  void Evaluate(const float* inputs, const float* actions, int n, float* log_probs,
+                float* values) override;
+  void Update(const Rollout& rollout) override;
+  TrainStats stats() const override { return stats_; }
+  std::vector<nn::NamedTensor> State() override;
+  void LoadedState() override;
+  const PpoConfig& config() const { return config_; }
+
+ private:
+  // log N(a; mu, exp(log_std)) per row of the last actor pass into log_probs.
+  void LogProbs(const nn::ConstMatrixRef& mu, const float* actions, int n, float* log_probs) const;
+  void UpdateMinibatch(const Rollout& rollout, const int* rows, int m);
+
+  int input_dim_, action_dim_;
+  PpoConfig config_;
+  nn::Rng rng_;
+  nn::Mlp actor_, critic_;
+  nn::Matrix log_std_, log_std_grad_;  // 1 x k, state-independent
+  std::vector<nn::Parameter> params_;
+  std::unique_ptr<nn::Adam> adam_;
+  TrainStats stats_;
+  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
+  // Rollout-sized and minibatch-sized workspaces.
+  std::vector<float> advantages_, returns_;
+  std::vector<int> order_;
+  nn::Matrix mb_inputs_, mb_actions_, mb_adv_, log_prob_, grad_mu_, grad_v_;
+};
+
+}  // namespace bdrl::agent

@@ -1,0 +1,75 @@
+// EpisodeReplayBuffer: whole episodes, with hindsight relabelling at sampling time
+// (Andrychowicz et al. 2017, "future" strategy). For transition t the substitute goal is one of
+// ag_{t+1}..ag_T, the achieved goals *after* the action (pitfall 1), chosen with probability
+// future_p = 1 - 1/(1+k) (0.8 for k = 4, pitfall 2); the reward is recomputed from ag_{t+1}.
+// The 50-step limit is never a terminal (pitfall 4): batches carry no done flags.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <random>
+#include <vector>
+
+namespace bdrl::agent {
+
+// One finished episode of T steps. Index t = 0..T for states, 0..T-1 for actions.
+struct Episode {
+  int num_steps = 0;            // T
+  std::vector<float> obs;       // (T+1) x obs_dim
+  std::vector<float> achieved;  // (T+1) x goal_dim
+  std::vector<float> goal;      // goal_dim (the episode's desired goal)
+  std::vector<float> action;    // T x action_dim
+};
+
+// Sampled transitions; rows are aligned.
+struct TransitionBatch {
+  int size = 0;
+  std::vector<float> obs, next_obs;  // size x obs_dim
+  std::vector<float> goal;           // size x goal_dim (relabelled where HER chose to)
+  std::vector<float> action;         // size x action_dim
+  std::vector<float> reward;         // size
+};
+
+// reward(ag, g) for n rows; the Fetch sparse reward by default.
+using RewardFunction = std::function<void(const float* achieved, const float* goal, int n,
+                                          int goal_dim, float* reward)>;
+void FetchSparseReward(const float* achieved, const float* goal, int n, int goal_dim,
+                       float* reward);
+
+class EpisodeReplayBuffer {
+ public:
+  // capacity in transitions (1e6 in baselines); whole episodes are evicted oldest first.
+  EpisodeReplayBuffer(int64_t capacity_transitions, int num_steps, int obs_dim, int goal_dim,
+                      int action_dim, RewardFunction reward = FetchSparseReward);
+
+  void Store(const Episode& episode);  // throws std::invalid_argument on wrong sizes
+  // future_p = 0 turns HER off. Allocation-free once `out` has held a batch this large.
+  void Sample(int batch_size, double future_p, std::mt19937_64& rng, TransitionBatch* out) const;
+  // T relabelled (obs, goal) rows of one episode, for the normalisers (baselines updates its
+  // statistics from a HER sample of each new episode, so goal stats include achieved goals).
+  void RelabelledInputs(const Episode& episode, double future_p, std::mt19937_64& rng,
+                        std::vector<float>* obs, std::vector<float>* goal) const;
+
+  int num_episodes() const { return size_; }
+  int64_t num_transitions() const { return static_cast<int64_t>(size_) * num_steps_; }
+  int num_steps() const { return num_steps_; }
+  int obs_dim() const { return obs_dim_; }
+  int goal_dim() const { return goal_dim_; }
+  int action_dim() const { return action_dim_; }
+  // Stored episode i (0 = oldest kept), for checkpoints and tests.
+  Episode GetEpisode(int i) const;
+
+  // Picks the HER goal index for transition t: t + 1 + floor(u * (T - t)), in [t+1, T].
+  static int FutureIndex(int t, int num_steps, double u);
+
+ private:
+  int Slot(int i) const { return (head_ + capacity_ - size_ + i) % capacity_; }
+
+  int capacity_, num_steps_, obs_dim_, goal_dim_, action_dim_;
+  RewardFunction reward_;
+  int head_ = 0, size_ = 0;
+  std::vector<float> obs_, achieved_, goal_, action_;
+  mutable std::vector<float> next_achieved_;  // Sample() scratch
+};
+
+}  // namespace bdrl::agent

@@ -1,0 +1,169 @@
+#include "agent_service/sac.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "agent_service/ddpg.h"
+#include "common/nn/init.h"
+#include "common/nn/loss.h"
+
+namespace bdrl::agent {
+namespace {
+
+// Gaussian actor [o, g] -> [mu, raw log_std] (one linear head for both, as SB3's two heads).
+nn::MlpConfig GaussianActorConfig(int input_dim, int action_dim, const std::vector<int>& hidden) {
+  return {LayerSizes(input_dim, hidden, 2 * action_dim), nn::Activation::kRelu,
+          nn::Activation::kIdentity, 0.0f};
+}
+
+
+}  // namespace
+
+Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
+    : input_dim_(input_dim),
+      action_dim_(action_dim),
+      config_(std::move(config)),
+      target_entropy_(config_.target_entropy != 0.0f ? config_.target_entropy
+                                                     : -static_cast<float>(action_dim)),
+      rng_(seed),
+      actor_(GaussianActorConfig(input_dim, action_dim, config_.hidden)),
+      critic1_(CriticConfig(input_dim, action_dim, config_.hidden)),
+      critic2_(CriticConfig(input_dim, action_dim, config_.hidden)),
+      critic1_target_(CriticConfig(input_dim, action_dim, config_.hidden)),
+      critic2_target_(CriticConfig(input_dim, action_dim, config_.hidden)),
+      policy_(config_.log_std_min, config_.log_std_max),
+      next_policy_(config_.log_std_min, config_.log_std_max) {
+  if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Sac: empty input or action");
+  if (!(config_.initial_alpha > 0.0f)) throw std::invalid_argument("Sac: initial_alpha <= 0");
+  nn::InitPyTorchDefault(actor_, rng_);
+  nn::InitPyTorchDefault(critic1_, rng_);
+  nn::InitPyTorchDefault(critic2_, rng_);
+  critic_params_ = JoinParameters(critic1_.parameters("critic1."), critic2_.parameters("critic2."));
+  critic_target_params_ =
+      JoinParameters(critic1_target_.parameters("critic1."), critic2_target_.parameters("critic2."));
+  nn::HardUpdate(critic_target_params_, critic_params_);
+  log_alpha_(0, 0) = std::log(config_.initial_alpha);
+  actor_adam_ = std::make_unique<nn::Adam>(actor_.parameters(), nn::AdamConfig{config_.actor_lr});
+  critic_adam_ = std::make_unique<nn::Adam>(critic_params_, nn::AdamConfig{config_.critic_lr});
+  alpha_adam_ = std::make_unique<nn::Adam>(
+      std::vector<nn::Parameter>{{"log_alpha", &log_alpha_, &log_alpha_grad_}},
+      nn::AdamConfig{config_.alpha_lr});
+}
+
+float Sac::alpha() const { return std::exp(log_alpha_(0, 0)); }
+
+void Sac::SamplePolicy(const float* inputs, int n, nn::TanhGaussian* policy) {
+  const nn::ConstMatrixMap out = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
+  policy->Sample(out.leftCols(action_dim_), out.rightCols(action_dim_), rng_);
+}
+
+void Sac::Act(const float* inputs, int n, bool explore, float* actions) {
+  nn::MatrixMap a(actions, n, action_dim_);
+  if (explore) {
+    SamplePolicy(inputs, n, &policy_);
+    a = policy_.action();
+  } else {
+    const nn::ConstMatrixMap out = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
+    nn::TanhGaussian::MeanAction(out.leftCols(action_dim_), a);
+  }
+}
+
+void Sac::Sample(const float* inputs, int n, float* actions, float* log_probs) {
+  SamplePolicy(inputs, n, &policy_);
+  nn::MatrixMap(actions, n, action_dim_) = policy_.action();
+  nn::MatrixMap(log_probs, n, 1) = policy_.log_prob();
+}
+
+void Sac::Update(const NormalizedBatch& batch) {
+  const float alpha = this->alpha();
+  UpdateCritics(batch, alpha);
+  UpdateActor(batch, alpha);
+  if (config_.learn_alpha) UpdateAlpha();
+  nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
+  stats_.alpha = alpha;
+  ++stats_.updates;
+}
+
+void Sac::UpdateCritics(const NormalizedBatch& b, float alpha) {
+  // Soft target with a fresh a' ~ pi(.|s') (Eq. 3 with the soft value of Eq. 3's V).
+  SamplePolicy(b.next_inputs, b.size, &next_policy_);
+  ConcatInputsActions(b.next_inputs, input_dim_, next_policy_.action().data(), action_dim_,
+                      b.size, &sa_);
+  next_q_ = critic1_target_.Forward(sa_);
+  next_q_ = next_q_.cwiseMin(critic2_target_.Forward(sa_)) - alpha * next_policy_.log_prob();
+  target_.resize(b.size, 1);
+  BellmanTargets(b.rewards, next_q_.data(), b.size, config_.gamma, config_.clip_target,
+                 target_.data());
+  // Eq. 5 for both critics; one Adam over both (SB3).
+  ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
+  grad_q_.resize(b.size, 1);
+  double loss = 0.0, mean_q = 0.0;
+  for (nn::Mlp* critic : {&critic1_, &critic2_}) {
+    const nn::ConstMatrixMap q = critic->Forward(sa_);
+    loss += nn::MseLoss(q, target_, grad_q_);
+    mean_q += q.mean();
+    critic->Backward(grad_q_);
+  }
+  critic_adam_->Step();
+  stats_.critic_loss = loss / 2.0;
+  stats_.mean_q = mean_q / 2.0;
+}
+
+void Sac::UpdateActor(const NormalizedBatch& b, float alpha) {
+  SamplePolicy(b.inputs, b.size, &policy_);
+  ConcatInputsActions(b.inputs, input_dim_, policy_.action().data(), action_dim_, b.size, &sa_);
+  q1_ = critic1_.Forward(sa_);
+  const nn::ConstMatrixMap q2 = critic2_.Forward(sa_);
+  const nn::ConstMatrixMap log_prob = policy_.log_prob();
+  q_min_ = q1_.cwiseMin(q2);
+  const float inv_b = 1.0f / static_cast<float>(b.size);
+  stats_.actor_loss = (alpha * log_prob - q_min_).mean();
+  stats_.entropy = -log_prob.mean();
+  // Eq. 7 through the min: dL/dQ_j = -1/B on the rows where Q_j is the minimum (ties: Q_1, as
+  // torch.min), backpropagated to the action only.
+  const nn::BackwardOptions to_action{false, false, true, input_dim_};
+  grad_q_ = (q1_.array() <= q2.array()).cast<float>() * -inv_b;
+  critic1_.Backward(grad_q_, to_action);
+  grad_action_ = critic1_.input_grad();
+  grad_q_ = (q1_.array() > q2.array()).cast<float>() * -inv_b;
+  critic2_.Backward(grad_q_, to_action);
+  grad_action_ += critic2_.input_grad();
+  // Through the reparameterised tanh-Gaussian sample to [mu, log_std] (Eq. 11).
+  grad_log_prob_.setConstant(b.size, 1, alpha * inv_b);
+  grad_out_.resize(b.size, 2 * action_dim_);
+  policy_.Backward(grad_action_, grad_log_prob_, grad_out_.leftCols(action_dim_),
+                   grad_out_.rightCols(action_dim_));
+  actor_.Backward(grad_out_);
+  actor_adam_->Step();
+}
+
+void Sac::UpdateAlpha() {
+  // d/dlog_alpha of -mean(log_alpha (log pi + target_entropy)), log pi detached (Eq. 18).
+  log_alpha_grad_(0, 0) = -(policy_.log_prob().array() + target_entropy_).mean();
+  alpha_adam_->Step();
+}
+
+std::vector<nn::NamedTensor> Sac::State() {
+  updates_(0, 0) = static_cast<float>(stats_.updates);
+  std::vector<nn::NamedTensor> state = {{"updates", &updates_}, {"log_alpha", &log_alpha_}};
+  auto append = [&state](std::vector<nn::NamedTensor> more) {
+    state.insert(state.end(), more.begin(), more.end());
+  };
+  append(nn::ValuesOf(actor_.parameters("actor.")));
+  append(nn::ValuesOf(critic_params_));
+  append(nn::ValuesOf(critic1_target_.parameters("critic1_target.")));
+  append(nn::ValuesOf(critic2_target_.parameters("critic2_target.")));
+  append(actor_adam_->state("actor_adam."));
+  append(critic_adam_->state("critic_adam."));
+  append(alpha_adam_->state("alpha_adam."));
+  return state;
+}
+
+void Sac::LoadedState() {
+  stats_.updates = static_cast<int64_t>(updates_(0, 0));
+  actor_adam_->LoadedState();
+  critic_adam_->LoadedState();
+  alpha_adam_->LoadedState();
+}
+
+}  // namespace bdrl::agent

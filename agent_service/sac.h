@@ -1,0 +1,84 @@
+// SAC (Haarnoja et al. 2018, arXiv 1812.05905) with a learned temperature, as SB3 sac.py.
+// The actor outputs [mu, log_std] (nn::TanhGaussian clamps log_std and computes the tanh
+// log-prob correction from the pre-squash sample, pitfall 8); twin critics with targets.
+//
+//   a' ~ pi(.|s'),  y = clip(r + gamma (min_j Q'_j(s', a') - alpha log pi(a'|s')),
+//                            -1/(1-gamma), 0)                              (Eq. 3, 7; pitfall 5)
+//   L_Q  = sum_j mean (Q_j(s, a) - y)^2                                       (Eq. 5)
+//   L_pi = mean (alpha log pi(a~|s) - min_j Q_j(s, a~)),  a~ reparameterised  (Eq. 7, 11)
+//   L_alpha = -mean log_alpha (log pi(a~|s) + target_entropy)               (Eq. 18; SB3)
+//   targets  theta'_j <- (1 - tau) theta'_j + tau theta_j after every update
+// The actor step backpropagates through the critics to the action only (no critic weight
+// grads). Alpha used in an update is the value before that update's temperature step (SB3).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agent_service/algorithm.h"
+#include "common/nn/mlp.h"
+#include "common/nn/optim.h"
+#include "common/nn/rng.h"
+#include "common/nn/tanh_gaussian.h"
+
+namespace bdrl::agent {
+
+struct SacConfig {
+  std::vector<int> hidden = {256, 256, 256};  // ReLU layers (SB3 256x256; HER-era 3x256)
+  float actor_lr = 1e-3f;   // CleanRL/SB3 3e-4; 1e-3 as the zoo's HER configs and baselines
+  float critic_lr = 1e-3f;  // q_lr (CleanRL)
+  float alpha_lr = 1e-3f;   // temperature lr (CleanRL: = q_lr)
+  float gamma = 0.98f;      // 1 - 1/T for Fetch
+  // Polyak rate per update. SB3 0.005; the zoo's HER configs use 0.05, which also trains
+  // faster on the sparse point-mass tests.
+  float tau = 0.05f;
+  bool learn_alpha = true;      // false: alpha stays initial_alpha (pitfall 9: 0.05 on Push)
+  float initial_alpha = 1.0f;   // SB3 "auto" starts at 1.0
+  float target_entropy = 0.0f;  // 0 means -action_dim (SB3 / paper heuristic, pitfall 7)
+  float log_std_min = -20.0f;   // log_std clamp (SB3)
+  float log_std_max = 2.0f;
+  bool clip_target = true;      // clip y to [-1/(1-gamma), 0]; the entropy bonus alpha * H
+                                // can push the soft value slightly above 0, which is clipped
+};
+
+class Sac : public OffPolicyAlgorithm {
+ public:
+  Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed);
+
+  std::string name() const override { return "sac"; }
+  // explore: a ~ pi(.|s); otherwise the deterministic tanh(mu).
+  void Act(const float* inputs, int n, bool explore, float* actions) override;
+  // Samples a ~ pi(.|s) with log pi(a|s) (n values), for tests and diagnostics.
+  void Sample(const float* inputs, int n, float* actions, float* log_probs);
+  void Update(const NormalizedBatch& batch) override;
+  TrainStats stats() const override { return stats_; }
+  std::vector<nn::NamedTensor> State() override;
+  void LoadedState() override;
+  const SacConfig& config() const { return config_; }
+  float alpha() const;
+
+ private:
+  void UpdateCritics(const NormalizedBatch& batch, float alpha);
+  void UpdateActor(const NormalizedBatch& batch, float alpha);
+  void UpdateAlpha();
+  // Runs the actor on n rows and samples with policy; returns the policy's (n x k) action.
+  void SamplePolicy(const float* inputs, int n, nn::TanhGaussian* policy);
+
+  int input_dim_, action_dim_;
+  SacConfig config_;
+  float target_entropy_;
+  nn::Rng rng_;
+  nn::Mlp actor_, critic1_, critic2_, critic1_target_, critic2_target_;
+  std::vector<nn::Parameter> critic_params_, critic_target_params_;
+  nn::TanhGaussian policy_, next_policy_;  // samples at s and at s'
+  nn::Matrix log_alpha_ = nn::Matrix::Zero(1, 1), log_alpha_grad_ = nn::Matrix::Zero(1, 1);
+  std::unique_ptr<nn::Adam> actor_adam_, critic_adam_, alpha_adam_;
+  TrainStats stats_;
+  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
+  nn::Matrix sa_, next_q_, target_, grad_q_, grad_action_, grad_log_prob_, grad_out_, q_min_;
+  nn::Matrix q1_;
+};
+
+}  // namespace bdrl::agent

@@ -1,0 +1,102 @@
+// Trainer: the agent's loop without LCM. Drives a VectorEnv in lockstep with batched inference
+// across envs, stores whole episodes with HER, keeps separate observation and goal normalisers
+// (updated from relabelled samples before training on an episode), trains an off-policy
+// algorithm at a configurable update-to-data ratio or PPO on each rollout, evaluates
+// deterministically, and checkpoints. Results go to a TrainerObserver as the LCM types
+// (plain structs; nothing here touches LCM).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "agent_service/algorithm.h"
+#include "agent_service/normalizer.h"
+#include "agent_service/replay_buffer.h"
+#include "agent_service/vector_env.h"
+#include "bdrl/episode_data_t.hpp"
+#include "bdrl/episode_summary_t.hpp"
+#include "bdrl/evaluation_result_t.hpp"
+#include "bdrl/training_stats_t.hpp"
+
+namespace bdrl::agent {
+
+struct TrainerConfig {
+  std::string run_id;             // names every message and file of the run
+  std::string algorithm = "sac";  // ddpg, td3, sac, ppo (labels messages)
+  bool bayes = false;             // labels messages; the selector arrives with issue 4
+  int64_t seed = 1;               // fixes env sampling, network init and exploration
+  int episodes = 300;             // training episodes in total (all envs together)
+  bool her = true;                // hindsight relabelling (off-policy only)
+  int her_k = 4;                  // future_p = 1 - 1/(1+k) = 0.8
+  int batch_size = 256;           // minibatch of each update
+  int64_t buffer_size = 1000000;  // replay capacity in transitions
+  double updates_per_step = 1.0;  // update-to-data ratio: updates per env step collected
+  int random_episodes = 0;        // first episodes act uniformly at random (all envs together)
+  int learning_starts = 1;        // episodes in the buffer before the first update
+  int eval_every = 0;             // evaluate every N training episodes (0: never)
+  int eval_episodes = 10;         // deterministic episodes per evaluation
+  int record_every = 0;           // record every Nth training episode for the renderer (0: none)
+  int stats_every = 1;            // publish training stats every N episode batches
+};
+
+// Receives what the agent publishes; the LCM shell forwards it, tests record it.
+class TrainerObserver {
+ public:
+  virtual ~TrainerObserver() = default;
+  virtual void OnEpisode(const episode_summary_t& summary, const episode_data_t* data) = 0;
+  virtual void OnTrainStats(const training_stats_t& stats) = 0;
+  virtual void OnEvaluation(const evaluation_result_t& result) = 0;
+};
+
+class Trainer {
+ public:
+  // Exactly one of off_policy / on_policy is non-null.
+  Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<OffPolicyAlgorithm> off_policy,
+          std::unique_ptr<OnPolicyAlgorithm> on_policy, TrainerObserver* observer);
+
+  // Runs training episode batches until `episodes` are done (or `max_batches` more, if >= 0).
+  void Train(int max_batches = -1);
+  // Runs n deterministic episodes; publishes and returns the result.
+  evaluation_result_t Evaluate(int n);
+
+  // Checkpoint: network and optimiser tensors plus normalisers and counters (the replay buffer
+  // is not saved: a resumed run refills it). Written atomically.
+  void SaveCheckpoint(const std::string& path);
+  void LoadCheckpoint(const std::string& path);  // throws std::runtime_error naming the file
+
+  int64_t episodes_done() const { return episodes_done_; }
+  int64_t env_steps() const { return env_steps_; }
+  const std::vector<double>& returns() const { return returns_; }  // training returns in order
+  const TrainerConfig& config() const { return config_; }
+  int input_dim() const { return spec_.obs_dim + spec_.goal_dim; }
+
+ private:
+  struct Batch;  // one lockstep episode per env
+  void RunEpisodes(bool evaluation, Batch* batch);
+  void NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const;
+  void StoreAndTrain(const Batch& batch);
+  void TrainPpo(const Batch& batch);
+  void Publish(const Batch& batch, bool evaluation);
+  void PublishStats();
+
+  TrainerConfig config_;
+  VectorEnv& env_;
+  VectorEnvSpec spec_;
+  std::unique_ptr<OffPolicyAlgorithm> off_policy_;
+  std::unique_ptr<OnPolicyAlgorithm> on_policy_;
+  TrainerObserver* observer_;
+  EpisodeReplayBuffer buffer_;
+  ObservationNormalizer obs_norm_, goal_norm_;
+  std::mt19937_64 rng_;
+  std::unique_ptr<Batch> batch_;
+  TransitionBatch sample_;
+  std::vector<float> inputs_, next_inputs_, scratch_obs_, scratch_goal_;
+  int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
+  double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
+  std::vector<double> returns_;
+};
+
+}  // namespace bdrl::agent

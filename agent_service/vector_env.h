@@ -1,0 +1,41 @@
+// VectorEnv: N goal-conditioned envs stepped in lockstep, the trainer's view of the world.
+// Implemented over LCM (bdrl-sim through SimClient), in-process on FetchEnv, and by the tiny
+// point-mass task of the algorithm tests. No LCM here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "agent_service/replay_buffer.h"
+
+namespace bdrl::agent {
+
+struct VectorEnvSpec {
+  std::string task;  // "FetchPush", "PointMass", ...
+  int num_envs = 1;
+  int obs_dim = 0;
+  int goal_dim = 3;
+  int action_dim = 4;
+  int max_steps = 50;  // episodes are truncated here, never terminated
+};
+
+class VectorEnv {
+ public:
+  virtual ~VectorEnv() = default;
+  virtual const VectorEnvSpec& spec() const = 0;
+  // Resets every env, env i with seeds[i]; `record` asks the sim to stream the states.
+  virtual void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) = 0;
+  // Steps every env; actions holds num_envs rows of action_dim values in [-1, 1].
+  virtual void Step(const double* actions) = 0;
+  // State after the last Reset or Step.
+  virtual const double* observation(int env) const = 0;    // obs_dim values
+  virtual const double* achieved_goal(int env) const = 0;  // goal_dim values
+  virtual const double* desired_goal(int env) const = 0;   // goal_dim values
+  virtual double reward(int env) const = 0;                // reward of the last step
+  virtual bool success(int env) const = 0;
+  // The task's reward on batches, for hindsight relabelling.
+  virtual RewardFunction reward_function() const { return FetchSparseReward; }
+};
+
+}  // namespace bdrl::agent

@@ -1,0 +1,130 @@
+#include "common/lcm_bus.h"
+
+#include <lcm/lcm.h>
+#include <poll.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <list>
+
+namespace bdrl {
+
+struct LcmBus::Impl {
+  struct Subscription {
+    LcmBus* bus;
+    int id;
+    RawHandler handler;
+    lcm_subscription_t* handle = nullptr;
+  };
+  lcm_t* lcm = nullptr;
+  std::string url;
+  int fd = -1;
+  std::list<Subscription> subscriptions;  // stable addresses for the C callbacks
+  int next_id = 0;
+
+  static void Dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
+    auto* sub = static_cast<Subscription*>(user);
+    // Handlers are called through LCM's C frames: never let an exception escape.
+    try {
+      sub->handler(channel, rbuf->data, static_cast<int>(rbuf->data_size));
+    } catch (const std::exception& e) {
+      sub->bus->handler_errors_++;
+      sub->bus->last_handler_error_ = std::string(channel) + ": " + e.what();
+    } catch (...) {
+      sub->bus->handler_errors_++;
+      sub->bus->last_handler_error_ = std::string(channel) + ": unknown exception";
+    }
+  }
+};
+
+std::string ResolveLcmUrl(const std::string& url) {
+  if (!url.empty()) return url;
+  const char* env = std::getenv("LCM_DEFAULT_URL");
+  if (env != nullptr && env[0] != '\0') return env;
+  return kDefaultLcmUrl;
+}
+
+LcmBus::LcmBus(const std::string& url) : impl_(std::make_unique<Impl>()) {
+  impl_->url = ResolveLcmUrl(url);
+  impl_->lcm = lcm_create(impl_->url.c_str());
+  if (impl_->lcm == nullptr) {
+    throw std::runtime_error(
+        "LCM could not start on '" + impl_->url +
+        "'. For udpm:// a multicast route is required; on a host without a network run\n"
+        "  sudo ip link set lo multicast on && sudo ip route add 224.0.0.0/4 dev lo\n"
+        "or use a network namespace (tests/netns_run.sh).");
+  }
+  // The self-test runs lazily; force it now so a broken route fails here, not later (Drake).
+  impl_->fd = lcm_get_fileno(impl_->lcm);
+  if (impl_->fd < 0) {
+    lcm_destroy(impl_->lcm);
+    impl_->lcm = nullptr;
+    throw std::runtime_error("LCM self-test failed on '" + impl_->url +
+                             "': multicast packets do not come back. Check the route to "
+                             "224.0.0.0/4 and firewall rules.");
+  }
+}
+
+LcmBus::~LcmBus() {
+  if (impl_->lcm == nullptr) return;
+  for (auto& sub : impl_->subscriptions) lcm_unsubscribe(impl_->lcm, sub.handle);
+  lcm_destroy(impl_->lcm);
+}
+
+const std::string& LcmBus::url() const { return impl_->url; }
+int LcmBus::fileno() const { return impl_->fd; }
+
+void LcmBus::PublishRaw(const std::string& channel, const void* data, int size) {
+  if (channel.empty() || channel.size() > 63) {
+    throw std::runtime_error("LcmBus: invalid channel name '" + channel + "'");
+  }
+  if (lcm_publish(impl_->lcm, channel.c_str(), data, static_cast<unsigned int>(size)) != 0) {
+    throw std::runtime_error("LcmBus: publish on " + channel + " failed: " + std::strerror(errno));
+  }
+}
+
+int LcmBus::SubscribeRaw(const std::string& channel, RawHandler handler, int queue_capacity) {
+  impl_->subscriptions.push_back({this, impl_->next_id++, std::move(handler), nullptr});
+  Impl::Subscription& sub = impl_->subscriptions.back();
+  sub.handle = lcm_subscribe(impl_->lcm, channel.c_str(), &Impl::Dispatch, &sub);
+  if (sub.handle == nullptr) {
+    impl_->subscriptions.pop_back();
+    throw std::runtime_error("LcmBus: cannot subscribe to '" + channel + "'");
+  }
+  lcm_subscription_set_queue_capacity(sub.handle, queue_capacity);
+  return sub.id;
+}
+
+void LcmBus::Unsubscribe(int id) {
+  for (auto it = impl_->subscriptions.begin(); it != impl_->subscriptions.end(); ++it) {
+    if (it->id != id) continue;
+    lcm_unsubscribe(impl_->lcm, it->handle);
+    impl_->subscriptions.erase(it);
+    return;
+  }
+}
+
+int LcmBus::Handle(int timeout_ms) {
+  pollfd pfd{impl_->fd, POLLIN, 0};
+  const int ready = poll(&pfd, 1, timeout_ms);
+  if (ready < 0) {
+    if (errno == EINTR) return 0;  // a signal (SIGWINCH, SIGINT): let the caller look
+    throw std::runtime_error(std::string("LcmBus: poll failed: ") + std::strerror(errno));
+  }
+  if (ready == 0) return 0;
+  int handled = 0;
+  // Drain: handleTimeout(0) until nothing is left (lcm-notes 1.8).
+  while (true) {
+    const int status = lcm_handle_timeout(impl_->lcm, 0);
+    if (status > 0) {
+      ++handled;
+      continue;
+    }
+    if (status < 0 && errno == EINTR) continue;
+    break;
+  }
+  return handled;
+}
+
+}  // namespace bdrl

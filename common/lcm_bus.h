@@ -1,0 +1,96 @@
+// LcmBus: the project's one LCM wrapper (Drake's DrakeLcm in miniature). Only lcm_bus.cc
+// includes lcm.h. Typed Publish/Subscribe encode and decode the generated types; a decode
+// failure goes to an error callback and is counted, never thrown through LCM's C frames.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace bdrl {
+
+// The URL when neither the caller nor LCM_DEFAULT_URL gives one: loopback-only (ttl=0) with a
+// receive buffer large enough for fragmented messages (lcm-notes 1.6).
+inline constexpr const char* kDefaultLcmUrl =
+    "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+
+class LcmBus {
+ public:
+  using RawHandler = std::function<void(const std::string& channel, const void* data, int size)>;
+
+  // url "" means LCM_DEFAULT_URL, then kDefaultLcmUrl. Throws std::runtime_error with the fix
+  // when the multicast route is missing or the self-test fails (fileno < 0).
+  explicit LcmBus(const std::string& url = "");
+  ~LcmBus();
+  LcmBus(const LcmBus&) = delete;
+  LcmBus& operator=(const LcmBus&) = delete;
+
+  const std::string& url() const;
+  int fileno() const;
+
+  // Throws std::runtime_error if the channel is invalid or the send fails.
+  void PublishRaw(const std::string& channel, const void* data, int size);
+
+  template <typename Msg>
+  void Publish(const std::string& channel, const Msg& msg) {
+    const int size = msg.getEncodedSize();
+    std::vector<uint8_t>& buffer = publish_buffer_;
+    buffer.resize(static_cast<size_t>(size));
+    if (msg.encode(buffer.data(), 0, size) != size) {
+      throw std::runtime_error(std::string("LcmBus: cannot encode ") + Msg::getTypeName() +
+                               " for " + channel);
+    }
+    PublishRaw(channel, buffer.data(), size);
+  }
+
+  // `channel` is an LCM regex (anchored). queue_capacity 1 keeps only the newest message.
+  // Returns an id for Unsubscribe.
+  int SubscribeRaw(const std::string& channel, RawHandler handler, int queue_capacity = 30);
+
+  // on_error(channel, reason) is called for a message that does not decode as Msg.
+  template <typename Msg>
+  int Subscribe(
+      const std::string& channel,
+      std::function<void(const std::string& channel, const Msg& msg)> handler,
+      std::function<void(const std::string& channel, const std::string& reason)> on_error = nullptr,
+      int queue_capacity = 30) {
+    auto decoded = std::make_shared<Msg>();
+    return SubscribeRaw(
+        channel,
+        [decoded, handler = std::move(handler), on_error = std::move(on_error)](
+            const std::string& ch, const void* data, int size) {
+          if (decoded->decode(data, 0, size) < 0) {
+            if (on_error) on_error(ch, std::string("does not decode as ") + Msg::getTypeName());
+            return;
+          }
+          handler(ch, *decoded);
+        },
+        queue_capacity);
+  }
+
+  // Never call from inside a handler (lcm-notes 1.9).
+  void Unsubscribe(int id);
+
+  // Waits up to timeout_ms for traffic, then drains every queued message (handleTimeout(0)).
+  // Survives EINTR (returns early so the caller can check its stop flag). Returns the number of
+  // messages handled. Exceptions thrown by handlers are caught and counted (handler_errors()).
+  int Handle(int timeout_ms);
+
+  int64_t handler_errors() const { return handler_errors_; }
+  const std::string& last_handler_error() const { return last_handler_error_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::vector<uint8_t> publish_buffer_;
+  int64_t handler_errors_ = 0;
+  std::string last_handler_error_;
+};
+
+// The URL an LcmBus("") would use.
+std::string ResolveLcmUrl(const std::string& url);
+
+}  // namespace bdrl

@@ -1,0 +1,36 @@
+#pragma once
+
+// Named-tensor files (networks, optimiser state, checkpoints).
+//
+// Layout, all integers and floats little-endian:
+//   "BDRLNN01"                      8-byte magic
+//   u32 version (1), u32 count
+//   count x { u32 name_len, name bytes, u32 rows, u32 cols }
+//   count x { rows * cols float32, row-major }
+//   u32 CRC-32 (IEEE 802.3) of every byte before it
+//
+// Files are written atomically: a temporary file in the same directory, fsync, rename, fsync of
+// the directory. Loading validates everything (magic, version, sizes, checksum, names, shapes)
+// before touching a destination tensor, so a failed load leaves them all unchanged.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/nn/tensor.h"
+
+namespace bdrl::nn {
+
+/// Writes the tensors to `path` atomically.
+/// @throws std::runtime_error if the file cannot be written.
+void SaveTensors(const std::string& path, const std::vector<NamedTensor>& tensors);
+
+/// Reads `path` into the tensors; names, order and shapes must match the file exactly.
+/// @throws std::runtime_error (message starts with the path) on a missing, truncated or corrupt
+/// file, a wrong magic or version, or a name or shape mismatch; no tensor is modified then.
+void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensors);
+
+/// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320) of `size` bytes, continuing from crc.
+std::uint32_t Crc32(const void* data, std::size_t size, std::uint32_t crc = 0);
+
+}  // namespace bdrl::nn

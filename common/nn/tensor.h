@@ -1,0 +1,57 @@
+#pragma once
+
+// Tensor types of bdrl::nn.
+//
+// Layout: every activation is batch-major, row-major float32: row b is sample b. A view of the
+// first n rows of a buffer is then contiguous with the same stride, so one buffer sized for the
+// largest batch serves every smaller batch without reallocating. Eigen's GEMM runs at the same
+// speed for row- and column-major operands (it transposes the problem internally), so the layout
+// costs nothing.
+//
+// A Linear weight is stored (in x out) so that y = x W + b needs no transpose.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace bdrl::nn {
+
+using Index = Eigen::Index;
+using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using MatrixMap = Eigen::Map<Matrix>;
+using ConstMatrixMap = Eigen::Map<const Matrix>;
+// Refs accept a Matrix, a Map or a block of either (any outer stride, unit inner stride).
+using MatrixRef = Eigen::Ref<Matrix>;
+using ConstMatrixRef = Eigen::Ref<const Matrix>;
+
+/// A trainable tensor: its value, its gradient (same shape) and a stable name used in files.
+struct Parameter {
+  std::string name;
+  Matrix* value = nullptr;
+  Matrix* grad = nullptr;
+};
+
+/// A named tensor for serialization.
+struct NamedTensor {
+  std::string name;
+  Matrix* tensor = nullptr;
+};
+
+/// The values of `params` as named tensors (for SaveTensors/LoadTensors).
+std::vector<NamedTensor> ValuesOf(const std::vector<Parameter>& params);
+
+/// Growable scratch memory handing out matrix views; it only reallocates when a view is larger
+/// than any before, so hot paths are allocation-free after the first call at the largest batch.
+class Workspace {
+ public:
+  /// A rows x cols view; contents are unspecified. Invalidates earlier views only if it grows.
+  MatrixMap View(Index rows, Index cols);
+  /// A read-only view of memory handed out before; rows * cols must fit.
+  ConstMatrixMap View(Index rows, Index cols) const;
+
+ private:
+  std::vector<float, Eigen::aligned_allocator<float>> data_;
+};
+
+}  // namespace bdrl::nn

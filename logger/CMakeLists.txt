@@ -1,0 +1,19 @@
+# bdrl_logger: the event-log writer/reader, CSV metrics and the recorder (no LCM library).
+# bdrl_dashboard: the dashboard model and its text layout (no LCM, no ncurses).
+# The executables are thin shells; ncurses is confined to curses_screen.cc.
+add_library(bdrl_logger event_log.cc csv_writer.cc run_filter.cc log_recorder.cc)
+target_include_directories(bdrl_logger PUBLIC "${CMAKE_SOURCE_DIR}")
+target_link_libraries(bdrl_logger PUBLIC bdrl_common bdrl_lcmtypes PRIVATE bdrl_warnings)
+
+add_library(bdrl_dashboard dashboard_model.cc dashboard_layout.cc)
+target_link_libraries(bdrl_dashboard PUBLIC bdrl_logger PRIVATE bdrl_warnings)
+
+add_executable(bdrl-logger logger_main.cc)
+target_link_libraries(bdrl-logger PRIVATE bdrl_logger bdrl_transport CLI11::CLI11 bdrl_warnings)
+
+set(CURSES_NEED_NCURSES TRUE)
+find_package(Curses REQUIRED)
+add_executable(bdrl-dashboard dashboard_main.cc curses_screen.cc)
+target_include_directories(bdrl-dashboard SYSTEM PRIVATE ${CURSES_INCLUDE_DIRS})
+target_link_libraries(bdrl-dashboard PRIVATE bdrl_dashboard bdrl_transport ${CURSES_LIBRARIES}
+                      CLI11::CLI11 bdrl_warnings)

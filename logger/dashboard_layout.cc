@@ -1,0 +1,211 @@
+#include "logger/dashboard_layout.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+namespace bdrl::logger {
+namespace {
+
+constexpr const char kLevels[] = " .:-=+*#%@";
+constexpr int kNumLevels = sizeof(kLevels) - 1;
+constexpr int kLabelWidth = 10;     // "u_model  |" before a sparkline
+constexpr int kPlotLabelWidth = 9;  // "-12.345 |" before the plot
+constexpr int kMinPlotRows = 5;
+
+__attribute__((format(printf, 1, 2))) std::string Format(const char* format, ...) {
+  char text[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof(text), format, args);
+  va_end(args);
+  return text;
+}
+
+// Bucket means when there are more values than columns, else the values themselves.
+std::vector<double> Resample(const std::vector<double>& values, int width) {
+  const size_t w = static_cast<size_t>(std::max(width, 1));
+  if (values.size() <= w) return values;
+  std::vector<double> out(w);
+  for (size_t c = 0; c < w; ++c) {
+    const size_t begin = c * values.size() / w, end = (c + 1) * values.size() / w;
+    double sum = 0;
+    for (size_t i = begin; i < end; ++i) sum += values[i];
+    out[c] = sum / static_cast<double>(std::max<size_t>(end - begin, 1));
+  }
+  return out;
+}
+
+const char* StateName(int8_t state) {
+  switch (state) {
+    case heartbeat_t::STATE_STARTING: return "start";
+    case heartbeat_t::STATE_OK: return "ok";
+    case heartbeat_t::STATE_WARN: return "WARN";
+    case heartbeat_t::STATE_ERROR: return "ERROR";
+    case heartbeat_t::STATE_STOPPED: return "stopped";
+    default: return "?";
+  }
+}
+
+std::string Percent(std::optional<double> fraction) {
+  return fraction ? Format("%.0f%%", 100.0 * *fraction) : std::string("-");
+}
+
+void AddRunLines(const DashboardModel& model, const RunState& run, int width,
+                 std::vector<ScreenLine>* lines) {
+  auto add = [lines](std::string text) { lines->push_back({std::move(text), LineStyle::kNormal}); };
+  add(Format("task %s  algo %s  bayes %s  seed %lld", run.task.c_str(), run.algorithm.c_str(),
+             run.bayes ? "on" : "off", static_cast<long long>(run.seed)));
+  const auto eta = model.EtaSeconds(run);
+  add(Format("episode %lld  env steps %lld  steps/s %.0f  elapsed %s  ETA %s",
+             static_cast<long long>(run.episodes), static_cast<long long>(run.env_steps),
+             model.EnvStepsPerSecond(run), FormatDuration(run.wall_time_s).c_str(),
+             eta ? FormatDuration(*eta).c_str() : ""));
+  std::string eval = "eval -";
+  if (run.last_eval) {
+    eval = Format("eval %.0f%% ret %.1f @ep %lld", 100.0 * run.last_eval->success_rate,
+                  run.last_eval->mean_return, static_cast<long long>(run.last_eval->episode));
+  }
+  add(Format("return %.2f  avg%d %.2f  success%d %s  %s",
+             run.returns.empty() ? 0.0 : run.returns.back(), model.options().moving_average_window,
+             model.SmoothedReturn(run), model.options().success_window,
+             Percent(model.SuccessRate(run)).c_str(), eval.c_str()));
+  add(Format("u_model %.3g  u_aleatoric %.3g  u_reward %.3g  bayes actions %s",
+             TrailingMean(run.u_model, 1), TrailingMean(run.u_aleatoric, 1),
+             TrailingMean(run.u_reward, 1),
+             run.bayes_fraction.empty() ? "-" : Percent(run.bayes_fraction.back()).c_str()));
+  std::string losses = "loss -";
+  if (run.agent_train) {
+    losses = Format("loss actor %.3g critic %.3g q %.3g", run.agent_train->actor_loss,
+                    run.agent_train->critic_loss, run.agent_train->mean_q);
+  }
+  if (run.bayes_train) {
+    losses += Format(" | bayes action %.3g return %.3g", run.bayes_train->bayes_action_loss,
+                     run.bayes_train->bayes_return_loss);
+  }
+  add(losses);
+  add(run.last_video ? Format("video ep %lld: %s", static_cast<long long>(run.last_video->episode),
+                              run.last_video->path.c_str())
+                     : std::string("video -"));
+  const int spark_width = std::max(width - kLabelWidth, 1);
+  add(Format("%-9s|", "return") + Sparkline(run.returns, spark_width));
+  add(Format("%-9s|", "u_model") + Sparkline(run.u_model, spark_width));
+  add(Format("%-9s|", "u_aleat") + Sparkline(run.u_aleatoric, spark_width));
+  add(Format("%-9s|", "u_reward") + Sparkline(run.u_reward, spark_width));
+}
+
+void AddServiceLines(const std::vector<ServiceHealth>& services, int rows,
+                     std::vector<ScreenLine>* lines) {
+  lines->push_back({Format("%-16s %-18s %-7s %7s %6s %5s %s", "SERVICE", "INSTANCE", "STATE",
+                           "RATE/s", "SEEN", "ERR", "MESSAGE"),
+                    LineStyle::kHeader});
+  const int shown = static_cast<int>(services.size()) > rows ? rows - 1 : rows;
+  for (int i = 0; i < static_cast<int>(services.size()) && i < shown; ++i) {
+    const ServiceHealth& s = services[static_cast<size_t>(i)];
+    std::string note = s.message;
+    if (!s.nonzero_errors.empty()) {
+      note.clear();
+      for (const auto& [name, value] : s.nonzero_errors) {
+        note += Format("%s=%lld ", name.c_str(), static_cast<long long>(value));
+      }
+    }
+    LineStyle style = LineStyle::kNormal;
+    if (s.state == heartbeat_t::STATE_ERROR || s.state == heartbeat_t::STATE_WARN) {
+      style = LineStyle::kError;
+    }
+    if (s.stale) style = LineStyle::kStale;
+    lines->push_back({Format("%-16.16s %-18.18s %-7s %7.1f %5.1fs %5lld %s", s.service.c_str(),
+                             s.instance.c_str(), s.stale ? "STALE" : StateName(s.state),
+                             s.rate_hz, s.age_s, static_cast<long long>(s.errors), note.c_str()),
+                      style});
+  }
+  if (shown < static_cast<int>(services.size())) {
+    lines->push_back({Format("... %d more services", static_cast<int>(services.size()) - shown),
+                      LineStyle::kNormal});
+  }
+}
+
+}  // namespace
+
+std::string FormatDuration(double seconds) {
+  if (seconds < 0 || !std::isfinite(seconds)) return "";
+  const auto total = static_cast<long long>(seconds);
+  return Format("%lld:%02lld:%02lld", total / 3600, total / 60 % 60, total % 60);
+}
+
+std::string Sparkline(const std::vector<double>& values, int width) {
+  const std::vector<double> points = Resample(values, width);
+  if (points.empty()) return "";
+  const auto [lo, hi] = std::minmax_element(points.begin(), points.end());
+  const double span = *hi - *lo;
+  std::string line;
+  for (double v : points) {
+    const double t = span > 0 ? (v - *lo) / span : 0.5;
+    line += kLevels[std::clamp(static_cast<int>(std::lround(t * (kNumLevels - 1))), 0,
+                               kNumLevels - 1)];
+  }
+  return line;
+}
+
+std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width, int height) {
+  const int plot_width = std::max(width - kPlotLabelWidth, 1);
+  const std::vector<double> points = Resample(values, plot_width);
+  std::vector<std::string> grid(static_cast<size_t>(std::max(height, 1)),
+                                std::string(static_cast<size_t>(plot_width), ' '));
+  double lo = 0, hi = 0;
+  if (!points.empty()) {
+    lo = *std::min_element(points.begin(), points.end());
+    hi = *std::max_element(points.begin(), points.end());
+  }
+  const int rows = static_cast<int>(grid.size());
+  for (size_t c = 0; c < points.size(); ++c) {
+    const double t = hi > lo ? (hi - points[c]) / (hi - lo) : 0.5;
+    const int row = std::clamp(static_cast<int>(std::lround(t * (rows - 1))), 0, rows - 1);
+    grid[static_cast<size_t>(row)][c] = '*';
+  }
+  std::vector<std::string> out;
+  for (int r = 0; r < rows; ++r) {
+    std::string label;
+    if (r == 0) label = Format("%8.3g", hi);
+    if (r == rows - 1) label = Format("%8.3g", lo);
+    out.push_back(Format("%8s|", label.c_str()) + grid[static_cast<size_t>(r)]);
+  }
+  return out;
+}
+
+std::vector<ScreenLine> LayoutDashboard(const DashboardModel& model, double now_s, int width,
+                                        int height, const std::string& source) {
+  std::vector<ScreenLine> lines;
+  const RunState* run = model.current_run();
+  const auto& runs = model.run_ids();
+  lines.push_back({Format("BDRL dashboard  run %d/%zu %s  [%s]  q quit, r/Tab run",
+                          model.current_run_index() + 1, runs.size(),
+                          run ? run->run_id.c_str() : "(none yet)", source.c_str()),
+                   LineStyle::kTitle});
+  if (run != nullptr) {
+    AddRunLines(model, *run, width, &lines);
+  } else {
+    lines.push_back({"waiting for AGENT_EPISODE, HEARTBEAT ...", LineStyle::kNormal});
+  }
+  const std::vector<ServiceHealth> services = model.Services(now_s);
+  const int fixed = static_cast<int>(lines.size()) + 1;  // + service table header
+  const int plot_rows = height - fixed - static_cast<int>(services.size()) - 2;
+  if (run != nullptr && plot_rows >= kMinPlotRows) {
+    lines.push_back({Format("smoothed return (moving average of %d), %zu episodes",
+                            model.options().moving_average_window, run->returns.size()),
+                     LineStyle::kHeader});
+    for (auto& row : AsciiPlot(MovingAverage(run->returns, model.options().moving_average_window),
+                               width, plot_rows)) {
+      lines.push_back({std::move(row), LineStyle::kNormal});
+    }
+  }
+  AddServiceLines(services, std::max(height - static_cast<int>(lines.size()) - 1, 1), &lines);
+  if (static_cast<int>(lines.size()) > height) lines.resize(static_cast<size_t>(std::max(height, 0)));
+  for (auto& line : lines) {
+    if (static_cast<int>(line.text.size()) > width) line.text.resize(static_cast<size_t>(width));
+  }
+  return lines;
+}
+
+}  // namespace bdrl::logger

@@ -1,0 +1,30 @@
+// Which run a raw LCM message belongs to, without decoding it fully. Every top-level bdrl
+// message starts with `int64_t utime; string run_id` (docs/messages.md), so after the 8-byte
+// fingerprint of a known bdrl type the run id is at a fixed place.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+
+namespace bdrl::logger {
+
+// Channels of the messages the logger and the dashboard decode.
+inline constexpr const char* kEpisodeChannel = "AGENT_EPISODE";
+inline constexpr const char* kAgentTrainChannel = "AGENT_TRAIN";
+inline constexpr const char* kBayesTrainChannel = "BAYES_TRAIN";
+inline constexpr const char* kEvalChannel = "AGENT_EVAL";
+inline constexpr const char* kVideoChannel = "RENDER_VIDEO";
+inline constexpr const char* kSelfTestChannel = "LCM_SELF_TEST";
+
+// The run id of an encoded bdrl message, or nullopt when the fingerprint is not a bdrl type
+// or the bytes are too short.
+std::optional<std::string> PeekRunId(const void* data, size_t size);
+
+// True when a message on `channel` with these bytes may belong to `run_id`: its run id is
+// `run_id` or "" (a shared service), or the channel ends with "_" + run_id, or it is not a
+// bdrl type (it cannot be attributed, so it is kept). An empty `run_id` accepts everything.
+bool BelongsToRun(const std::string& run_id, const std::string& channel, const void* data,
+                  size_t size);
+
+}  // namespace bdrl::logger

@@ -1,0 +1,31 @@
+# The env library (no LCM), the service logic (no LCM), the LCM client, and thin executables.
+add_library(bdrl_sim_env fetch_env.cc)
+target_include_directories(bdrl_sim_env PUBLIC "${CMAKE_SOURCE_DIR}")
+target_link_libraries(bdrl_sim_env PUBLIC mujoco::mujoco PRIVATE bdrl_warnings)
+target_compile_definitions(bdrl_sim_env PRIVATE BDRL_MODEL_DIR="${BDRL_MODEL_DIR}")
+
+add_library(bdrl_sim_server sim_server.cc)
+target_link_libraries(bdrl_sim_server PUBLIC bdrl_sim_env bdrl_lcmtypes bdrl_common
+                      PRIVATE bdrl_warnings)
+
+add_library(bdrl_sim_client sim_client.cc)
+target_link_libraries(bdrl_sim_client PUBLIC bdrl_sim_env bdrl_transport PRIVATE bdrl_warnings)
+
+add_executable(bdrl-sim sim_main.cc)
+target_link_libraries(bdrl-sim PRIVATE bdrl_sim_server bdrl_transport CLI11::CLI11 bdrl_warnings)
+
+add_executable(bdrl-demo-reach demo_reach_main.cc)
+target_link_libraries(bdrl-demo-reach PRIVATE bdrl_sim_client CLI11::CLI11 bdrl_warnings)
+
+# bdrl_render: off-screen rendering (OSMesa + MuJoCo mjr_*) and MP4 encoding (FFmpeg), no LCM;
+# bdrl-render: the SIM_STATE -> MP4 service. libOSMesa is linked directly so that its
+# OSMesaGetProcAddress is a global symbol for MuJoCo's GL loader (episode_renderer.h).
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
+add_library(bdrl_render episode_renderer.cc video_writer.cc episode_collector.cc)
+target_link_libraries(bdrl_render PUBLIC bdrl_sim_env bdrl_lcmtypes
+                      PRIVATE PkgConfig::OSMESA PkgConfig::FFMPEG ${CMAKE_DL_LIBS} bdrl_warnings)
+
+add_executable(bdrl-render render_main.cc)
+target_link_libraries(bdrl-render PRIVATE bdrl_render bdrl_transport CLI11::CLI11 Threads::Threads
+                      bdrl_warnings)

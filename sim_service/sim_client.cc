@@ -1,0 +1,133 @@
+#include "sim_service/sim_client.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/heartbeat.h"
+#include "sim_service/fetch_env.h"
+#include "sim_service/sim_server.h"
+
+namespace bdrl::sim {
+
+SimClient::SimClient(LcmBus& bus, std::string run_id, std::vector<int> env_ids,
+                     SimClientOptions options)
+    : bus_(bus),
+      run_id_(std::move(run_id)),
+      env_ids_(std::move(env_ids)),
+      options_(options),
+      next_seq_(env_ids_.size(), 0),
+      commands_(env_ids_.size()),
+      replies_(env_ids_.size()),
+      received_(env_ids_.size(), 1) {
+  if (env_ids_.empty()) throw std::invalid_argument("SimClient needs at least one env id");
+  for (auto& command : commands_) {
+    command.run_id = run_id_;
+    command.action.assign(kActionDim, 0.0);
+  }
+  bus_.Subscribe<sim_observation_t>(
+      kSimObservationChannel,
+      [this](const std::string&, const sim_observation_t& reply) { OnReply(reply); });
+}
+
+void SimClient::OnReply(const sim_observation_t& reply) {
+  if (reply.run_id != run_id_) return;  // another run on the same network
+  for (size_t i = 0; i < env_ids_.size(); ++i) {
+    if (env_ids_[i] != reply.env_id) continue;
+    if (received_[i] || reply.seq != commands_[i].seq) {
+      ++ignored_;  // a late duplicate of an answered command
+      return;
+    }
+    replies_[i] = reply;
+    received_[i] = 1;
+    --pending_;
+    return;
+  }
+}
+
+void SimClient::SendAndWait() {
+  for (size_t i = 0; i < commands_.size(); ++i) {
+    commands_[i].utime = WallMicros();
+    commands_[i].env_id = env_ids_[i];
+    commands_[i].seq = next_seq_[i]++;
+    received_[i] = 0;
+  }
+  pending_ = num_envs();
+  for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
+    for (size_t i = 0; i < commands_.size(); ++i) {
+      if (received_[i]) continue;
+      if (attempt > 0) ++retransmits_;
+      bus_.Publish(kSimCommandChannel, commands_[i]);
+    }
+    const double deadline = MonotonicSeconds() + options_.attempt_timeout_ms * 1e-3;
+    while (pending_ > 0) {
+      const double left_ms = (deadline - MonotonicSeconds()) * 1e3;
+      if (left_ms <= 0) break;
+      bus_.Handle(static_cast<int>(std::max(1.0, left_ms)));
+    }
+    if (pending_ == 0) return;
+  }
+  for (size_t i = 0; i < commands_.size(); ++i) {
+    if (received_[i]) continue;
+    throw SimTimeoutError("bdrl-sim did not answer env " + std::to_string(env_ids_[i]) + " (seq " +
+                              std::to_string(commands_[i].seq) + ") after " +
+                              std::to_string(options_.max_attempts) + " attempts of " +
+                              std::to_string(options_.attempt_timeout_ms) +
+                              " ms; is a bdrl-sim serving that id running on " + bus_.url() + "?",
+                          env_ids_[i]);
+  }
+}
+
+void SimClient::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) {
+  if (seeds.size() != env_ids_.size()) throw std::invalid_argument("Reset: one seed per env");
+  for (size_t i = 0; i < commands_.size(); ++i) {
+    commands_[i].command = sim_command_t::COMMAND_RESET;
+    commands_[i].seed = seeds[i];
+    commands_[i].record = record;
+    commands_[i].episode = episode;
+    commands_[i].action_dim = 0;
+    commands_[i].action.clear();
+  }
+  SendAndWait();
+}
+
+void SimClient::Step(const double* actions) {
+  for (size_t i = 0; i < commands_.size(); ++i) {
+    commands_[i].command = sim_command_t::COMMAND_STEP;
+    commands_[i].action_dim = kActionDim;
+    commands_[i].action.assign(actions + i * kActionDim, actions + (i + 1) * kActionDim);
+  }
+  SendAndWait();
+}
+
+void SimClient::Exchange(std::vector<sim_command_t>& commands) {
+  if (commands.size() != env_ids_.size()) throw std::invalid_argument("Exchange: one per env");
+  for (size_t i = 0; i < commands.size(); ++i) {
+    commands_[i] = commands[i];
+    commands_[i].run_id = run_id_;
+  }
+  SendAndWait();
+}
+
+void SimClient::CheckOk() const {
+  for (const auto& reply : replies_) {
+    if (reply.status != sim_observation_t::STATUS_OK) {
+      throw std::runtime_error("bdrl-sim env " + std::to_string(reply.env_id) + ": " + reply.error);
+    }
+  }
+}
+
+bool WaitForHeartbeat(LcmBus& bus, const std::string& service, double timeout_s) {
+  bool seen = false;
+  const int id = bus.Subscribe<heartbeat_t>(kHeartbeatChannel,
+                                            [&](const std::string&, const heartbeat_t& beat) {
+                                              if (beat.service == service) seen = true;
+                                            });
+  const double deadline = MonotonicSeconds() + timeout_s;
+  while (!seen && MonotonicSeconds() < deadline) bus.Handle(50);
+  bus.Unsubscribe(id);
+  return seen;
+}
+
+}  // namespace bdrl::sim

@@ -1,0 +1,79 @@
+// SimClient: drives env instances served by any bdrl-sim processes, in lockstep, over LCM.
+// Every command carries a per-env sequence number; a missing reply is retransmitted with the
+// same seq (the server answers from its cache), and after the last attempt the client throws
+// SimTimeoutError naming the env id.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "bdrl/sim_command_t.hpp"
+#include "bdrl/sim_observation_t.hpp"
+#include "common/lcm_bus.h"
+
+namespace bdrl::sim {
+
+struct SimClientOptions {
+  int attempt_timeout_ms = 100;  // wait per attempt before retransmitting
+  int max_attempts = 30;         // then SimTimeoutError (3 s by default)
+};
+
+class SimTimeoutError : public std::runtime_error {
+ public:
+  SimTimeoutError(const std::string& what, int env_id)
+      : std::runtime_error(what), env_id_(env_id) {}
+  int env_id() const { return env_id_; }
+
+ private:
+  int env_id_;
+};
+
+class SimClient {
+ public:
+  SimClient(LcmBus& bus, std::string run_id, std::vector<int> env_ids,
+            SimClientOptions options = {});
+
+  int num_envs() const { return static_cast<int>(env_ids_.size()); }
+  int env_id(int index) const { return env_ids_[static_cast<size_t>(index)]; }
+  const std::string& run_id() const { return run_id_; }
+
+  // Resets every env, env i with seeds[i]. `record` streams the episodes on SIM_STATE.
+  void Reset(const std::vector<int64_t>& seeds, bool record = false, int64_t episode = 0);
+  // Steps every env; `actions` holds num_envs rows of 4 values.
+  void Step(const double* actions);
+  // Sends one raw command per env (tests use this to send bad input) and waits for replies.
+  void Exchange(std::vector<sim_command_t>& commands);
+
+  // The newest reply of env `index` (check status: error replies are returned, not thrown).
+  const sim_observation_t& observation(int index) const {
+    return replies_[static_cast<size_t>(index)];
+  }
+  // Throws std::runtime_error with the server's message if any reply is an error.
+  void CheckOk() const;
+
+  int64_t retransmits() const { return retransmits_; }
+  int64_t ignored_replies() const { return ignored_; }
+
+ private:
+  void OnReply(const sim_observation_t& reply);
+  void SendAndWait();
+
+  LcmBus& bus_;
+  std::string run_id_;
+  std::vector<int> env_ids_;
+  SimClientOptions options_;
+  std::vector<int64_t> next_seq_;
+  std::vector<sim_command_t> commands_;
+  std::vector<sim_observation_t> replies_;
+  std::vector<char> received_;
+  int pending_ = 0;
+  int64_t retransmits_ = 0;
+  int64_t ignored_ = 0;
+};
+
+// Waits until a heartbeat of `service` (optionally of `run_id`) arrives; false on timeout.
+bool WaitForHeartbeat(LcmBus& bus, const std::string& service, double timeout_s);
+
+}  // namespace bdrl::sim

@@ -1,0 +1,75 @@
+// SimServer: bdrl-sim's logic without LCM. Serves env ids [id_offset, id_offset + num_envs)
+// of one task. Each command gets exactly one reply; a repeated (run_id, env_id, seq) gets the
+// cached reply and never steps twice; bad input gets an error reply and a counter.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bdrl/sim_command_t.hpp"
+#include "bdrl/sim_observation_t.hpp"
+#include "bdrl/sim_state_t.hpp"
+#include "common/counters.h"
+#include "sim_service/fetch_env.h"
+
+namespace bdrl::sim {
+
+inline constexpr const char* kSimCommandChannel = "SIM_COMMAND";
+inline constexpr const char* kSimObservationChannel = "SIM_OBSERVATION";
+inline constexpr const char* kSimStateChannel = "SIM_STATE";
+
+struct SimServerOptions {
+  TaskId task = TaskId::kReach;
+  int num_envs = 1;
+  int id_offset = 0;
+  std::string model_dir = DefaultModelDir();
+};
+
+class SimServer {
+ public:
+  explicit SimServer(const SimServerOptions& options);
+
+  bool Serves(int env_id) const;
+  // Handles one command for an env this server serves (Serves() must be true). Writes the
+  // reply; when the episode is recorded and the env moved, also writes `state` and sets
+  // *has_state. Returns false when the command was a duplicate answered from the cache.
+  bool Handle(const sim_command_t& command, sim_observation_t* reply, sim_state_t* state,
+              bool* has_state);
+
+  // Counts a message that could not be decoded or was oversized (the wire layer's drops).
+  void CountDrop(const std::string& counter) { counters_.Add(counter); }
+  // Counts a command for an env id another process serves.
+  void CountForeign() { counters_.Add(foreign_); }
+
+  const CounterSet& counters() const { return counters_; }
+  int64_t total_steps() const { return counters_.Get(steps_); }
+  int num_envs() const { return static_cast<int>(slots_.size()); }
+  int id_offset() const { return options_.id_offset; }
+  const SimServerOptions& options() const { return options_; }
+
+ private:
+  struct EnvSlot {
+    std::unique_ptr<FetchEnv> env;
+    std::string run_id;     // client run that owns the current episode
+    int64_t last_seq = -1;  // newest seq answered for run_id
+    bool has_reply = false;
+    sim_observation_t last_reply;
+    bool recording = false;
+    int64_t episode = 0;
+    int64_t seed = 0;
+  };
+
+  void FillObservation(const EnvSlot& slot, sim_observation_t* reply) const;
+  void FillState(const EnvSlot& slot, sim_state_t* state) const;
+  void Fail(sim_observation_t* reply, int8_t status, const std::string& error, int counter);
+
+  SimServerOptions options_;
+  std::vector<EnvSlot> slots_;
+  std::vector<double> action_;
+  CounterSet counters_;
+  int commands_, resets_, steps_, duplicates_, bad_action_, bad_command_, not_reset_, stale_seq_,
+      foreign_;
+};
+
+}  // namespace bdrl::sim

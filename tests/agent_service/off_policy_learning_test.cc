@@ -1,0 +1,65 @@
+// DDPG, TD3 and SAC with HER solve the sparse 2-D point-mass reach task (threshold 0.05, 20
+// steps, 2 envs) within a fixed budget of env steps, with one update per env step.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "agent_service/ddpg.h"
+#include "agent_service/point_mass_env.h"
+#include "agent_service/sac.h"
+#include "agent_service/td3.h"
+#include "training_loop.h"
+
+namespace bdrl::agent {
+namespace {
+
+using testing::OffPolicyLoop;
+
+constexpr int kMaxEpisodeBatches = 200;  // 2 envs x 20 steps: at most 8000 env steps / updates
+constexpr int kEvalEvery = 10;
+const std::vector<int> kSmallNet = {64, 64};  // 3x256 is needlessly slow for a 2-D task
+
+// Trains until the deterministic policy succeeds on >= 95 % of 50 evaluation episodes (or the
+// budget runs out), then checks >= 90 % on 200 fresh episodes.
+void ExpectSolves(OffPolicyAlgorithm& algo, uint64_t seed) {
+  PointMassConfig task;
+  task.dim = 3;
+  PointMassEnv env(task);
+  OffPolicyLoop loop(env, algo, {128, 0.8, 1, seed});
+  const auto start = std::chrono::steady_clock::now();
+  int batches = 0;
+  while (batches < kMaxEpisodeBatches) {
+    loop.TrainEpisodes();
+    ++batches;
+    if (batches % kEvalEvery == 0 && loop.Evaluate(100, 0).success >= 0.95) break;
+  }
+  const testing::EvalResult eval = loop.Evaluate(200, 100000);
+  std::printf("%s: %lld env steps / updates in %.1f s, eval success %.3f, return %.2f\n",
+              algo.name().c_str(), static_cast<long long>(loop.env_steps()),
+              testing::SecondsSince(start), eval.success, eval.mean_return);
+  EXPECT_GE(eval.success, 0.9);
+}
+
+TEST(OffPolicyLearningTest, DdpgSolvesPointMass) {
+  DdpgConfig config;
+  config.hidden = kSmallNet;
+  Ddpg algo(6, 3, config, 1);
+  ExpectSolves(algo, 1);
+}
+
+TEST(OffPolicyLearningTest, Td3SolvesPointMass) {
+  Td3Config config;
+  config.hidden = kSmallNet;
+  Td3 algo(6, 3, config, 2);
+  ExpectSolves(algo, 2);
+}
+
+TEST(OffPolicyLearningTest, SacSolvesPointMass) {
+  SacConfig config;
+  config.hidden = kSmallNet;
+  Sac algo(6, 3, config, 3);
+  ExpectSolves(algo, 3);
+}
+
+}  // namespace
+}  // namespace bdrl::agent

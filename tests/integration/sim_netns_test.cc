@@ -1,0 +1,161 @@
+// bdrl-sim as real processes over UDP multicast, inside a private network namespace
+// (tests/netns_run.sh): two processes serve disjoint env ids, replies equal the in-process env
+// bit for bit, bad input is counted on the heartbeat, and a dead peer gives a clear error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/heartbeat.h"
+#include "common/lcm_bus.h"
+#include "sim_service/fetch_env.h"
+#include "sim_service/sim_client.h"
+#include "sim_service/sim_server.h"
+#include "support/child_process.h"
+
+namespace bdrl::sim {
+namespace {
+
+const std::string kSim = BDRL_BINARY_DIR "/sim_service/bdrl-sim";
+
+class SimNetnsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    BDRL_SKIP_WITHOUT_NETNS();
+    bus_ = std::make_unique<LcmBus>();
+    bus_->Subscribe<heartbeat_t>(kHeartbeatChannel,
+                                 [this](const std::string&, const heartbeat_t& beat) {
+                                   if (beat.service == "bdrl-sim") beats_[beat.pid] = beat;
+                                 });
+    sims_.push_back(std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{kSim, "--task", "FetchPush", "--envs", "2", "--id-offset", "0"}));
+    sims_.push_back(std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{kSim, "--task", "FetchPush", "--envs", "2", "--id-offset", "2"}));
+    ASSERT_TRUE(WaitFor([this] { return beats_.size() == 2; }, 20.0))
+        << "no heartbeat from both bdrl-sim processes";
+  }
+
+  template <typename Predicate>
+  bool WaitFor(Predicate done, double timeout_s) {
+    const double deadline = MonotonicSeconds() + timeout_s;
+    while (!done()) {
+      if (MonotonicSeconds() > deadline) return false;
+      bus_->Handle(20);
+    }
+    return true;
+  }
+
+  int64_t CounterOf(pid_t pid, const std::string& name) {
+    const auto it = beats_.find(pid);
+    if (it == beats_.end()) return -1;
+    for (size_t i = 0; i < it->second.counter_names.size(); ++i) {
+      if (it->second.counter_names[i] == name) return it->second.counter_values[i];
+    }
+    return -1;
+  }
+
+  std::unique_ptr<LcmBus> bus_;
+  std::map<int, heartbeat_t> beats_;
+  std::vector<std::unique_ptr<testing::ChildProcess>> sims_;
+};
+
+TEST_F(SimNetnsTest, TwoProcessesServeDisjointIdsBitExact) {
+  SimClient client(*bus_, "netns-run", {0, 1, 2, 3});
+  std::vector<std::unique_ptr<FetchEnv>> local;
+  std::vector<int64_t> seeds = {11, 12, 13, 11};
+  for (int i = 0; i < 4; ++i) {
+    local.push_back(std::make_unique<FetchEnv>(TaskId::kPush));
+    local.back()->Reset(static_cast<uint64_t>(seeds[static_cast<size_t>(i)]));
+  }
+  client.Reset(seeds);
+  client.CheckOk();
+  std::vector<double> actions(16);
+  for (int t = 0; t < kMaxEpisodeSteps; ++t) {
+    // env 3 repeats env 0's actions (and seed): it must repeat its trajectory.
+    for (int e = 0; e < 4; ++e) {
+      for (int k = 0; k < 4; ++k) {
+        actions[static_cast<size_t>(4 * e + k)] = std::sin(0.7 * t + 4 * (e % 3) + k);
+      }
+    }
+    client.Step(actions.data());
+    client.CheckOk();
+    for (int i = 0; i < 4; ++i) {
+      local[static_cast<size_t>(i)]->Step(&actions[static_cast<size_t>(4 * i)]);
+      ASSERT_EQ(client.observation(i).observation, local[static_cast<size_t>(i)]->observation())
+          << "env " << i << " step " << t;
+    }
+  }
+  EXPECT_TRUE(client.observation(3).truncated);
+  // Same seed on env 0 and env 3, served by different processes: the same trajectory.
+  EXPECT_EQ(client.observation(0).observation, client.observation(3).observation);
+}
+
+TEST_F(SimNetnsTest, BadInputIsAnsweredOrCountedAndServiceKeepsServing) {
+  SimClient client(*bus_, "netns-bad", {1});
+  client.Reset({5});
+  std::vector<sim_command_t> commands(1);
+  commands[0].command = sim_command_t::COMMAND_STEP;
+  commands[0].env_id = 1;
+  commands[0].action_dim = 4;
+  commands[0].action = {std::numeric_limits<double>::quiet_NaN(), 0, 0, 0};
+  client.Exchange(commands);
+  EXPECT_EQ(client.observation(0).status, sim_observation_t::STATUS_BAD_ACTION);
+
+  const std::vector<uint8_t> garbage(100, 0xAB);
+  bus_->PublishRaw(kSimCommandChannel, garbage.data(), static_cast<int>(garbage.size()));
+  const std::vector<uint8_t> huge(70 * 1024, 0);
+  bus_->PublishRaw(kSimCommandChannel, huge.data(), static_cast<int>(huge.size()));
+  const pid_t pid = sims_[0]->pid();
+  EXPECT_TRUE(WaitFor(
+      [&] { return CounterOf(pid, "decode_error") >= 1 && CounterOf(pid, "oversized") >= 1; }, 5.0))
+      << "heartbeat did not count the malformed and the oversized message";
+  EXPECT_GE(CounterOf(pid, "bad_action"), 1);
+
+  const std::vector<double> action = {0.5, 0, 0, 0};
+  client.Step(action.data());
+  client.CheckOk();
+  EXPECT_EQ(client.observation(0).step, 1);
+  EXPECT_TRUE(sims_[0]->running());
+}
+
+TEST_F(SimNetnsTest, UnservedIdAndDeadPeerGiveAClearError) {
+  SimClientOptions quick;
+  quick.attempt_timeout_ms = 50;
+  quick.max_attempts = 4;
+  SimClient nobody(*bus_, "netns-none", {99}, quick);
+  try {
+    nobody.Reset({1});
+    FAIL() << "expected SimTimeoutError";
+  } catch (const SimTimeoutError& e) {
+    EXPECT_EQ(e.env_id(), 99);
+    EXPECT_NE(std::string(e.what()).find("env 99"), std::string::npos);
+  }
+
+  SimClient client(*bus_, "netns-dead", {0, 2}, quick);
+  client.Reset({1, 2});
+  sims_[1]->Stop(SIGKILL);
+  const std::vector<double> actions(8, 0.0);
+  try {
+    client.Step(actions.data());
+    FAIL() << "expected SimTimeoutError";
+  } catch (const SimTimeoutError& e) {
+    EXPECT_EQ(e.env_id(), 2);
+  }
+  EXPECT_GT(client.retransmits(), 0);
+}
+
+TEST_F(SimNetnsTest, SigtermStopsCleanlyWithAStoppedBeat) {
+  const pid_t pid = sims_[0]->pid();
+  const int status = sims_[0]->Stop(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_TRUE(WaitFor([&] { return beats_[pid].state == heartbeat_t::STATE_STOPPED; }, 2.0));
+}
+
+}  // namespace
+}  // namespace bdrl::sim

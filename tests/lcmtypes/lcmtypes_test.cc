@@ -1,0 +1,140 @@
+// Golden fingerprints of every LCM type: a changed field changes the fingerprint, and every
+// peer (lcm-spy, logs, older processes) would stop decoding. Change a type on purpose, then
+// update its line here and say so in docs/messages.md.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "bdrl/episode_data_t.hpp"
+#include "bdrl/episode_summary_t.hpp"
+#include "bdrl/evaluation_result_t.hpp"
+#include "bdrl/heartbeat_t.hpp"
+#include "bdrl/sim_command_t.hpp"
+#include "bdrl/sim_observation_t.hpp"
+#include "bdrl/sim_state_t.hpp"
+#include "bdrl/training_stats_t.hpp"
+#include "bdrl/uncertainty_reply_t.hpp"
+#include "bdrl/uncertainty_request_t.hpp"
+#include "bdrl/video_t.hpp"
+
+namespace {
+
+// Encodes a default message and returns the big-endian fingerprint in its first 8 bytes.
+template <typename Msg>
+uint64_t EncodedFingerprint() {
+  Msg msg{};
+  std::vector<uint8_t> buffer(static_cast<size_t>(msg.getEncodedSize()));
+  EXPECT_EQ(msg.encode(buffer.data(), 0, static_cast<int>(buffer.size())),
+            static_cast<int>(buffer.size()));
+  uint64_t fingerprint = 0;
+  for (int i = 0; i < 8; ++i) fingerprint = (fingerprint << 8) | buffer[static_cast<size_t>(i)];
+  return fingerprint;
+}
+
+struct TypeInfo {
+  uint64_t golden;
+  uint64_t hash;
+  uint64_t encoded;
+};
+
+std::map<std::string, TypeInfo> AllTypes() {
+  std::map<std::string, TypeInfo> types;
+  types["episode_data_t"] = {0x612cbf6a6933ffa8ULL,
+                             static_cast<uint64_t>(bdrl::episode_data_t::getHash()),
+                             EncodedFingerprint<bdrl::episode_data_t>()};
+  types["episode_summary_t"] = {0xad7c1159a3611b46ULL,
+                                static_cast<uint64_t>(bdrl::episode_summary_t::getHash()),
+                                EncodedFingerprint<bdrl::episode_summary_t>()};
+  types["evaluation_result_t"] = {0x7b8a5a21d9c37043ULL,
+                                  static_cast<uint64_t>(bdrl::evaluation_result_t::getHash()),
+                                  EncodedFingerprint<bdrl::evaluation_result_t>()};
+  types["heartbeat_t"] = {0x90169126a1b118faULL,
+                          static_cast<uint64_t>(bdrl::heartbeat_t::getHash()),
+                          EncodedFingerprint<bdrl::heartbeat_t>()};
+  types["sim_command_t"] = {0x736ab63ee1444d88ULL,
+                            static_cast<uint64_t>(bdrl::sim_command_t::getHash()),
+                            EncodedFingerprint<bdrl::sim_command_t>()};
+  types["sim_observation_t"] = {0xaffac630a863a586ULL,
+                                static_cast<uint64_t>(bdrl::sim_observation_t::getHash()),
+                                EncodedFingerprint<bdrl::sim_observation_t>()};
+  types["sim_state_t"] = {0x84c8b835df62fdb6ULL,
+                          static_cast<uint64_t>(bdrl::sim_state_t::getHash()),
+                          EncodedFingerprint<bdrl::sim_state_t>()};
+  types["training_stats_t"] = {0x51e16720b60af3d7ULL,
+                               static_cast<uint64_t>(bdrl::training_stats_t::getHash()),
+                               EncodedFingerprint<bdrl::training_stats_t>()};
+  types["uncertainty_reply_t"] = {0xe2f5ce0a47bd4cc4ULL,
+                                  static_cast<uint64_t>(bdrl::uncertainty_reply_t::getHash()),
+                                  EncodedFingerprint<bdrl::uncertainty_reply_t>()};
+  types["uncertainty_request_t"] = {0xf7c51bc4288dba53ULL,
+                                    static_cast<uint64_t>(bdrl::uncertainty_request_t::getHash()),
+                                    EncodedFingerprint<bdrl::uncertainty_request_t>()};
+  types["video_t"] = {0xb66f258a07cee300ULL, static_cast<uint64_t>(bdrl::video_t::getHash()),
+                      EncodedFingerprint<bdrl::video_t>()};
+  return types;
+}
+
+TEST(LcmTypesTest, FingerprintsMatchGolden) {
+  for (const auto& [name, info] : AllTypes()) {
+    EXPECT_EQ(info.hash, info.golden) << name << " changed: update the golden value on purpose";
+    EXPECT_EQ(info.encoded, info.golden) << name << ": encoded fingerprint differs";
+  }
+}
+
+TEST(LcmTypesTest, EveryLcmFileIsPinned) {
+  const auto types = AllTypes();
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(BDRL_SOURCE_DIR "/lcmtypes")) {
+    if (entry.path().extension() == ".lcm") files.insert(entry.path().stem().string());
+  }
+  EXPECT_EQ(files.size(), types.size());
+  for (const auto& file : files) EXPECT_TRUE(types.count(file)) << file << " has no golden";
+}
+
+TEST(LcmTypesTest, FingerprintsAreDistinct) {
+  // lcm-spy looks types up by fingerprint (lcm-notes 1.1): two equal ones would be confused.
+  std::set<uint64_t> seen;
+  for (const auto& [name, info] : AllTypes()) EXPECT_TRUE(seen.insert(info.golden).second) << name;
+}
+
+TEST(LcmTypesTest, SpyJarHoldsEveryType) {
+  const std::string command = "jar tf " BDRL_BINARY_DIR "/bdrl_lcmtypes.jar";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  ASSERT_NE(pipe, nullptr);
+  std::set<std::string> entries;
+  std::array<char, 512> line{};
+  while (fgets(line.data(), static_cast<int>(line.size()), pipe.get()) != nullptr) {
+    std::string entry(line.data());
+    while (!entry.empty() && (entry.back() == '\n' || entry.back() == '\r')) entry.pop_back();
+    entries.insert(entry);
+  }
+  for (const auto& [name, info] : AllTypes()) {
+    EXPECT_TRUE(entries.count("bdrl/" + name + ".class")) << name << " missing from the jar";
+  }
+}
+
+TEST(LcmTypesTest, ObservationRoundTripIsExact) {
+  bdrl::sim_observation_t msg;
+  msg.run_id = "run";
+  msg.seq = 7;
+  msg.obs_dim = 3;
+  msg.observation = {0.1, -2.5e-7, 1.0 / 3.0};
+  msg.achieved_goal[2] = 0.4247;
+  std::vector<uint8_t> buffer(static_cast<size_t>(msg.getEncodedSize()));
+  ASSERT_GT(msg.encode(buffer.data(), 0, static_cast<int>(buffer.size())), 0);
+  bdrl::sim_observation_t back;
+  ASSERT_GT(back.decode(buffer.data(), 0, static_cast<int>(buffer.size())), 0);
+  EXPECT_EQ(back.observation, msg.observation);
+  EXPECT_EQ(back.achieved_goal[2], 0.4247);
+  // A truncated buffer must fail to decode, not read past the end.
+  EXPECT_LT(back.decode(buffer.data(), 0, static_cast<int>(buffer.size()) - 1), 0);
+}
+
+}  // namespace

@@ -1,0 +1,188 @@
+// DashboardModel driven directly with an injected clock: the health table, staleness after 3
+// missed beats, error sums, the moving average, last-100 success, ETA, run switching, and the
+// text layout at 80x24 and on a bigger screen.
+#include <gtest/gtest.h>
+
+#include "logger/dashboard_layout.h"
+#include "logger/dashboard_model.h"
+#include "logger/run_filter.h"
+#include "tests/logger/messages.h"
+
+namespace bdrl::logger {
+namespace {
+
+using testing::Beat;
+using testing::Episode;
+
+std::string Screen(const std::vector<ScreenLine>& lines) {
+  std::string text;
+  for (const auto& line : lines) text += line.text + "\n";
+  return text;
+}
+
+TEST(DashboardModelTest, HeartbeatsMakeTheHealthTableWithErrorSums) {
+  DashboardModel model;
+  model.OnHeartbeat(Beat("bdrl-sim", "envs 0-3", "", 0,
+                         {{"steps", 1000}, {"decode_error", 2}, {"bad_action", 3},
+                          {"stale_seq", 1}, {"duplicates", 9}}),
+                    10.0);
+  model.OnHeartbeat(Beat("bdrl-agent", "main", "", 0, {{"timeouts", 4}, {"episodes", 5}}), 10.0);
+  const auto rows = model.Services(10.5);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].service, "bdrl-agent");  // sorted by service name
+  EXPECT_EQ(rows[0].errors, 4);
+  EXPECT_EQ(rows[1].service, "bdrl-sim");
+  EXPECT_EQ(rows[1].instance, "envs 0-3");
+  EXPECT_EQ(rows[1].errors, 6);
+  EXPECT_EQ(rows[1].nonzero_errors.size(), 3u);
+  EXPECT_DOUBLE_EQ(rows[1].rate_hz, 400.0);
+  EXPECT_DOUBLE_EQ(rows[1].age_s, 0.5);
+  EXPECT_FALSE(rows[1].stale);
+  EXPECT_TRUE(IsErrorCounter("oversized"));
+  EXPECT_TRUE(IsErrorCounter("not_reset"));
+  EXPECT_FALSE(IsErrorCounter("resets"));
+}
+
+TEST(DashboardModelTest, StaleAfterThreeMissedBeats) {
+  DashboardModel model;
+  auto beat = Beat("bdrl-sim", "a", "", 0);
+  beat.period_s = 2.0;
+  model.OnHeartbeat(beat, 100.0);
+  EXPECT_FALSE(model.Services(105.9)[0].stale);
+  EXPECT_TRUE(model.Services(106.1)[0].stale);
+  model.OnHeartbeat(beat, 106.2);  // it is back
+  EXPECT_FALSE(model.Services(106.3)[0].stale);
+  beat.state = heartbeat_t::STATE_STOPPED;
+  model.OnHeartbeat(beat, 107.0);
+  EXPECT_FALSE(model.Services(200.0)[0].stale);  // a clean exit is not stale
+}
+
+TEST(DashboardModelTest, MovingAverageAndLastHundredSuccess) {
+  DashboardOptions options;
+  options.moving_average_window = 10;
+  DashboardModel model(options);
+  for (int i = 0; i < 150; ++i) {
+    // Episodes 0..99 fail, 100..149 succeed: the last 100 hold 50 successes.
+    auto e = Episode("run", i);
+    e.success = i >= 100;
+    model.OnEpisode(e);
+  }
+  const RunState* run = model.current_run();
+  ASSERT_NE(run, nullptr);
+  EXPECT_EQ(run->episodes, 150);
+  EXPECT_DOUBLE_EQ(*model.SuccessRate(*run), 0.5);
+  EXPECT_DOUBLE_EQ(model.SmoothedReturn(*run), 0.0);  // episodes >= 50 return 0
+  const auto average = MovingAverage({1, 2, 3, 4, 5, 6}, 3);
+  EXPECT_EQ(average, (std::vector<double>{1, 1.5, 2, 3, 4, 5}));
+  EXPECT_DOUBLE_EQ(TrailingMean({1, 2, 3, 4}, 2), 3.5);
+  EXPECT_DOUBLE_EQ(TrailingMean({1, 2}, 5), 1.5);
+}
+
+TEST(DashboardModelTest, RunInfoEtaLossesVideoAndEvaluationEpisodes) {
+  DashboardOptions options;
+  options.target_episodes = 40;
+  DashboardModel model(options);
+  for (int i = 0; i < 10; ++i) model.OnEpisode(Episode("run", i));
+  auto evaluation = Episode("run", 3);
+  evaluation.evaluation = true;
+  model.OnEpisode(evaluation);
+  const RunState& run = *model.current_run();
+  EXPECT_EQ(run.returns.size(), 10u);  // evaluation episodes are not on the training curve
+  EXPECT_EQ(run.task, "FetchPush");
+  EXPECT_EQ(run.env_steps, 500);
+  EXPECT_DOUBLE_EQ(model.EnvStepsPerSecond(run), 100.0);  // 500 steps in 5 s
+  EXPECT_DOUBLE_EQ(*model.EtaSeconds(run), 15.0);         // 30 more at 0.5 s each
+  model.OnTraining(kAgentTrainChannel, testing::Training("run", "agent", 10));
+  model.OnTraining(kBayesTrainChannel, testing::Training("run", "uncertainty", 10));
+  model.OnVideo(testing::Video("run", 8, "/runs/run/videos/ep8.mp4"));
+  model.OnEvaluation(testing::Evaluation("run", 10));
+  EXPECT_DOUBLE_EQ(model.EnvStepsPerSecond(run), 321.0);  // the agent's own figure
+  EXPECT_DOUBLE_EQ(run.bayes_train->bayes_action_loss, 0.75);
+  EXPECT_EQ(run.last_video->path, "/runs/run/videos/ep8.mp4");
+  DashboardModel unknown_target;
+  unknown_target.OnEpisode(Episode("run", 0));
+  EXPECT_FALSE(unknown_target.EtaSeconds(*unknown_target.current_run()));
+}
+
+TEST(DashboardModelTest, RunsSwitchAndServicesFollowTheRun) {
+  DashboardModel model;
+  model.OnEpisode(Episode("first", 0));
+  model.OnHeartbeat(Beat("bdrl-agent", "a", "first", 0), 0.0);
+  model.OnHeartbeat(Beat("bdrl-agent", "b", "second", 0), 0.0);
+  model.OnHeartbeat(Beat("bdrl-sim", "shared", "", 0), 0.0);
+  ASSERT_EQ(model.run_ids(), (std::vector<std::string>{"first", "second"}));
+  EXPECT_EQ(model.current_run()->run_id, "first");
+  EXPECT_EQ(model.Services(0.0).size(), 2u);  // its agent and the shared sim
+  model.SelectNextRun();
+  EXPECT_EQ(model.current_run()->run_id, "second");
+  EXPECT_EQ(model.Services(0.0)[0].instance, "b");
+  model.SelectNextRun();
+  EXPECT_EQ(model.current_run()->run_id, "first");
+  EXPECT_TRUE(model.SelectRun("second"));
+  EXPECT_FALSE(model.SelectRun("third"));
+
+  DashboardOptions filtered;
+  filtered.run_filter = "second";
+  DashboardModel only(filtered);
+  only.OnEpisode(Episode("first", 0));
+  only.OnEpisode(Episode("second", 0));
+  EXPECT_EQ(only.run_ids(), (std::vector<std::string>{"second"}));
+}
+
+TEST(DashboardModelTest, FeedDecodesByChannelAndCountsBadBytes) {
+  DashboardModel model;
+  const auto bytes = testing::Encode(Episode("run", 4));
+  EXPECT_TRUE(model.Feed(kEpisodeChannel, bytes.data(), bytes.size(), 0.0));
+  const auto beat = testing::Encode(Beat("bdrl-sim", "a", "", 0));
+  EXPECT_TRUE(model.Feed("HEARTBEAT", beat.data(), beat.size(), 0.0));
+  EXPECT_FALSE(model.Feed(kEvalChannel, bytes.data(), bytes.size(), 0.0));  // wrong type
+  EXPECT_TRUE(model.Feed("SIM_STATE", bytes.data(), bytes.size(), 0.0));   // not shown
+  EXPECT_EQ(model.decode_errors(), 1);
+  EXPECT_EQ(model.current_run()->episodes, 5);
+  EXPECT_EQ(model.Services(0.0).size(), 1u);
+}
+
+TEST(DashboardLayoutTest, FitsEightyByTwentyFourAndGrowsWithTheTerminal) {
+  DashboardModel model;
+  for (int i = 0; i < 300; ++i) model.OnEpisode(Episode("FetchPush__sac__7__1", i));
+  for (int s = 0; s < 5; ++s) {
+    model.OnHeartbeat(Beat("bdrl-sim", "envs " + std::to_string(s), "", 0, {{"bad_action", s}}),
+                      0.0);
+  }
+  const auto small = LayoutDashboard(model, 1.0, 80, 24, "log test");
+  EXPECT_LE(small.size(), 24u);
+  for (const auto& line : small) EXPECT_LE(line.text.size(), 80u) << line.text;
+  const std::string text = Screen(small);
+  EXPECT_NE(text.find("episode 300"), std::string::npos) << text;
+  EXPECT_NE(text.find("bdrl-sim"), std::string::npos) << text;
+  EXPECT_NE(text.find("bad_action=4"), std::string::npos) << text;
+  EXPECT_NE(text.find("success100 50%"), std::string::npos) << text;
+  EXPECT_NE(text.find("smoothed return"), std::string::npos);  // 5 service rows leave room
+
+  for (int s = 5; s < 12; ++s) model.OnHeartbeat(Beat("bdrl-x", std::to_string(s), "", 0), 0.0);
+  const std::string crowded = Screen(LayoutDashboard(model, 1.0, 80, 24, "log test"));
+  EXPECT_EQ(crowded.find("smoothed return"), std::string::npos) << crowded;  // no room left
+  EXPECT_NE(crowded.find("bdrl-x           9"), std::string::npos) << crowded;
+
+  const auto big = LayoutDashboard(model, 1.0, 160, 50, "log test");
+  EXPECT_LE(big.size(), 50u);
+  EXPECT_GT(big.size(), small.size());
+  EXPECT_NE(Screen(big).find("smoothed return"), std::string::npos) << Screen(big);
+  const auto tiny = LayoutDashboard(model, 1.0, 40, 8, "log test");
+  EXPECT_LE(tiny.size(), 8u);
+}
+
+TEST(DashboardLayoutTest, SparklineAndPlotScaleToWidth) {
+  EXPECT_EQ(Sparkline({0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 10), " .:-=+*#%@");
+  EXPECT_EQ(Sparkline(std::vector<double>(100, 1.0), 20).size(), 20u);
+  EXPECT_EQ(Sparkline({}, 20), "");
+  const auto plot = AsciiPlot({0, 10}, 20, 5);
+  ASSERT_EQ(plot.size(), 5u);
+  EXPECT_EQ(plot[0].substr(0, 9), "      10|");
+  EXPECT_EQ(plot[0][10], '*');  // the high point at the top, second column
+  EXPECT_EQ(plot[4][9], '*');   // the low point at the bottom, first column
+  EXPECT_EQ(FormatDuration(3725), "1:02:05");
+}
+
+}  // namespace
+}  // namespace bdrl::logger

@@ -1,0 +1,205 @@
+// Physics of the rebuilt Fetch models against the measured values of the spec (sections 2.2,
+// 2.4 and 7): settled state, per-step motion, the PickAndPlace gripper, scripted controllers.
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <iostream>
+
+#include "sim_service/fetch_env.h"
+
+namespace bdrl::sim {
+namespace {
+
+using Action = std::array<double, kActionDim>;
+using Vec3 = std::array<double, 3>;
+
+constexpr TaskId kAllTasks[] = {TaskId::kReach, TaskId::kPush, TaskId::kPickAndPlace,
+                                TaskId::kSlide};
+
+Vec3 Slice3(const std::vector<double>& v, int offset) {
+  return {v[offset], v[offset + 1], v[offset + 2]};
+}
+
+double Norm(double x, double y, double z = 0.0) { return std::sqrt(x * x + y * y + z * z); }
+
+// ---------------------------------------------------------------------------------------------
+// Settled state (spec 2.4 table "Measured settled values")
+// ---------------------------------------------------------------------------------------------
+
+struct SettledReference {
+  TaskId task;
+  Vec3 grip;
+  double height_offset;  // 0 where the task has no object
+};
+
+constexpr SettledReference kSettled[] = {
+    {TaskId::kReach, {1.34186, 0.74910, 0.53471}, 0.0},
+    {TaskId::kPush, {1.34821, 0.74895, 0.41362}, 0.42470},
+    {TaskId::kPickAndPlace, {1.34196, 0.74910, 0.53471}, 0.42470},
+    {TaskId::kSlide, {0.99612, 0.74891, 0.41267}, 0.41402},
+};
+
+TEST(FetchEnvPhysicsTest, SettledGripAndObjectHeightMatchSpec) {
+  for (const SettledReference& ref : kSettled) {
+    FetchEnv env(ref.task);
+    const Vec3& g = env.initial_gripper_xpos();
+    const double error = Norm(g[0] - ref.grip[0], g[1] - ref.grip[1], g[2] - ref.grip[2]);
+    std::cout << env.params().name << " settled grip (" << g[0] << ", " << g[1] << ", " << g[2]
+              << ") error " << error << " m, height_offset " << env.height_offset() << "\n";
+    EXPECT_LT(error, 0.01) << env.params().name;
+    if (env.params().has_object) {
+      EXPECT_NEAR(env.height_offset(), ref.height_offset, 0.002) << env.params().name;
+    }
+    EXPECT_NEAR(env.sim_time(), 0.4, 1e-9);  // 10 x 20 substeps of 2 ms
+  }
+}
+
+TEST(FetchEnvPhysicsTest, ResetRestoresSettledObservation) {
+  for (TaskId task : kAllTasks) {
+    FetchEnv env(task);
+    env.Reset(3);
+    const Vec3 grip = Slice3(env.observation(), 0);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(grip[i], env.initial_gripper_xpos()[i], 1e-4);
+    EXPECT_NEAR(env.sim_time(), 0.4, 1e-9);
+    if (env.params().has_object) {
+      // Object z is the settled one; height_offset was read one substep stale (spec 2.4).
+      EXPECT_NEAR(env.observation()[5], env.height_offset(), 1e-4);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Action mapping (spec 2.2, section 7)
+// ---------------------------------------------------------------------------------------------
+
+TEST(FetchEnvPhysicsTest, ConstantPlusXMovesAboutThreeCentimetresPerStep) {
+  constexpr int kSteps = 5;
+  for (TaskId task : kAllTasks) {
+    FetchEnv env(task);
+    env.Reset(11);
+    const Action a{1.0, 0.0, 0.0, 0.0};
+    double x = env.observation()[0];
+    const double x_start = x;
+    for (int s = 0; s < kSteps; ++s) {
+      env.Step(a.data());
+      const double dx = env.observation()[0] - x;
+      x = env.observation()[0];
+      // The first step starts from rest (and, in Push/Slide, from friction on the table).
+      if (s > 0) {
+        EXPECT_GE(dx, 0.025) << env.params().name << " step " << s;
+        EXPECT_LE(dx, 0.035) << env.params().name << " step " << s;
+      }
+      EXPECT_NEAR(env.observation()[1], env.initial_gripper_xpos()[1], 0.005);
+    }
+    const double mean = (x - x_start) / kSteps;
+    EXPECT_GE(mean, 0.025) << env.params().name;
+    EXPECT_LE(mean, 0.035) << env.params().name;
+  }
+}
+
+TEST(FetchEnvPhysicsTest, MocapReanchoredToGripperThenOffset) {
+  for (TaskId task : kAllTasks) {
+    FetchEnv env(task);
+    env.Reset(6);
+    const mjModel* m = env.model();
+    const mjData* d = env.data();
+    const int body = mj_name2id(m, mjOBJ_BODY, "robot0:gripper_link");
+    const int mocap = m->body_mocapid[mj_name2id(m, mjOBJ_BODY, "robot0:mocap")];
+    const Action a{0.4, -0.6, 0.2, 0.0};
+    for (int s = 0; s < 3; ++s) {
+      double pos[3], quat[4];
+      for (int i = 0; i < 3; ++i) pos[i] = d->xpos[3 * body + i] + 0.05 * a[i];
+      // quat + (1, 0, 1, 0), a blend that MuJoCo normalises in place (spec 2.2, pitfall 1).
+      const double add[4] = {1.0, 0.0, 1.0, 0.0};
+      for (int i = 0; i < 4; ++i) quat[i] = d->xquat[4 * body + i] + add[i];
+      mju_normalize4(quat);
+      env.Step(a.data());
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(d->mocap_pos[3 * mocap + i], pos[i], 1e-12);
+      for (int i = 0; i < 4; ++i) EXPECT_NEAR(d->mocap_quat[4 * mocap + i], quat[i], 1e-12);
+    }
+  }
+}
+
+TEST(FetchEnvPhysicsTest, ActionsAreClippedToTheUnitBox) {
+  for (TaskId task : {TaskId::kReach, TaskId::kPickAndPlace}) {
+    FetchEnv clipped(task), wild(task);
+    clipped.Reset(7);
+    wild.Reset(7);
+    const Action inside{1.0, -1.0, 1.0, 1.0}, outside{5.0, -3.0, 2.0, 9.0};
+    for (int s = 0; s < 3; ++s) {
+      clipped.Step(inside.data());
+      wild.Step(outside.data());
+    }
+    ASSERT_EQ(clipped.observation().size(), wild.observation().size());
+    EXPECT_EQ(std::memcmp(clipped.observation().data(), wild.observation().data(),
+                          clipped.observation().size() * sizeof(double)),
+              0);
+  }
+}
+
+TEST(FetchEnvPhysicsTest, ZeroActionHoldsTheGripper) {
+  FetchEnv env(TaskId::kReach);
+  env.Reset(5);
+  const Action zero{};
+  for (int s = 0; s < 20; ++s) env.Step(zero.data());
+  const Vec3 grip = Slice3(env.observation(), 0);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(grip[i], env.initial_gripper_xpos()[i], 0.005);
+}
+
+TEST(FetchEnvPhysicsTest, PickAndPlaceFingersOpenWithinTwoSteps) {
+  for (double command : {1.0, 0.1}) {
+    FetchEnv env(TaskId::kPickAndPlace);
+    env.Reset(2);
+    const Action open{0.0, 0.0, 0.0, command};
+    env.Step(open.data());
+    env.Step(open.data());
+    const auto q = env.finger_qpos();
+    EXPECT_GE(q[0], 0.049) << "a3 = " << command;
+    EXPECT_GE(q[1], 0.049) << "a3 = " << command;
+    EXPECT_LE(q[0], 0.055);  // the soft joint limit at 0.05 overshoots by a few mm
+    EXPECT_DOUBLE_EQ(env.observation()[9], q[0]);  // gripper_state is (r, l)
+    EXPECT_DOUBLE_EQ(env.observation()[10], q[1]);
+    // a3 = 0 holds the current width: the servo target is q itself (spec 2.2).
+    const Action hold{};
+    for (int s = 0; s < 3; ++s) env.Step(hold.data());
+    EXPECT_GE(env.finger_qpos()[0], 0.04);  // relaxes from the limit overshoot, stays open
+    EXPECT_GE(env.finger_qpos()[1], 0.04);
+    // Closing from fully open takes about 3 steps (spec 7).
+    const Action close{0.0, 0.0, 0.0, -1.0};
+    for (int s = 0; s < 4; ++s) env.Step(close.data());
+    EXPECT_LT(env.finger_qpos()[0], 0.005);
+    EXPECT_LT(env.finger_qpos()[1], 0.005);
+  }
+}
+
+TEST(FetchEnvPhysicsTest, BlockedFingersStayAtZero) {
+  for (TaskId task : {TaskId::kReach, TaskId::kPush, TaskId::kSlide}) {
+    FetchEnv env(task);
+    env.Reset(4);
+    const Action a{0.2, -0.3, 0.1, 1.0};
+    env.Step(a.data());
+    EXPECT_EQ(env.finger_qpos()[0], 0.0);
+    EXPECT_EQ(env.finger_qpos()[1], 0.0);
+  }
+}
+
+TEST(FetchEnvPhysicsTest, ObjectsStayStillWhenUntouched) {
+  for (TaskId task : {TaskId::kPush, TaskId::kPickAndPlace, TaskId::kSlide}) {
+    FetchEnv env(task);
+    env.Reset(8);
+    const Vec3 start = Slice3(env.observation(), 3);
+    const Action zero{};
+    for (int s = 0; s < kMaxEpisodeSteps; ++s) env.Step(zero.data());
+    const Vec3 end = Slice3(env.observation(), 3);
+    // The Slide puck creeps about 2 mm per episode from its settled velocity (spec 7).
+    EXPECT_LT(Norm(end[0] - start[0], end[1] - start[1], end[2] - start[2]), 0.005)
+        << env.params().name;
+  }
+}
+
+}  // namespace
+}  // namespace bdrl::sim
