@@ -20,8 +20,8 @@ std::vector<int> LayerSizes(int in, const std::vector<int>& hidden, int out) {
 
 nn::MlpConfig DeterministicActorConfig(int input_dim, int action_dim,
                                        const std::vector<int>& hidden) {
-  return {LayerSizes(input_dim, hidden, action_dim), nn::Activation::kRelu,
-          nn::Activation::kTanh, 0.0f};
+  return {LayerSizes(input_dim, hidden, action_dim), nn::Activation::kRelu, nn::Activation::kTanh,
+          0.0f};
 }
 
 nn::MlpConfig CriticConfig(int input_dim, int action_dim, const std::vector<int>& hidden) {
@@ -44,8 +44,8 @@ void BellmanTargets(const float* rewards, const float* next_q, int n, float gamm
   }
 }
 
-void ConcatInputsActions(const float* inputs, int input_dim, const float* actions,
-                         int action_dim, int n, nn::Matrix* sa) {
+void ConcatInputsActions(const float* inputs, int input_dim, const float* actions, int action_dim,
+                         int n, nn::Matrix* sa) {
   sa->resize(n, input_dim + action_dim);
   sa->leftCols(input_dim) = nn::ConstMatrixMap(inputs, n, input_dim);
   sa->rightCols(action_dim) = nn::ConstMatrixMap(actions, n, action_dim);
@@ -53,7 +53,6 @@ void ConcatInputsActions(const float* inputs, int input_dim, const float* action
 
 // ---------------------------------------------------------------------------------------------
 // Ddpg
-
 
 Ddpg::Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed)
     : input_dim_(input_dim),
@@ -68,11 +67,14 @@ Ddpg::Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed)
   // baselines initialises with Xavier (tf.contrib.layers.xavier_initializer).
   nn::InitXavierUniform(actor_, 1.0f, rng_);
   nn::InitXavierUniform(critic_, 1.0f, rng_);
-  nn::HardUpdate(actor_target_.parameters(), actor_.parameters());
-  nn::HardUpdate(critic_target_.parameters(), critic_.parameters());
-  actor_adam_ = std::make_unique<nn::Adam>(actor_.parameters(), nn::AdamConfig{config_.actor_lr});
-  critic_adam_ =
-      std::make_unique<nn::Adam>(critic_.parameters(), nn::AdamConfig{config_.critic_lr});
+  actor_params_ = actor_.parameters("actor.");
+  critic_params_ = critic_.parameters("critic.");
+  actor_target_params_ = actor_target_.parameters("actor_target.");
+  critic_target_params_ = critic_target_.parameters("critic_target.");
+  nn::HardUpdate(actor_target_params_, actor_params_);
+  nn::HardUpdate(critic_target_params_, critic_params_);
+  actor_adam_ = std::make_unique<nn::Adam>(actor_params_, nn::AdamConfig{config_.actor_lr});
+  critic_adam_ = std::make_unique<nn::Adam>(critic_params_, nn::AdamConfig{config_.critic_lr});
 }
 
 void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
@@ -94,8 +96,8 @@ void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
 void Ddpg::Update(const NormalizedBatch& batch) {
   UpdateCritic(batch);
   UpdateActor(batch);
-  nn::SoftUpdate(actor_target_.parameters(), actor_.parameters(), config_.tau);
-  nn::SoftUpdate(critic_target_.parameters(), critic_.parameters(), config_.tau);
+  nn::SoftUpdate(actor_target_params_, actor_params_, config_.tau);
+  nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
   ++stats_.updates;
 }
 
@@ -139,10 +141,10 @@ std::vector<nn::NamedTensor> Ddpg::State() {
   auto append = [&state](std::vector<nn::NamedTensor> more) {
     state.insert(state.end(), more.begin(), more.end());
   };
-  append(nn::ValuesOf(actor_.parameters("actor.")));
-  append(nn::ValuesOf(critic_.parameters("critic.")));
-  append(nn::ValuesOf(actor_target_.parameters("actor_target.")));
-  append(nn::ValuesOf(critic_target_.parameters("critic_target.")));
+  for (const auto* params :
+       {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_}) {
+    append(nn::ValuesOf(*params));
+  }
   append(actor_adam_->state("actor_adam."));
   append(critic_adam_->state("critic_adam."));
   return state;

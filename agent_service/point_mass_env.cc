@@ -39,8 +39,10 @@ void PointMassEnv::Reset(const std::vector<int64_t>& seeds, bool /*record*/, int
   const auto r = static_cast<float>(config_.goal_range);
   for (int i = 0; i < config_.num_envs; ++i) {
     nn::Rng rng(static_cast<uint64_t>(seeds[static_cast<size_t>(i)]));
-    for (int k = 0; k < config_.dim; ++k) position_[Offset(i) + static_cast<size_t>(k)] = nn::Uniform(rng, -r, r);
-    for (int k = 0; k < config_.dim; ++k) goal_[Offset(i) + static_cast<size_t>(k)] = nn::Uniform(rng, -r, r);
+    for (int k = 0; k < config_.dim; ++k)
+      position_[Offset(i) + static_cast<size_t>(k)] = nn::Uniform(rng, -r, r);
+    for (int k = 0; k < config_.dim; ++k)
+      goal_[Offset(i) + static_cast<size_t>(k)] = nn::Uniform(rng, -r, r);
     reward_[static_cast<size_t>(i)] = 0.0;
   }
 }

@@ -17,12 +17,12 @@ namespace bdrl::agent {
 
 struct PointMassConfig {
   int num_envs = 2;
-  int dim = 2;               // 2-D or 3-D
-  int max_steps = 20;        // truncation horizon T
-  double step_size = 0.1;    // displacement per step at |a_k| = 1
-  double goal_range = 0.5;   // start and goal uniform in [-goal_range, goal_range]^dim
-  double threshold = 0.05;   // success radius, as Fetch
-  bool dense = false;        // reward -distance instead of -(distance > threshold)
+  int dim = 2;              // 2-D or 3-D
+  int max_steps = 20;       // truncation horizon T
+  double step_size = 0.1;   // displacement per step at |a_k| = 1
+  double goal_range = 0.5;  // start and goal uniform in [-goal_range, goal_range]^dim
+  double threshold = 0.05;  // success radius, as Fetch
+  bool dense = false;       // reward -distance instead of -(distance > threshold)
 };
 
 class PointMassEnv : public VectorEnv {

@@ -19,8 +19,8 @@ nn::MlpConfig TanhMlp(int in, const std::vector<int>& hidden, int out) {
 
 }  // namespace
 
-void ComputeGae(const float* rewards, const float* values, const float* last_values, int T,
-                int N, float gamma, float lambda, float* advantages, float* returns) {
+void ComputeGae(const float* rewards, const float* values, const float* last_values, int T, int N,
+                float gamma, float lambda, float* advantages, float* returns) {
   for (int i = 0; i < N; ++i) {
     float gae = 0.0f;
     for (int t = T - 1; t >= 0; --t) {
@@ -28,7 +28,7 @@ void ComputeGae(const float* rewards, const float* values, const float* last_val
       // No terminals: the last step bootstraps from V(s_T) (truncation, pitfall 13).
       const float next_value = t == T - 1 ? last_values[i] : values[row + N];
       const float delta = rewards[row] + gamma * next_value - values[row];  // GAE Eq. 12
-      gae = delta + gamma * lambda * gae;                                     // GAE Eq. 16
+      gae = delta + gamma * lambda * gae;                                   // GAE Eq. 16
       advantages[row] = gae;
       returns[row] = gae + values[row];
     }
@@ -111,9 +111,9 @@ void Ppo::Update(const Rollout& r) {
   ComputeGae(r.rewards.data(), r.values.data(), r.last_values.data(), r.num_steps, r.num_envs,
              config_.gamma, config_.gae_lambda, advantages_.data(), returns_.data());
   order_.resize(static_cast<size_t>(n));
+  // Reported: means over all minibatches of all epochs (as SB3 logs them).
   TrainStats sum;
   int minibatches = 0;
-  stats_ = {stats_.updates, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int epoch = 0; epoch < config_.num_epochs; ++epoch) {
     std::iota(order_.begin(), order_.end(), 0);
     for (int i = n - 1; i > 0; --i) {  // Fisher-Yates with our own draws (deterministic)
@@ -131,80 +131,92 @@ void Ppo::Update(const Rollout& r) {
     }
   }
   const double inv = 1.0 / minibatches;
-  stats_ = {stats_.updates, sum.actor_loss * inv, sum.critic_loss * inv, sum.mean_q * inv, 0.0,
-            sum.entropy * inv};
+  stats_.actor_loss = sum.actor_loss * inv;
+  stats_.critic_loss = sum.critic_loss * inv;
+  stats_.mean_q = sum.mean_q * inv;
+  stats_.entropy = sum.entropy * inv;
 }
 
 void Ppo::UpdateMinibatch(const Rollout& r, const int* rows, int m) {
-  mb_inputs_.resize(m, input_dim_);
-  mb_actions_.resize(m, action_dim_);
-  mb_adv_.resize(m, 1);
+  // Views of grow-only workspaces: minibatches of any size m do not reallocate.
+  nn::MatrixMap inputs = inputs_ws_.View(m, input_dim_);
+  nn::MatrixMap actions = actions_ws_.View(m, action_dim_);
+  nn::MatrixMap adv = adv_ws_.View(m, 1);
   for (int j = 0; j < m; ++j) {
     const auto row = static_cast<size_t>(rows[j]);
-    mb_inputs_.row(j) = nn::ConstMatrixMap(&r.inputs[row * static_cast<size_t>(input_dim_)], 1,
-                                           input_dim_);
-    mb_actions_.row(j) = nn::ConstMatrixMap(&r.actions[row * static_cast<size_t>(action_dim_)],
-                                            1, action_dim_);
-    mb_adv_(j, 0) = advantages_[row];
+    inputs.row(j) =
+        nn::ConstMatrixMap(&r.inputs[row * static_cast<size_t>(input_dim_)], 1, input_dim_);
+    actions.row(j) =
+        nn::ConstMatrixMap(&r.actions[row * static_cast<size_t>(action_dim_)], 1, action_dim_);
+    adv(j, 0) = advantages_[row];
   }
-  if (config_.normalize_advantage && m > 1) {  // pitfall 12, per minibatch
-    const float mean = mb_adv_.mean();
-    const float std = std::sqrt((mb_adv_.array() - mean).square().sum() / static_cast<float>(m - 1));
-    mb_adv_ = (mb_adv_.array() - mean) / (std + 1e-8f);
+  if (config_.normalize_advantage && m > 1) {  // pitfall 12, per minibatch (unbiased std, SB3)
+    const float mean = adv.mean();
+    const float std = std::sqrt((adv.array() - mean).square().sum() / static_cast<float>(m - 1));
+    adv = (adv.array() - mean) / (std + 1e-8f);
   }
-  // Clipped surrogate (Eq. 7): dL/dlog pi = -A ratio / m where the unclipped term is the min.
-  const nn::ConstMatrixMap mu = actor_.Forward(mb_inputs_);
-  log_prob_.resize(m, 1);
-  LogProbs(mu, mb_actions_.data(), m, log_prob_.data());
-  grad_mu_.resize(m, action_dim_);
-  log_std_grad_.setConstant(-config_.ent_coef);  // d(-c_H H)/dlog_std, H = sum log_std + c
-  const float inv_m = 1.0f / static_cast<float>(m);
-  double policy_loss = 0.0;
-  for (int j = 0; j < m; ++j) {
-    const float ratio = std::exp(log_prob_(j, 0) - r.log_probs[static_cast<size_t>(rows[j])]);
-    const float adv = mb_adv_(j, 0);
-    const float unclipped = ratio * adv;
-    const float clipped =
-        std::clamp(ratio, 1.0f - config_.clip_range, 1.0f + config_.clip_range) * adv;
-    policy_loss -= std::min(unclipped, clipped);
-    const float g_lp = unclipped <= clipped ? -adv * ratio * inv_m : 0.0f;
-    for (int k = 0; k < action_dim_; ++k) {
-      const float inv_std = std::exp(-log_std_(0, k));
-      const float z = (mb_actions_(j, k) - mu(j, k)) * inv_std;
-      grad_mu_(j, k) = g_lp * z * inv_std;             // dlog N / dmu = z / std
-      log_std_grad_(0, k) += g_lp * (z * z - 1.0f);    // dlog N / dlog_std = z^2 - 1
-    }
-  }
-  actor_.Backward(grad_mu_);
-  // Value loss c_V mean (V - R)^2, or the max with the clipped V (baselines PPO2 / CleanRL).
-  const nn::ConstMatrixMap v = critic_.Forward(mb_inputs_);
-  grad_v_.resize(m, 1);
-  double value_loss = 0.0;
-  const float c = config_.clip_range_vf;
-  for (int j = 0; j < m; ++j) {
-    const auto row = static_cast<size_t>(rows[j]);
-    const float err = v(j, 0) - returns_[row];
-    float loss = err * err, grad = err;
-    if (c > 0.0f) {
-      const float v_old = r.values[row];
-      const float v_clipped = v_old + std::clamp(v(j, 0) - v_old, -c, c);
-      const float err_clipped = v_clipped - returns_[row];
-      if (err_clipped * err_clipped > loss) {
-        loss = err_clipped * err_clipped;
-        grad = std::fabs(v(j, 0) - v_old) < c ? err_clipped : 0.0f;
-      }
-    }
-    value_loss += loss;
-    grad_v_(j, 0) = config_.vf_coef * 2.0f * grad * inv_m;
-  }
-  stats_.mean_q = v.mean();
-  critic_.Backward(grad_v_);
+  stats_.actor_loss = PolicyLossAndGrads(r, rows, inputs, actions, adv);
+  stats_.critic_loss = ValueLossAndGrads(r, rows, inputs);
   nn::ClipGradNorm(params_, config_.max_grad_norm);
   adam_->Step();
   ++stats_.updates;
-  stats_.actor_loss = policy_loss * inv_m;
-  stats_.critic_loss = value_loss * inv_m;
-  stats_.entropy = log_std_.sum() + action_dim_ * (0.5f + kHalfLogTwoPi);
+  stats_.entropy = log_std_.sum() + static_cast<float>(action_dim_) * (0.5f + kHalfLogTwoPi);
+}
+
+double Ppo::PolicyLossAndGrads(const Rollout& r, const int* rows, const nn::ConstMatrixRef& inputs,
+                               const nn::ConstMatrixRef& actions, const nn::ConstMatrixRef& adv) {
+  // Clipped surrogate (Eq. 7): dL/dlog pi = -A ratio / m where the unclipped term is the min.
+  const int m = static_cast<int>(inputs.rows());
+  const nn::ConstMatrixMap mu = actor_.Forward(inputs);
+  nn::MatrixMap log_prob = log_prob_ws_.View(m, 1);
+  LogProbs(mu, actions.data(), m, log_prob.data());
+  nn::MatrixMap grad_mu = grad_mu_ws_.View(m, action_dim_);
+  log_std_grad_.setConstant(-config_.ent_coef);  // d(-c_H H)/dlog_std, H = sum log_std + c
+  const float inv_m = 1.0f / static_cast<float>(m);
+  double loss = 0.0;
+  for (int j = 0; j < m; ++j) {
+    const float ratio = std::exp(log_prob(j, 0) - r.log_probs[static_cast<size_t>(rows[j])]);
+    const float unclipped = ratio * adv(j, 0);
+    const float clipped =
+        std::clamp(ratio, 1.0f - config_.clip_range, 1.0f + config_.clip_range) * adv(j, 0);
+    loss -= std::min(unclipped, clipped);
+    const float g_lp = unclipped <= clipped ? -adv(j, 0) * ratio * inv_m : 0.0f;
+    for (int k = 0; k < action_dim_; ++k) {
+      const float inv_std = std::exp(-log_std_(0, k));
+      const float z = (actions(j, k) - mu(j, k)) * inv_std;
+      grad_mu(j, k) = g_lp * z * inv_std;            // dlog N / dmu = z / std
+      log_std_grad_(0, k) += g_lp * (z * z - 1.0f);  // dlog N / dlog_std = z^2 - 1
+    }
+  }
+  actor_.Backward(grad_mu);
+  return loss * inv_m;
+}
+
+double Ppo::ValueLossAndGrads(const Rollout& r, const int* rows, const nn::ConstMatrixRef& inputs) {
+  // c_V mean (V - R)^2, or the max with the clipped V around V_old (baselines PPO2 / CleanRL).
+  const int m = static_cast<int>(inputs.rows());
+  const nn::ConstMatrixMap v = critic_.Forward(inputs);
+  nn::MatrixMap grad_v = grad_v_ws_.View(m, 1);
+  const float c = config_.clip_range_vf;
+  double loss = 0.0;
+  for (int j = 0; j < m; ++j) {
+    const auto row = static_cast<size_t>(rows[j]);
+    const float err = v(j, 0) - returns_[row];
+    float sq = err * err, grad = err;
+    if (c > 0.0f) {
+      const float v_old = r.values[row];
+      const float err_clipped = v_old + std::clamp(v(j, 0) - v_old, -c, c) - returns_[row];
+      if (err_clipped * err_clipped > sq) {
+        sq = err_clipped * err_clipped;
+        grad = std::fabs(v(j, 0) - v_old) < c ? err_clipped : 0.0f;
+      }
+    }
+    loss += sq;
+    grad_v(j, 0) = config_.vf_coef * 2.0f * grad / static_cast<float>(m);
+  }
+  stats_.mean_q = v.mean();
+  critic_.Backward(grad_v);
+  return loss / m;
 }
 
 std::vector<nn::NamedTensor> Ppo::State() {

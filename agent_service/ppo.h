@@ -1,10 +1,12 @@
 // PPO (Schulman et al. 2017, arXiv 1707.06347) with GAE (Schulman et al. 2016, arXiv
 // 1506.02438), following SB3 ppo.py / CleanRL ppo_continuous_action.py.
 //
-//   delta_t = r_t + gamma V(s_{t+1}) - V(s_t),  A_t = sum_l (gamma lambda)^l delta_{t+l}  (GAE Eq. 16)
-//   R_t = A_t + V(s_t)
-//   ratio = pi(a|s) / pi_old(a|s);  L_clip = -mean min(ratio A, clip(ratio, 1-eps, 1+eps) A)  (Eq. 7)
-//   L_V = mean (V(s) - R)^2 (optionally clipped around V_old, CleanRL);  L = L_clip + c_V L_V - c_H H
+//   delta_t = r_t + gamma V(s_{t+1}) - V(s_t)                                 (GAE Eq. 12)
+//   A_t = sum_l (gamma lambda)^l delta_{t+l},  R_t = A_t + V(s_t)              (GAE Eq. 16)
+//   ratio = pi(a|s) / pi_old(a|s)
+//   L_clip = -mean min(ratio A, clip(ratio, 1 - eps, 1 + eps) A)                (PPO Eq. 7)
+//   L_V = mean (V(s) - R)^2, optionally max'd with the V_old-clipped error (baselines PPO2)
+//   L = L_clip + c_V L_V - c_H H                                                (PPO Eq. 9)
 // with A normalised per minibatch (pitfall 12) and one global gradient-norm clip.
 //
 // Policy: a diagonal Gaussian N(mu(s), exp(log_std)) with a state-independent log_std.
@@ -32,26 +34,27 @@
 namespace bdrl::agent {
 
 struct PpoConfig {
-  std::vector<int> hidden = {64, 64};  // tanh layers of pi and V (SB3/CleanRL); try 256x256 on
-                                       // Fetch (zoo's tuned MuJoCo PPO)
-  float lr = 3e-4f;                    // one Adam (eps 1e-5) over pi, V and log_std
-  float gamma = 0.98f;                 // 1 - 1/T for Fetch (SB3 0.99)
-  float gae_lambda = 0.95f;
-  float clip_range = 0.2f;             // eps of L_clip
-  float clip_range_vf = 0.0f;          // > 0: clip V around V_old by this much (SB3 None = 0)
-  float vf_coef = 0.5f;                // c_V on the MSE value loss (SB3)
-  float ent_coef = 0.0f;               // c_H
-  float max_grad_norm = 0.5f;          // global L2 clip of all gradients
-  int num_epochs = 10;                 // passes over each rollout
-  int minibatch_size = 64;             // SB3 batch_size; the last minibatch may be smaller
-  float log_std_init = 0.0f;
-  bool normalize_advantage = true;     // per minibatch, (A - mean) / (std + 1e-8)
+  // tanh layers of the separate pi and V networks (SB3/CleanRL 64x64); the zoo's tuned MuJoCo
+  // PPO uses 256x256, worth trying on Fetch.
+  std::vector<int> hidden = {64, 64};
+  float lr = 3e-4f;                 // one Adam (eps 1e-5) over pi, V and log_std
+  float gamma = 0.98f;              // 1 - 1/T for Fetch (SB3 0.99)
+  float gae_lambda = 0.95f;         // lambda of GAE
+  float clip_range = 0.2f;          // eps of L_clip
+  float clip_range_vf = 0.0f;       // > 0: clip V around V_old by this much (SB3 None = 0)
+  float vf_coef = 0.5f;             // c_V on the MSE value loss (SB3)
+  float ent_coef = 0.0f;            // c_H
+  float max_grad_norm = 0.5f;       // global L2 clip of all gradients
+  int num_epochs = 10;              // passes over each rollout
+  int minibatch_size = 64;          // SB3 batch_size; the last minibatch may be smaller
+  float log_std_init = 0.0f;        // initial state-independent log std (std 1)
+  bool normalize_advantage = true;  // per minibatch, (A - mean) / (std + 1e-8)
 };
 
 // GAE over a rollout of T steps x N envs (row t * N + i) without terminals: step T-1 is
 // bootstrapped with last_values[i] = V(s_T). Writes advantages and returns = A + V (T*N each).
-void ComputeGae(const float* rewards, const float* values, const float* last_values, int T,
-                int N, float gamma, float lambda, float* advantages, float* returns);
+void ComputeGae(const float* rewards, const float* values, const float* last_values, int T, int N,
+                float gamma, float lambda, float* advantages, float* returns);
 
 class Ppo : public OnPolicyAlgorithm {
  public:
@@ -73,6 +76,12 @@ class Ppo : public OnPolicyAlgorithm {
   // log N(a; mu, exp(log_std)) per row of the last actor pass into log_probs.
   void LogProbs(const nn::ConstMatrixRef& mu, const float* actions, int n, float* log_probs) const;
   void UpdateMinibatch(const Rollout& rollout, const int* rows, int m);
+  // Each returns its loss and leaves its gradients in the parameters' grad tensors.
+  double PolicyLossAndGrads(const Rollout& rollout, const int* rows,
+                            const nn::ConstMatrixRef& inputs, const nn::ConstMatrixRef& actions,
+                            const nn::ConstMatrixRef& advantages);
+  double ValueLossAndGrads(const Rollout& rollout, const int* rows,
+                           const nn::ConstMatrixRef& inputs);
 
   int input_dim_, action_dim_;
   PpoConfig config_;
@@ -86,7 +95,7 @@ class Ppo : public OnPolicyAlgorithm {
   // Rollout-sized and minibatch-sized workspaces.
   std::vector<float> advantages_, returns_;
   std::vector<int> order_;
-  nn::Matrix mb_inputs_, mb_actions_, mb_adv_, log_prob_, grad_mu_, grad_v_;
+  nn::Workspace inputs_ws_, actions_ws_, adv_ws_, log_prob_ws_, grad_mu_ws_, grad_v_ws_;
 };
 
 }  // namespace bdrl::agent

@@ -16,7 +16,6 @@ nn::MlpConfig GaussianActorConfig(int input_dim, int action_dim, const std::vect
           nn::Activation::kIdentity, 0.0f};
 }
 
-
 }  // namespace
 
 Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
@@ -39,11 +38,12 @@ Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
   nn::InitPyTorchDefault(critic1_, rng_);
   nn::InitPyTorchDefault(critic2_, rng_);
   critic_params_ = JoinParameters(critic1_.parameters("critic1."), critic2_.parameters("critic2."));
-  critic_target_params_ =
-      JoinParameters(critic1_target_.parameters("critic1."), critic2_target_.parameters("critic2."));
+  critic_target_params_ = JoinParameters(critic1_target_.parameters("critic1_target."),
+                                         critic2_target_.parameters("critic2_target."));
   nn::HardUpdate(critic_target_params_, critic_params_);
   log_alpha_(0, 0) = std::log(config_.initial_alpha);
-  actor_adam_ = std::make_unique<nn::Adam>(actor_.parameters(), nn::AdamConfig{config_.actor_lr});
+  actor_adam_ =
+      std::make_unique<nn::Adam>(actor_.parameters("actor."), nn::AdamConfig{config_.actor_lr});
   critic_adam_ = std::make_unique<nn::Adam>(critic_params_, nn::AdamConfig{config_.critic_lr});
   alpha_adam_ = std::make_unique<nn::Adam>(
       std::vector<nn::Parameter>{{"log_alpha", &log_alpha_, &log_alpha_grad_}},
@@ -87,8 +87,8 @@ void Sac::Update(const NormalizedBatch& batch) {
 void Sac::UpdateCritics(const NormalizedBatch& b, float alpha) {
   // Soft target with a fresh a' ~ pi(.|s') (Eq. 3 with the soft value of Eq. 3's V).
   SamplePolicy(b.next_inputs, b.size, &next_policy_);
-  ConcatInputsActions(b.next_inputs, input_dim_, next_policy_.action().data(), action_dim_,
-                      b.size, &sa_);
+  ConcatInputsActions(b.next_inputs, input_dim_, next_policy_.action().data(), action_dim_, b.size,
+                      &sa_);
   next_q_ = critic1_target_.Forward(sa_);
   next_q_ = next_q_.cwiseMin(critic2_target_.Forward(sa_)) - alpha * next_policy_.log_prob();
   target_.resize(b.size, 1);
@@ -151,8 +151,7 @@ std::vector<nn::NamedTensor> Sac::State() {
   };
   append(nn::ValuesOf(actor_.parameters("actor.")));
   append(nn::ValuesOf(critic_params_));
-  append(nn::ValuesOf(critic1_target_.parameters("critic1_target.")));
-  append(nn::ValuesOf(critic2_target_.parameters("critic2_target.")));
+  append(nn::ValuesOf(critic_target_params_));
   append(actor_adam_->state("actor_adam."));
   append(critic_adam_->state("critic_adam."));
   append(alpha_adam_->state("alpha_adam."));

@@ -35,11 +35,13 @@ Td3::Td3(int input_dim, int action_dim, Td3Config config, uint64_t seed)
   nn::InitPyTorchDefault(critic1_, rng_);
   nn::InitPyTorchDefault(critic2_, rng_);
   critic_params_ = JoinParameters(critic1_.parameters("critic1."), critic2_.parameters("critic2."));
-  critic_target_params_ =
-      JoinParameters(critic1_target_.parameters("critic1."), critic2_target_.parameters("critic2."));
-  nn::HardUpdate(actor_target_.parameters(), actor_.parameters());
+  critic_target_params_ = JoinParameters(critic1_target_.parameters("critic1_target."),
+                                         critic2_target_.parameters("critic2_target."));
+  actor_params_ = actor_.parameters("actor.");
+  actor_target_params_ = actor_target_.parameters("actor_target.");
+  nn::HardUpdate(actor_target_params_, actor_params_);
   nn::HardUpdate(critic_target_params_, critic_params_);
-  actor_adam_ = std::make_unique<nn::Adam>(actor_.parameters(), nn::AdamConfig{config_.actor_lr});
+  actor_adam_ = std::make_unique<nn::Adam>(actor_params_, nn::AdamConfig{config_.actor_lr});
   critic_adam_ = std::make_unique<nn::Adam>(critic_params_, nn::AdamConfig{config_.critic_lr});
 }
 
@@ -64,7 +66,7 @@ void Td3::Update(const NormalizedBatch& batch) {
   // SB3 td3.py: the actor and the targets move when the update count is a multiple of d.
   if (stats_.updates % config_.policy_delay != 0) return;
   UpdateActor(batch);
-  nn::SoftUpdate(actor_target_.parameters(), actor_.parameters(), config_.tau);
+  nn::SoftUpdate(actor_target_params_, actor_params_, config_.tau);
   nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
 }
 
@@ -111,11 +113,10 @@ std::vector<nn::NamedTensor> Td3::State() {
   auto append = [&state](std::vector<nn::NamedTensor> more) {
     state.insert(state.end(), more.begin(), more.end());
   };
-  append(nn::ValuesOf(actor_.parameters("actor.")));
-  append(nn::ValuesOf(critic_params_));
-  append(nn::ValuesOf(actor_target_.parameters("actor_target.")));
-  append(nn::ValuesOf(critic1_target_.parameters("critic1_target.")));
-  append(nn::ValuesOf(critic2_target_.parameters("critic2_target.")));
+  for (const auto* params :
+       {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_}) {
+    append(nn::ValuesOf(*params));
+  }
   append(actor_adam_->state("actor_adam."));
   append(critic_adam_->state("critic_adam."));
   return state;

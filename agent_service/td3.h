@@ -24,17 +24,17 @@ struct Td3Config {
   std::vector<int> hidden = {256, 256, 256};  // ReLU layers (paper 400x300; HER-era 3x256)
   float actor_lr = 1e-3f;                     // paper and SB3 1e-3
   float critic_lr = 1e-3f;
-  float gamma = 0.98f;                        // 1 - 1/T for Fetch
-  // Polyak rate per target update (every policy_delay updates). Paper/SB3 0.005; 0.05 as the
-  // zoo's HER configs, faster for sparse goal tasks (see DdpgConfig::tau).
+  float gamma = 0.98f;  // 1 - 1/T for Fetch
+  // Polyak rate per target update (every policy_delay updates). Paper/SB3 0.005; 0.05 as
+  // zoo-style TQC+HER settings, faster on sparse goal tasks (see DdpgConfig::tau).
   float tau = 0.05f;
-  int policy_delay = 2;              // actor and target updates every d critic updates
-  float target_noise = 0.2f;         // sigma~ of the target policy smoothing
-  float target_noise_clip = 0.5f;    // c
-  float exploration_noise = 0.1f;    // Gaussian N(0, 0.1) on the behaviour action (paper)
-  float random_eps = 0.0f;           // optional baselines-style uniform random actions (0: off)
-  float action_l2 = 0.0f;            // optional actor penalty as DDPG+HER (0: paper)
-  bool clip_target = true;           // clip y to [-1/(1-gamma), 0]
+  int policy_delay = 2;            // actor and target updates every d critic updates
+  float target_noise = 0.2f;       // sigma~ of the target policy smoothing
+  float target_noise_clip = 0.5f;  // c
+  float exploration_noise = 0.1f;  // Gaussian N(0, 0.1) on the behaviour action (paper)
+  float random_eps = 0.0f;         // optional baselines-style uniform random actions (0: off)
+  float action_l2 = 0.0f;          // optional actor penalty as DDPG+HER (0: paper)
+  bool clip_target = true;         // clip y to [-1/(1-gamma), 0]
 };
 
 class Td3 : public OffPolicyAlgorithm {
@@ -57,11 +57,13 @@ class Td3 : public OffPolicyAlgorithm {
   Td3Config config_;
   nn::Rng rng_;
   nn::Mlp actor_, critic1_, critic2_, actor_target_, critic1_target_, critic2_target_;
-  std::vector<nn::Parameter> critic_params_, critic_target_params_;  // both critics
+  // Parameter lists, built once (parameters() allocates names); critic lists hold both critics.
+  std::vector<nn::Parameter> actor_params_, actor_target_params_, critic_params_,
+      critic_target_params_;
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
   TrainStats stats_;
   nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
-  nn::Matrix sa_, next_a_, next_q_, target_, grad_q_, grad_action_;
+  nn::Matrix sa_, next_a_, next_q_, target_, grad_q_, grad_action_;  // batch-sized workspaces
 };
 
 // Target policy smoothing in place on n x action_dim target actions (Eq. 14-15):

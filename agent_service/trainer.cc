@@ -21,6 +21,7 @@ struct Trainer::Batch {
   std::vector<char> success;     // n, final step
   // PPO: rows t * n + i, as Rollout wants them
   std::vector<float> inputs, log_prob, value;
+  std::vector<float> sampled_action;  // unclipped samples: their log-probs are what PPO stored
 };
 
 namespace {
@@ -48,6 +49,10 @@ Trainer::Trainer(TrainerConfig config, VectorEnv& env,
   }
 }
 
+Trainer::~Trainer() = default;
+
+double Trainer::elapsed_s() const { return MonotonicSeconds() - start_s_; }
+
 void Trainer::NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const {
   const int od = spec_.obs_dim, gd = spec_.goal_dim, in = od + gd;
   for (int i = 0; i < n; ++i) {
@@ -72,6 +77,7 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
     b->inputs.resize(static_cast<size_t>(steps * n * in));
     b->log_prob.resize(static_cast<size_t>(steps * n));
     b->value.resize(static_cast<size_t>(steps * n));
+    b->sampled_action.resize(static_cast<size_t>(steps * n * ad));
   }
   std::vector<int64_t> seeds(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
@@ -113,6 +119,8 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
       on_policy_->Act(inputs_.data(), n, !evaluation, actions.data(), &b->log_prob[row],
                       &b->value[row]);
       std::copy(inputs_.begin(), inputs_.end(), b->inputs.begin() + static_cast<long>(row * in));
+      std::copy(actions.begin(), actions.end(),
+                b->sampled_action.begin() + static_cast<long>(row * ad));
     }
     for (int i = 0; i < n; ++i) {
       for (int k = 0; k < ad; ++k) {
@@ -175,12 +183,10 @@ void Trainer::TrainPpo(const Batch& b) {
   r.inputs = b.inputs;
   r.log_probs = b.log_prob;
   r.values = b.value;
-  r.actions.resize(static_cast<size_t>(steps * n * ad));
+  r.actions = b.sampled_action;  // the env clips; the ratio needs the sampled action (SB3)
   r.rewards.resize(static_cast<size_t>(steps * n));
   for (int t = 0; t < steps; ++t) {
     for (int i = 0; i < n; ++i) {
-      std::copy_n(&b.action[static_cast<size_t>((i * steps + t) * ad)], ad,
-                  &r.actions[static_cast<size_t>((t * n + i) * ad)]);
       r.rewards[static_cast<size_t>(t * n + i)] = b.reward[static_cast<size_t>(i * steps + t)];
     }
   }
@@ -229,7 +235,10 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
     s.length = steps;
     s.env_steps = env_steps_;
     s.wall_time_s = MonotonicSeconds() - start_s_;
-    if (!evaluation) returns_.push_back(ret);
+    if (!evaluation) {
+      returns_.push_back(ret);
+      successes_.push_back(s.success ? 1 : 0);
+    }
     if (observer_ == nullptr) continue;
     if (evaluation) {
       observer_->OnEpisode(s, nullptr);

@@ -56,6 +56,7 @@ class Trainer {
   // Exactly one of off_policy / on_policy is non-null.
   Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<OffPolicyAlgorithm> off_policy,
           std::unique_ptr<OnPolicyAlgorithm> on_policy, TrainerObserver* observer);
+  ~Trainer();
 
   // Runs training episode batches until `episodes` are done (or `max_batches` more, if >= 0).
   void Train(int max_batches = -1);
@@ -69,7 +70,9 @@ class Trainer {
 
   int64_t episodes_done() const { return episodes_done_; }
   int64_t env_steps() const { return env_steps_; }
-  const std::vector<double>& returns() const { return returns_; }  // training returns in order
+  const std::vector<double>& returns() const { return returns_; }    // training returns in order
+  const std::vector<char>& successes() const { return successes_; }  // final-step success
+  double elapsed_s() const;
   const TrainerConfig& config() const { return config_; }
   int input_dim() const { return spec_.obs_dim + spec_.goal_dim; }
 
@@ -97,6 +100,7 @@ class Trainer {
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
   std::vector<double> returns_;
+  std::vector<char> successes_;
 };
 
 }  // namespace bdrl::agent

@@ -3,6 +3,7 @@
 #include <lcm/eventlog.h>
 
 #include <stdexcept>
+#include <utility>
 
 namespace bdrl {
 

@@ -64,8 +64,8 @@ void CsvTable::WriteLine(const std::vector<std::string>& values) {
 
 void CsvTable::AddRow(const std::vector<std::string>& values) {
   if (values.size() != columns_.size()) {
-    throw std::invalid_argument("CSV row has " + std::to_string(values.size()) +
-                                " values for " + std::to_string(columns_.size()) + " columns");
+    throw std::invalid_argument("CSV row has " + std::to_string(values.size()) + " values for " +
+                                std::to_string(columns_.size()) + " columns");
   }
   WriteLine(values);
   ++rows_;
@@ -78,9 +78,8 @@ void CsvTable::Flush() { std::fflush(file_); }
 MetricsCsv::MetricsCsv(const std::string& run_dir)
     : episodes_(run_dir + "/episodes.csv",
                 {"utime", "run_id", "task", "algorithm", "bayes", "seed", "episode", "env_id",
-                 "evaluation", "episode_return", "success", "length", "env_steps",
-                 "wall_time_s", "mean_u_model", "mean_u_aleatoric", "mean_u_reward",
-                 "bayes_action_fraction"}),
+                 "evaluation", "episode_return", "success", "length", "env_steps", "wall_time_s",
+                 "mean_u_model", "mean_u_aleatoric", "mean_u_reward", "bayes_action_fraction"}),
       training_(run_dir + "/training.csv",
                 {"utime", "run_id", "channel", "source", "algorithm", "episode", "env_steps",
                  "updates", "actor_loss", "critic_loss", "mean_q", "alpha", "entropy",
@@ -100,9 +99,9 @@ void MetricsCsv::Add(const episode_summary_t& e) {
                     Num(e.mean_u_model), Num(e.mean_u_aleatoric), Num(e.mean_u_reward),
                     Num(e.bayes_action_fraction)});
   if (e.bayes && !e.evaluation) {
-    uncertainty_.AddRow({Num(e.utime), e.run_id, Num(e.episode), Num(e.env_id),
-                         Num(e.env_steps), Num(e.mean_u_model), Num(e.mean_u_aleatoric),
-                         Num(e.mean_u_reward), Num(e.bayes_action_fraction)});
+    uncertainty_.AddRow({Num(e.utime), e.run_id, Num(e.episode), Num(e.env_id), Num(e.env_steps),
+                         Num(e.mean_u_model), Num(e.mean_u_aleatoric), Num(e.mean_u_reward),
+                         Num(e.bayes_action_fraction)});
   }
 }
 
@@ -115,9 +114,8 @@ void MetricsCsv::Add(const std::string& channel, const training_stats_t& s) {
 }
 
 void MetricsCsv::Add(const evaluation_result_t& r) {
-  evaluation_.AddRow({Num(r.utime), r.run_id, Num(r.episode), Num(r.env_steps),
-                      Num(r.num_episodes), Num(r.success_rate), Num(r.mean_return),
-                      Num(r.std_return)});
+  evaluation_.AddRow({Num(r.utime), r.run_id, Num(r.episode), Num(r.env_steps), Num(r.num_episodes),
+                      Num(r.success_rate), Num(r.mean_return), Num(r.std_return)});
 }
 
 void MetricsCsv::Flush() {

@@ -13,7 +13,7 @@ enum class DashboardKey { kNone, kQuit, kNextRun, kResize, kOther };
 
 class CursesScreen {
  public:
-  CursesScreen();  // initscr, cbreak, noecho, non-blocking keys, hidden cursor
+  CursesScreen();   // initscr, cbreak, noecho, non-blocking keys, hidden cursor
   ~CursesScreen();  // endwin
   CursesScreen(const CursesScreen&) = delete;
   CursesScreen& operator=(const CursesScreen&) = delete;
@@ -24,6 +24,9 @@ class CursesScreen {
   void Draw(const std::vector<ScreenLine>& lines);
   // The next pending key, kNone when there is none. KEY_RESIZE updates the size first.
   DashboardKey ReadKey();
+
+ private:
+  bool resized_ = false;  // the next Draw repaints the whole terminal
 };
 
 }  // namespace bdrl::logger

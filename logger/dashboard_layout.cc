@@ -37,14 +37,26 @@ std::vector<double> Resample(const std::vector<double>& values, int width) {
   return out;
 }
 
+// hi - lo, or 0 when that is only rounding noise (a constant series is drawn flat).
+double Span(double lo, double hi) {
+  const double span = hi - lo;
+  return span > 1e-9 * std::max(std::fabs(lo), std::fabs(hi)) ? span : 0.0;
+}
+
 const char* StateName(int8_t state) {
   switch (state) {
-    case heartbeat_t::STATE_STARTING: return "start";
-    case heartbeat_t::STATE_OK: return "ok";
-    case heartbeat_t::STATE_WARN: return "WARN";
-    case heartbeat_t::STATE_ERROR: return "ERROR";
-    case heartbeat_t::STATE_STOPPED: return "stopped";
-    default: return "?";
+    case heartbeat_t::STATE_STARTING:
+      return "start";
+    case heartbeat_t::STATE_OK:
+      return "ok";
+    case heartbeat_t::STATE_WARN:
+      return "WARN";
+    case heartbeat_t::STATE_ERROR:
+      return "ERROR";
+    case heartbeat_t::STATE_STOPPED:
+      return "stopped";
+    default:
+      return "?";
   }
 }
 
@@ -116,8 +128,8 @@ void AddServiceLines(const std::vector<ServiceHealth>& services, int rows,
     }
     if (s.stale) style = LineStyle::kStale;
     lines->push_back({Format("%-16.16s %-18.18s %-7s %7.1f %5.1fs %5lld %s", s.service.c_str(),
-                             s.instance.c_str(), s.stale ? "STALE" : StateName(s.state),
-                             s.rate_hz, s.age_s, static_cast<long long>(s.errors), note.c_str()),
+                             s.instance.c_str(), s.stale ? "STALE" : StateName(s.state), s.rate_hz,
+                             s.age_s, static_cast<long long>(s.errors), note.c_str()),
                       style});
   }
   if (shown < static_cast<int>(services.size())) {
@@ -138,12 +150,12 @@ std::string Sparkline(const std::vector<double>& values, int width) {
   const std::vector<double> points = Resample(values, width);
   if (points.empty()) return "";
   const auto [lo, hi] = std::minmax_element(points.begin(), points.end());
-  const double span = *hi - *lo;
+  const double span = Span(*lo, *hi);
   std::string line;
   for (double v : points) {
     const double t = span > 0 ? (v - *lo) / span : 0.5;
-    line += kLevels[std::clamp(static_cast<int>(std::lround(t * (kNumLevels - 1))), 0,
-                               kNumLevels - 1)];
+    line +=
+        kLevels[std::clamp(static_cast<int>(std::lround(t * (kNumLevels - 1))), 0, kNumLevels - 1)];
   }
   return line;
 }
@@ -160,7 +172,7 @@ std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width,
   }
   const int rows = static_cast<int>(grid.size());
   for (size_t c = 0; c < points.size(); ++c) {
-    const double t = hi > lo ? (hi - points[c]) / (hi - lo) : 0.5;
+    const double t = Span(lo, hi) > 0 ? (hi - points[c]) / (hi - lo) : 0.5;
     const int row = std::clamp(static_cast<int>(std::lround(t * (rows - 1))), 0, rows - 1);
     grid[static_cast<size_t>(row)][c] = '*';
   }
@@ -201,7 +213,8 @@ std::vector<ScreenLine> LayoutDashboard(const DashboardModel& model, double now_
     }
   }
   AddServiceLines(services, std::max(height - static_cast<int>(lines.size()) - 1, 1), &lines);
-  if (static_cast<int>(lines.size()) > height) lines.resize(static_cast<size_t>(std::max(height, 0)));
+  if (static_cast<int>(lines.size()) > height)
+    lines.resize(static_cast<size_t>(std::max(height, 0)));
   for (auto& line : lines) {
     if (static_cast<int>(line.text.size()) > width) line.text.resize(static_cast<size_t>(width));
   }

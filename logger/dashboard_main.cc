@@ -1,14 +1,17 @@
 // bdrl-dashboard: the ncurses view of DashboardModel, on live LCM traffic or on a log file
 // (--log reads it directly; a log still being written is followed as it grows). A thin shell.
 #include <poll.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <cerrno>
+#include <algorithm>
 #include <cstdio>
+#include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
-#include <sys/stat.h>
+#include <vector>
 
 #include "common/clock.h"
 #include "common/lcm_bus.h"
@@ -25,7 +28,8 @@ using bdrl::logger::DashboardModel;
 
 constexpr const char* kDashboardChannels =
     "HEARTBEAT|AGENT_EPISODE|AGENT_TRAIN|BAYES_TRAIN|AGENT_EVAL|RENDER_VIDEO";
-constexpr double kRedrawPeriodS = 0.5;
+constexpr double kRedrawPeriodS = 0.5;  // redraw at least this often (ages, staleness)
+constexpr double kMinRedrawS = 0.1;     // and at most this often for traffic
 
 // Reads the events of a log (one file, or the rotated set `<base>.00 ...`) into the model.
 // The clock of a log is its timestamps: `now` becomes the newest one read.
@@ -34,7 +38,7 @@ class LogSource {
   explicit LogSource(const std::string& path) {
     struct stat info {};
     paths_ = stat(path.c_str(), &info) == 0 ? std::vector<std::string>{path}
-                                             : bdrl::logger::ListRotatedLogs(path);
+                                            : bdrl::logger::ListRotatedLogs(path);
     if (paths_.empty()) throw std::runtime_error("no log '" + path + "' (nor " + path + ".00)");
   }
   // Feeds every whole event not read yet; true if any.
@@ -69,13 +73,16 @@ int RunScreen(DashboardModel& model, const std::string& source,
     // SIGWINCH interrupts poll (EINTR): fall through to read KEY_RESIZE.
     poll(fds, source_fd >= 0 ? 2 : 1, 200);
     if (poll_source(&now_s)) dirty = true;
+    bool pressed = false;
     for (DashboardKey key = screen.ReadKey(); key != DashboardKey::kNone; key = screen.ReadKey()) {
       if (key == DashboardKey::kQuit) return 0;
       if (key == DashboardKey::kNextRun) model.SelectNextRun();
-      dirty = true;
+      pressed = true;
     }
+    // Keys and resizes redraw at once; traffic at most every kMinRedrawS.
     const double wall = bdrl::MonotonicSeconds();
-    if (dirty || wall - last_draw >= kRedrawPeriodS) {
+    if (pressed || (dirty && wall - last_draw >= kMinRedrawS) ||
+        wall - last_draw >= kRedrawPeriodS) {
       screen.Draw(LayoutDashboard(model, now_s, screen.width(), screen.height(), source));
       last_draw = wall;
       dirty = false;

@@ -24,8 +24,8 @@ bool Decode(const void* data, size_t size, Msg* msg) {
 }  // namespace
 
 bool IsErrorCounter(const std::string& name) {
-  static const char* const kPatterns[] = {"error", "bad_",  "not_reset", "stale",   "oversized",
-                                          "timeout", "drop", "fail",     "invalid", "degraded"};
+  static const char* const kPatterns[] = {"error",   "bad_", "not_reset", "stale",   "oversized",
+                                          "timeout", "drop", "fail",      "invalid", "degraded"};
   for (const char* pattern : kPatterns) {
     if (name.find(pattern) != std::string::npos) return true;
   }
@@ -133,8 +133,7 @@ void DashboardModel::OnVideo(const video_t& video) {
   if (RunState* run = RunFor(video.run_id)) run->last_video = video;
 }
 
-bool DashboardModel::Feed(const std::string& channel, const void* data, size_t size,
-                          double now_s) {
+bool DashboardModel::Feed(const std::string& channel, const void* data, size_t size, double now_s) {
   bool ok = true;
   if (channel == kHeartbeatChannel) {
     heartbeat_t beat;
@@ -166,8 +165,8 @@ std::vector<ServiceHealth> DashboardModel::Services(double now_s) const {
     if (run != nullptr && !health.run_id.empty() && health.run_id != run->run_id) continue;
     ServiceHealth row = health;
     row.age_s = now_s - row.last_seen_s;
-    row.stale = row.state != heartbeat_t::STATE_STOPPED &&
-                row.age_s > options_.stale_beats * row.period_s;
+    row.stale =
+        row.state != heartbeat_t::STATE_STOPPED && row.age_s > options_.stale_beats * row.period_s;
     rows.push_back(std::move(row));
   }
   return rows;

@@ -47,10 +47,10 @@ struct RunState {
   std::string run_id, task, algorithm;
   bool bayes = false;
   int64_t seed = 0;
-  int64_t episodes = 0;      // highest training episode index + 1
+  int64_t episodes = 0;  // highest training episode index + 1
   int64_t env_steps = 0;
-  double wall_time_s = 0;    // seconds since the run started (latest episode)
-  std::vector<double> returns;             // training episodes, in arrival order
+  double wall_time_s = 0;       // seconds since the run started (latest episode)
+  std::vector<double> returns;  // training episodes, in arrival order
   std::vector<bool> successes;
   std::vector<double> u_model, u_aleatoric, u_reward, bayes_fraction;
   std::vector<double> actor_loss, critic_loss, bayes_action_loss, bayes_return_loss;

@@ -10,10 +10,10 @@
 namespace bdrl::logger {
 namespace {
 
-constexpr uint32_t kMaxChannelBytes = 1024;      // LCM allows 63; anything longer is corrupt
-constexpr uint32_t kMaxDataBytes = 1u << 28;     // LCM_MAX_MESSAGE_SIZE
-constexpr size_t kWriteBufferBytes = 1u << 20;   // stdio buffer of the writer
-constexpr int kMaxLogIndex = 10000;              // highest .NN looked for
+constexpr uint32_t kMaxChannelBytes = 1024;     // LCM allows 63; anything longer is corrupt
+constexpr uint32_t kMaxDataBytes = 1u << 28;    // LCM_MAX_MESSAGE_SIZE
+constexpr size_t kWriteBufferBytes = 1u << 20;  // stdio buffer of the writer
+constexpr int kMaxLogIndex = 10000;             // highest .NN looked for
 
 void PutBigEndian(uint8_t* out, uint64_t value, int bytes) {
   for (int i = bytes - 1; i >= 0; --i) {

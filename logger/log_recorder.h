@@ -19,9 +19,9 @@
 namespace bdrl::logger {
 
 struct LogRecorderOptions {
-  std::string run_dir;            // created if missing (one level)
-  std::string run_id;             // keep only this run's messages; "" keeps all
-  EventLogWriterOptions log;      // size cap, rotation, flush period
+  std::string run_dir;        // created if missing (one level)
+  std::string run_id;         // keep only this run's messages; "" keeps all
+  EventLogWriterOptions log;  // size cap, rotation, flush period
 };
 
 class LogRecorder {
@@ -30,8 +30,8 @@ class LogRecorder {
   explicit LogRecorder(LogRecorderOptions options);
 
   // One received message; `receive_utime` stamps the event. `now_s` is the monotonic clock.
-  void OnMessage(const std::string& channel, const void* data, size_t size,
-                 int64_t receive_utime, double now_s);
+  void OnMessage(const std::string& channel, const void* data, size_t size, int64_t receive_utime,
+                 double now_s);
   // Periodic work: flush log and CSVs once a flush period has passed.
   void Tick(double now_s);
   // Writes everything out (clean exit).

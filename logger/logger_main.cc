@@ -32,7 +32,9 @@ int Run(bdrl::logger::LogRecorderOptions options, const std::string& url,
         const std::string& channels) {
   bdrl::LcmBus bus(url);
   bdrl::logger::LogRecorder recorder(options);
-  bdrl::Heartbeat heartbeat("bdrl-logger", options.run_dir, options.run_id);
+  // Instance: the run folder's name (the full path is in the message).
+  const std::string folder = options.run_dir.substr(options.run_dir.find_last_of('/') + 1);
+  bdrl::Heartbeat heartbeat("bdrl-logger", folder, options.run_id);
   bus.SubscribeRaw(
       channels,
       [&recorder](const std::string& channel, const void* data, int size) {
@@ -84,6 +86,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   if (options.run_dir.empty()) options.run_dir = DefaultRunDir(options.run_id);
+  while (options.run_dir.size() > 1 && options.run_dir.back() == '/') options.run_dir.pop_back();
   options.log.max_file_bytes = static_cast<int64_t>(max_file_mb * 1024 * 1024);
   bdrl::InstallStopHandlers();
   try {

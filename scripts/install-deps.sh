@@ -10,7 +10,7 @@ PACKAGES=(
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  iproute2 util-linux tmux gnuplot-nox clang-format
+  iproute2 util-linux tmux gnuplot-nox clang-format python3
 )
 
 SUDO=""

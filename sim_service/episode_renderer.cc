@@ -69,8 +69,8 @@ struct EpisodeRenderer::Impl {
   RenderOptions options;
   CameraPose pose;
   OSMesaContext gl = nullptr;
-  std::vector<uint8_t> window;    // OSMesa's default framebuffer (RGBA); frames use the FBO
-  std::vector<uint8_t> bottom_up; // mjr_readPixels output, bottom row first
+  std::vector<uint8_t> window;     // OSMesa's default framebuffer (RGBA); frames use the FBO
+  std::vector<uint8_t> bottom_up;  // mjr_readPixels output, bottom row first
   mjvScene scene;
   mjvCamera camera;
   mjvOption option;
@@ -171,8 +171,8 @@ void EpisodeRenderer::RenderFrame(const double* qpos, const double* desired_goal
   r.MakeCurrent();
   mjr_setBuffer(mjFB_OFFSCREEN, &r.context);
   // mjv_updateScene only reads the data (its parameter is not const in MuJoCo 2.2).
-  mjv_updateScene(r.env.model(), const_cast<mjData*>(r.env.data()), &r.option, nullptr,
-                  &r.camera, mjCAT_ALL, &r.scene);
+  mjv_updateScene(r.env.model(), const_cast<mjData*>(r.env.data()), &r.option, nullptr, &r.camera,
+                  mjCAT_ALL, &r.scene);
   r.PlaceMocapMarker();
   const mjrRect viewport{0, 0, r.options.width, r.options.height};
   mjr_render(viewport, &r.scene, &r.context);

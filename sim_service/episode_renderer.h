@@ -47,12 +47,12 @@ struct RenderOptions {
 
 // One recorded state of an episode (sim_state_t's content) plus optional uncertainties.
 struct EpisodeFrame {
-  std::vector<double> qpos;               // nq values, MuJoCo order
-  std::array<double, 3> desired_goal{};   // metres, world
-  int step = 0;                           // 0 after reset, then 1..50
-  double reward = 0.0;                    // reward of the step that led here
-  bool success = false;                   // success after this step
-  std::array<double, 3> uncertainty{};    // U_model, U_aleatoric, U_reward; 0 when unknown
+  std::vector<double> qpos;              // nq values, MuJoCo order
+  std::array<double, 3> desired_goal{};  // metres, world
+  int step = 0;                          // 0 after reset, then 1..50
+  double reward = 0.0;                   // reward of the step that led here
+  bool success = false;                  // success after this step
+  std::array<double, 3> uncertainty{};   // U_model, U_aleatoric, U_reward; 0 when unknown
 };
 
 // What the overlay shows on one frame.

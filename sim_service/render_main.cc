@@ -4,14 +4,20 @@
 //
 // Threads: the main thread owns LCM (states in, videos and heartbeats out); one worker thread
 // renders. The queue between them holds at most --max-queue finished episodes: when full, a
-// new episode is dropped whole (counter episodes_dropped), so training is never slowed.
+// new episode is dropped whole (counter episodes_dropped), so training is never slowed. The
+// worker runs at nice 10 (--nice) and llvmpipe with one raster thread (LP_NUM_THREADS=1 unless
+// set), so rendering yields the cores to the training processes.
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <condition_variable>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
@@ -44,6 +50,7 @@ constexpr const char* kRenderVideoChannel = "RENDER_VIDEO";
 struct Options {
   std::string out_dir = "runs";
   int max_queue = 4;
+  int nice = 10;  // nice value of the render thread (its GL threads inherit it)
   std::string model_dir = bdrl::sim::DefaultModelDir();
   std::string url;
   std::string run_id;
@@ -55,8 +62,7 @@ struct Options {
 std::string SafeName(const std::string& name) {
   std::string safe = name.empty() ? "unnamed" : name;
   for (char& c : safe) {
-    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' ||
-                    c == '-';
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
     if (!ok) c = '_';
   }
   if (safe == "." || safe == "..") safe = "_";
@@ -65,9 +71,9 @@ std::string SafeName(const std::string& name) {
 
 fs::path VideoPath(const fs::path& out_dir, const RecordedEpisode& e) {
   const std::string run = SafeName(e.run_id);
-  return fs::absolute(out_dir / run / "videos" /
-                      (run + "__ep" + std::to_string(e.episode) + "__env" +
-                       std::to_string(e.env_id) + ".mp4"));
+  return fs::absolute(
+      out_dir / run / "videos" /
+      (run + "__ep" + std::to_string(e.episode) + "__env" + std::to_string(e.env_id) + ".mp4"));
 }
 
 // State shared by the LCM thread and the render worker, under one mutex.
@@ -75,8 +81,7 @@ class RenderQueue {
  public:
   explicit RenderQueue(size_t capacity) : capacity_(capacity) {
     for (const char* name : {"episodes_rendered", "frames", "episodes_dropped",
-                             "incomplete_episodes", "decode_error", "bad_state",
-                             "render_error"}) {
+                             "incomplete_episodes", "decode_error", "bad_state", "render_error"}) {
       counters_.Register(name);
     }
   }
@@ -164,6 +169,11 @@ bdrl::video_t RenderOne(bdrl::sim::EpisodeRenderer& renderer, const RecordedEpis
 
 // The worker: one renderer per task, created on first use on this thread.
 void RenderLoop(RenderQueue& queue, const Options& options) {
+  // Linux: a thread's nice value is per thread; the llvmpipe threads created later inherit it.
+  if (options.nice != 0 &&
+      setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), options.nice) != 0) {
+    spdlog::warn("cannot lower the render thread's priority: {}", std::strerror(errno));
+  }
   std::map<bdrl::sim::TaskId, std::unique_ptr<bdrl::sim::EpisodeRenderer>> renderers;
   RecordedEpisode episode;
   while (queue.Pop(&episode)) {
@@ -178,8 +188,8 @@ void RenderLoop(RenderQueue& queue, const Options& options) {
       queue.Finished(std::move(video));
     } catch (const std::exception& e) {
       queue.Count("render_error");
-      spdlog::error("run {} episode {} env {}: {}", episode.run_id, episode.episode,
-                    episode.env_id, e.what());
+      spdlog::error("run {} episode {} env {}: {}", episode.run_id, episode.episode, episode.env_id,
+                    e.what());
     }
   }
 }
@@ -244,6 +254,8 @@ int main(int argc, char** argv) {
   app.add_option("--out-dir", options.out_dir, "runs folder; videos go to <run_id>/videos/");
   app.add_option("--max-queue", options.max_queue, "finished episodes waiting to render")
       ->check(CLI::Range(1, 1024));
+  app.add_option("--nice", options.nice, "nice value of the render thread (0: unchanged)")
+      ->check(CLI::Range(0, 19));
   app.add_option("--model-dir", options.model_dir, "directory of the task models");
   app.add_option("--width", options.render.width, "frame width, pixels (even)")
       ->check(CLI::Range(16, 4096));

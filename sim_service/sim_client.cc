@@ -17,7 +17,9 @@ SimClient::SimClient(LcmBus& bus, std::string run_id, std::vector<int> env_ids,
       run_id_(std::move(run_id)),
       env_ids_(std::move(env_ids)),
       options_(options),
-      next_seq_(env_ids_.size(), 0),
+      // Sequence numbers start at the wall clock (us), so a restarted client of the same run
+      // (--resume) keeps moving forward and is never mistaken for stale duplicates.
+      next_seq_(env_ids_.size(), WallMicros()),
       commands_(env_ids_.size()),
       replies_(env_ids_.size()),
       received_(env_ids_.size(), 1) {

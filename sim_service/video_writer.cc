@@ -98,9 +98,9 @@ void VideoWriter::OpenEncoder() {
   frame_->width = options_.width;
   frame_->height = options_.height;
   Check(av_frame_get_buffer(frame_, 0), "av_frame_get_buffer", path_);
-  sws_ = sws_getContext(options_.width, options_.height, AV_PIX_FMT_RGB24, options_.width,
-                        options_.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr,
-                        nullptr);
+  sws_ =
+      sws_getContext(options_.width, options_.height, AV_PIX_FMT_RGB24, options_.width,
+                     options_.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
   if (sws_ == nullptr) throw std::runtime_error("VideoWriter: sws_getContext failed");
 }
 

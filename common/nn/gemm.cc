@@ -40,16 +40,17 @@ Blocking& ThreadBlocking() {
 template <int LhsOrder, int RhsOrder>
 void RunKernel(Index m, Index n, Index k, const float* a, Index lda, const float* b, Index ldb,
                float* c, Index ldc, float alpha) {
-  using Kernel = Eigen::internal::general_matrix_matrix_product<
-      Index, float, LhsOrder, false, float, RhsOrder, false, Eigen::RowMajor, 1>;
+  using Kernel =
+      Eigen::internal::general_matrix_matrix_product<Index, float, LhsOrder, false, float, RhsOrder,
+                                                     false, Eigen::RowMajor, 1>;
   Blocking& blocking = ThreadBlocking();
   blocking.Configure(m, n, k);
   Kernel::run(m, n, k, a, lda, b, ldb, c, 1, ldc, alpha, blocking, nullptr);
 }
 
 // Small and vector products: Eigen's GEMV and coefficient-based kernels do not allocate.
-void EigenProduct(const ConstMatrixRef& a, Op op_a, const ConstMatrixRef& b, Op op_b,
-                  MatrixRef& c, float alpha) {
+void EigenProduct(const ConstMatrixRef& a, Op op_a, const ConstMatrixRef& b, Op op_b, MatrixRef& c,
+                  float alpha) {
   const bool ta = op_a == Op::kTranspose;
   const bool tb = op_b == Op::kTranspose;
   if (!ta && !tb) {

@@ -88,8 +88,7 @@ void ActivationBackward(Activation activation, const ConstMatrixRef& y, MatrixRe
 
 void SampleDropoutMask(float p, Rng& rng, MatrixRef mask) {
   if (!(p >= 0.0f && p < 1.0f)) {
-    throw std::invalid_argument("SampleDropoutMask: p must be in [0, 1), got " +
-                                std::to_string(p));
+    throw std::invalid_argument("SampleDropoutMask: p must be in [0, 1), got " + std::to_string(p));
   }
   const float keep_scale = 1.0f / (1.0f - p);
   for (Index r = 0; r < mask.rows(); ++r) {

@@ -10,8 +10,8 @@ namespace {
 void CheckSame(const ConstMatrixRef& a, const ConstMatrixRef& b, const char* what) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
     throw std::invalid_argument(std::string(what) + ": shape " + std::to_string(a.rows()) + "x" +
-                                std::to_string(a.cols()) + " vs " + std::to_string(b.rows()) +
-                                "x" + std::to_string(b.cols()));
+                                std::to_string(a.cols()) + " vs " + std::to_string(b.rows()) + "x" +
+                                std::to_string(b.cols()));
   }
 }
 

@@ -64,7 +64,8 @@ class Mlp {
   ConstMatrixMap mask(int layer) const;
 
   /// Backpropagates dL/d(output) through the last forward pass.
-  /// @throws std::invalid_argument if d_out is not (batch x out).
+  /// @throws std::invalid_argument if d_out is not (batch or rows->size()) x out, or a row index
+  /// is out of range.
   void Backward(const ConstMatrixRef& d_out, const BackwardOptions& options = {});
 
   /// dL/dx from the last Backward with input_grad: rows x (in - input_grad_from_col).

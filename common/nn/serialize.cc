@@ -168,7 +168,7 @@ void SaveTensors(const std::string& path, const std::vector<NamedTensor>& tensor
 
 void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensors) {
   const std::string bytes = ReadFile(path);
-  if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+  if (bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
     throw std::runtime_error(path + ": bad magic (not a BDRLNN01 tensor file)");
   }
   if (bytes.size() < sizeof kMagic + 12) {
@@ -216,10 +216,10 @@ void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensor
                   tensors[i].name + "'");
     }
     if (shapes[i].first != dst.rows() || shapes[i].second != dst.cols()) {
-      reader.Fail("shape mismatch for '" + names[i] + "': file " +
-                  Shape(shapes[i].first, shapes[i].second) + ", expected " +
-                  Shape(static_cast<std::uint64_t>(dst.rows()),
-                        static_cast<std::uint64_t>(dst.cols())));
+      reader.Fail(
+          "shape mismatch for '" + names[i] + "': file " +
+          Shape(shapes[i].first, shapes[i].second) + ", expected " +
+          Shape(static_cast<std::uint64_t>(dst.rows()), static_cast<std::uint64_t>(dst.cols())));
     }
   }
   std::vector<Matrix> staged;

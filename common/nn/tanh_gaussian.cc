@@ -77,10 +77,9 @@ void TanhGaussian::SampleWithNoise(const ConstMatrixRef& mu, const ConstMatrixRe
 
 void TanhGaussian::Backward(const ConstMatrixRef& grad_action, const ConstMatrixRef& grad_log_prob,
                             MatrixRef grad_mu, MatrixRef grad_raw_log_std) const {
-  if (grad_action.rows() != rows_ || grad_action.cols() != cols_ ||
-      grad_log_prob.rows() != rows_ || grad_log_prob.cols() != 1 || grad_mu.rows() != rows_ ||
-      grad_mu.cols() != cols_ || grad_raw_log_std.rows() != rows_ ||
-      grad_raw_log_std.cols() != cols_) {
+  if (grad_action.rows() != rows_ || grad_action.cols() != cols_ || grad_log_prob.rows() != rows_ ||
+      grad_log_prob.cols() != 1 || grad_mu.rows() != rows_ || grad_mu.cols() != cols_ ||
+      grad_raw_log_std.rows() != rows_ || grad_raw_log_std.cols() != cols_) {
     throw std::invalid_argument("TanhGaussian::Backward: shapes do not match the last sample");
   }
   for (Index r = 0; r < rows_; ++r) {

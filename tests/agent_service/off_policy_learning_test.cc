@@ -1,5 +1,6 @@
-// DDPG, TD3 and SAC with HER solve the sparse 2-D point-mass reach task (threshold 0.05, 20
-// steps, 2 envs) within a fixed budget of env steps, with one update per env step.
+// DDPG, TD3 and SAC with HER (future_p 0.8, batch 128, one update per env step) solve the sparse
+// 3-D point-mass reach task (threshold 0.05 m, 20 steps, 2 envs; a random or initial policy
+// almost never succeeds) within at most 8000 env steps. Over seeds 1-8 they needed 1.2k-2.8k.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -17,10 +18,10 @@ using testing::OffPolicyLoop;
 
 constexpr int kMaxEpisodeBatches = 200;  // 2 envs x 20 steps: at most 8000 env steps / updates
 constexpr int kEvalEvery = 10;
-const std::vector<int> kSmallNet = {64, 64};  // 3x256 is needlessly slow for a 2-D task
+const std::vector<int> kSmallNet = {64, 64};  // 3x256 learns as fast here but is 10x slower
 
-// Trains until the deterministic policy succeeds on >= 95 % of 50 evaluation episodes (or the
-// budget runs out), then checks >= 90 % on 200 fresh episodes.
+// Trains until the deterministic policy succeeds on >= 95 % of 100 evaluation episodes (or the
+// budget runs out), then checks >= 90 % on 200 other episodes.
 void ExpectSolves(OffPolicyAlgorithm& algo, uint64_t seed) {
   PointMassConfig task;
   task.dim = 3;

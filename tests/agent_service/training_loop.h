@@ -74,6 +74,7 @@ inline std::vector<int64_t> Seeds(int n, int64_t first) {
 }
 
 // Episode outcome: success rate (final step) and mean return.
+// Sums over episodes inside the loops; means once Evaluate returns them.
 struct EvalResult {
   double success = 0.0;
   double mean_return = 0.0;
@@ -114,16 +115,16 @@ class OffPolicyLoop {
     for (int u = 0; u < n * T * config_.updates_per_step; ++u) TrainStep();
   }
 
-  // Deterministic policy on `episodes` (a multiple of num_envs) with seeds from 10^9 + first.
+  // Deterministic policy on `episodes` (rounded up to a multiple of num_envs), seeds 10^9 + first.
   EvalResult Evaluate(int episodes, int64_t first_seed) {
-    EvalResult result;
     const int n = spec_.num_envs;
-    for (int done = 0; done < episodes; done += n) {
-      EvalResult r;
-      Rollout(Seeds(n, 1000000000 + first_seed + done), false, nullptr, &r);
-      result.success += r.success * n / episodes;
-      result.mean_return += r.mean_return * n / episodes;
+    EvalResult result;
+    int done = 0;
+    for (; done < episodes; done += n) {
+      Rollout(Seeds(n, 1000000000 + first_seed + done), false, nullptr, &result);
     }
+    result.success /= done;
+    result.mean_return /= done;
     return result;
   }
 
@@ -173,8 +174,8 @@ class OffPolicyLoop {
     }
     if (result != nullptr) {
       for (int i = 0; i < n; ++i) {
-        result->success += env_.success(i) ? 1.0 / n : 0.0;
-        result->mean_return += returns[static_cast<size_t>(i)] / n;
+        result->success += env_.success(i) ? 1.0 : 0.0;  // sums; Evaluate divides
+        result->mean_return += returns[static_cast<size_t>(i)];
       }
     }
   }
@@ -200,6 +201,94 @@ class OffPolicyLoop {
   int episodes_ = 0;
   TransitionBatch batch_;
   std::vector<float> inputs_, next_inputs_, actions_taken_;
+};
+
+// PPO: rollouts of one episode per env (T = max_steps), so the only truncation is the rollout's
+// end, bootstrapped with V(s_T) (pitfall 13). The env executes clip(a, -1, 1); the rollout keeps
+// the unclipped sample whose log-prob Act returned. Normalisers follow the visited states.
+class OnPolicyLoop {
+ public:
+  OnPolicyLoop(VectorEnv& env, OnPolicyAlgorithm& algo)
+      : env_(env), algo_(algo), spec_(env.spec()), norm_(spec_.obs_dim, spec_.goal_dim) {
+    const int n = spec_.num_envs, T = spec_.max_steps;
+    rollout_.num_steps = T;
+    rollout_.num_envs = n;
+    rollout_.inputs.resize(static_cast<size_t>(T * n * norm_.input_dim()));
+    rollout_.actions.resize(static_cast<size_t>(T * n * spec_.action_dim));
+    rollout_.log_probs.resize(static_cast<size_t>(T * n));
+    rollout_.values.resize(static_cast<size_t>(T * n));
+    rollout_.rewards.resize(static_cast<size_t>(T * n));
+    rollout_.last_values.resize(static_cast<size_t>(n));
+  }
+
+  void TrainRollout(int64_t first_seed) {
+    Run(Seeds(spec_.num_envs, first_seed), true, nullptr);
+    algo_.Update(rollout_);
+  }
+
+  EvalResult Evaluate(int episodes, int64_t first_seed) {
+    const int n = spec_.num_envs;
+    EvalResult result;
+    int done = 0;
+    for (; done < episodes; done += n)
+      Run(Seeds(n, 1000000000 + first_seed + done), false, &result);
+    result.success /= done;
+    result.mean_return /= done;
+    return result;
+  }
+
+ private:
+  // explore: fills rollout_ and updates the normalisers afterwards; else evaluates into result.
+  void Run(const std::vector<int64_t>& seeds, bool explore, EvalResult* result) {
+    const int n = spec_.num_envs, T = spec_.max_steps, k = spec_.action_dim;
+    const int in = norm_.input_dim();
+    env_.Reset(seeds, false, 0);
+    std::vector<float> obs, goal, achieved, visited_obs, visited_goal;
+    std::vector<float> inputs(static_cast<size_t>(n * in)), actions(static_cast<size_t>(n * k));
+    std::vector<float> log_probs(static_cast<size_t>(n)), values(static_cast<size_t>(n));
+    std::vector<double> env_actions(actions.size());
+    std::vector<double> returns(static_cast<size_t>(n), 0.0);
+    for (int t = 0; t <= T; ++t) {
+      ReadState(env_, &obs, &goal, &achieved);
+      visited_obs.insert(visited_obs.end(), obs.begin(), obs.end());
+      visited_goal.insert(visited_goal.end(), goal.begin(), goal.end());
+      norm_.Normalize(obs.data(), goal.data(), n, inputs.data());
+      if (t == T) {  // V(s_T) for the truncation bootstrap
+        algo_.Act(inputs.data(), n, false, actions.data(), log_probs.data(),
+                  rollout_.last_values.data());
+        break;
+      }
+      const auto row = static_cast<size_t>(t * n);
+      algo_.Act(inputs.data(), n, explore, actions.data(), log_probs.data(), values.data());
+      if (explore) {
+        std::copy(inputs.begin(), inputs.end(), &rollout_.inputs[row * static_cast<size_t>(in)]);
+        std::copy(actions.begin(), actions.end(), &rollout_.actions[row * static_cast<size_t>(k)]);
+        std::copy(log_probs.begin(), log_probs.end(), &rollout_.log_probs[row]);
+        std::copy(values.begin(), values.end(), &rollout_.values[row]);
+      }
+      for (size_t j = 0; j < actions.size(); ++j) {
+        env_actions[j] = std::clamp(static_cast<double>(actions[j]), -1.0, 1.0);
+      }
+      env_.Step(env_actions.data());
+      for (int i = 0; i < n; ++i) {
+        returns[static_cast<size_t>(i)] += env_.reward(i);
+        rollout_.rewards[row + static_cast<size_t>(i)] = static_cast<float>(env_.reward(i));
+      }
+    }
+    if (explore) norm_.Update(visited_obs.data(), visited_goal.data(), (T + 1) * n);
+    if (result != nullptr) {
+      for (int i = 0; i < n; ++i) {
+        result->success += env_.success(i) ? 1.0 : 0.0;  // sums; Evaluate divides
+        result->mean_return += returns[static_cast<size_t>(i)];
+      }
+    }
+  }
+
+  VectorEnv& env_;
+  OnPolicyAlgorithm& algo_;
+  VectorEnvSpec spec_;
+  InputNormalizer norm_;
+  Rollout rollout_;
 };
 
 }  // namespace bdrl::agent::testing

@@ -24,7 +24,7 @@ constexpr double kRtol = 2e-3;
 
 TEST(NnGemmTest, MatchesDoubleReferenceForAllTransposesAndShapes) {
   Rng rng(1);
-  const Index shapes[][3] = {{1, 7, 5}, {9, 1, 4}, {3, 4, 1},     {2, 3, 4},
+  const Index shapes[][3] = {{1, 7, 5},    {9, 1, 4},       {3, 4, 1},    {2, 3, 4},
                              {64, 48, 32}, {256, 256, 256}, {37, 129, 65}};
   for (const auto& s : shapes) {
     const Index m = s[0], n = s[1], k = s[2];
@@ -38,8 +38,7 @@ TEST(NnGemmTest, MatchesDoubleReferenceForAllTransposesAndShapes) {
         if (ta) ad.transposeInPlace();
         if (tb) bd.transposeInPlace();
         const Eigen::MatrixXd expected = 0.5 * ad * bd + 2.0 * c.cast<double>();
-        Gemm(a, ta ? Op::kTranspose : Op::kNone, b, tb ? Op::kTranspose : Op::kNone, c, 0.5f,
-             2.0f);
+        Gemm(a, ta ? Op::kTranspose : Op::kNone, b, tb ? Op::kTranspose : Op::kNone, c, 0.5f, 2.0f);
         EXPECT_LT((c.cast<double>() - expected).cwiseAbs().maxCoeff(), 1e-4 * k)
             << m << "x" << n << "x" << k << " ta=" << ta << " tb=" << tb;
       }
@@ -81,9 +80,11 @@ TEST(NnLinearTest, GradientsMatchFiniteDifferences) {
   Matrix dx(6, 5);
   layer.InputGrad(c, dx);
   EXPECT_LE(MaxScaledError(layer.grad_weight(), NumericalGradient(loss, layer.weight(), kStep),
-                           kAtol, kRtol), 1.0);
-  EXPECT_LE(MaxScaledError(layer.grad_bias(), NumericalGradient(loss, layer.bias(), kStep), kAtol,
-                           kRtol), 1.0);
+                           kAtol, kRtol),
+            1.0);
+  EXPECT_LE(
+      MaxScaledError(layer.grad_bias(), NumericalGradient(loss, layer.bias(), kStep), kAtol, kRtol),
+      1.0);
   EXPECT_LE(MaxScaledError(dx, NumericalGradient(loss, x, kStep), kAtol, kRtol), 1.0);
 }
 
@@ -165,7 +166,7 @@ TEST(NnDropoutTest, MaskIsInvertedAndSeeded) {
   const float keep = 1.0f / 0.75f;
   EXPECT_TRUE(((mask.array() == 0.0f) || (mask.array() == keep)).all());
   const double dropped = (mask.array() == 0.0f).cast<double>().mean();
-  EXPECT_NEAR(dropped, 0.25, 0.01);  // 20000 draws: std 0.003
+  EXPECT_NEAR(dropped, 0.25, 0.01);                    // 20000 draws: std 0.003
   EXPECT_NEAR(mask.cast<double>().mean(), 1.0, 0.02);  // inverted scaling keeps E[x] unchanged
   EXPECT_THROW(SampleDropoutMask(1.0f, rng, mask), std::invalid_argument);
 }

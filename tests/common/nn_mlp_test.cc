@@ -50,8 +50,9 @@ void CheckMlpGradients(Activation hidden, float dropout, float step) {
   EXPECT_LE(MaxScaledError(dx, NumericalGradient(loss, x, step), kAtol, kRtol), 1.0);
   const std::vector<Parameter> params = mlp.parameters();
   for (std::size_t i = 0; i < params.size(); ++i) {
-    EXPECT_LE(MaxScaledError(analytic[i], NumericalGradient(loss, *params[i].value, step), kAtol,
-                             kRtol), 1.0)
+    EXPECT_LE(
+        MaxScaledError(analytic[i], NumericalGradient(loss, *params[i].value, step), kAtol, kRtol),
+        1.0)
         << params[i].name;
   }
 }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <regex>
 
 #include "common/clock.h"
 #include "common/heartbeat.h"
@@ -47,9 +48,21 @@ TEST(DashboardLiveNetnsTest, ShowsLiveTrafficSurvivesResizeAndQuits) {
   EXPECT_NE(screen.find("[live udpm://"), std::string::npos) << screen;
 
   for (int size = 0; size < 3; ++size) tmux.Resize(90 + 10 * size, 30 + size);
-  screen = publish_until({"episode " + std::to_string(episodes + 3), "bdrl-sim"}, 20.0);
+  // Still updating at the new size: a wide line, the service row, and newer episodes.
+  const int before = episodes;
+  screen = tmux.WaitForScreen(
+      [&](const std::string& s) {
+        bus.Publish(kHeartbeatChannel, testing::Beat("bdrl-sim", "live envs", "", seq++));
+        bus.Publish(kEpisodeChannel, testing::Episode("live-run", episodes++));
+        std::smatch match;
+        return s.find("live envs") != std::string::npos && testing::LongestLine(s) > 100 &&
+               std::regex_search(s, match, std::regex("episode ([0-9]+) ")) &&
+               std::stoi(match[1]) > before + 2;
+      },
+      20.0);
   EXPECT_TRUE(tmux.Alive()) << "bdrl-dashboard exited on a resize";
-  EXPECT_NE(screen.find("bdrl-sim"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("live envs"), std::string::npos) << screen;
+  EXPECT_GT(testing::LongestLine(screen), 100u) << screen;  // drawn 110 wide
 
   tmux.SendKeys("q");
   ASSERT_TRUE(tmux.WaitForExit(10.0));

@@ -23,8 +23,11 @@ std::string Screen(const std::vector<ScreenLine>& lines) {
 TEST(DashboardModelTest, HeartbeatsMakeTheHealthTableWithErrorSums) {
   DashboardModel model;
   model.OnHeartbeat(Beat("bdrl-sim", "envs 0-3", "", 0,
-                         {{"steps", 1000}, {"decode_error", 2}, {"bad_action", 3},
-                          {"stale_seq", 1}, {"duplicates", 9}}),
+                         {{"steps", 1000},
+                          {"decode_error", 2},
+                          {"bad_action", 3},
+                          {"stale_seq", 1},
+                          {"duplicates", 9}}),
                     10.0);
   model.OnHeartbeat(Beat("bdrl-agent", "main", "", 0, {{"timeouts", 4}, {"episodes", 5}}), 10.0);
   const auto rows = model.Services(10.5);
@@ -136,7 +139,7 @@ TEST(DashboardModelTest, FeedDecodesByChannelAndCountsBadBytes) {
   const auto beat = testing::Encode(Beat("bdrl-sim", "a", "", 0));
   EXPECT_TRUE(model.Feed("HEARTBEAT", beat.data(), beat.size(), 0.0));
   EXPECT_FALSE(model.Feed(kEvalChannel, bytes.data(), bytes.size(), 0.0));  // wrong type
-  EXPECT_TRUE(model.Feed("SIM_STATE", bytes.data(), bytes.size(), 0.0));   // not shown
+  EXPECT_TRUE(model.Feed("SIM_STATE", bytes.data(), bytes.size(), 0.0));    // not shown
   EXPECT_EQ(model.decode_errors(), 1);
   EXPECT_EQ(model.current_run()->episodes, 5);
   EXPECT_EQ(model.Services(0.0).size(), 1u);

@@ -29,7 +29,8 @@ std::string WriteRunLog(const testing::TempDir& dir) {
   int64_t t = 1700000000000000;
   for (int i = 0; i < 42; ++i) {
     t += 100000;
-    Put(log, t, "HEARTBEAT", testing::Beat("bdrl-sim", "FetchPush envs 0-3", "", i, {{"bad_action", 2}}));
+    Put(log, t, "HEARTBEAT",
+        testing::Beat("bdrl-sim", "FetchPush envs 0-3", "", i, {{"bad_action", 2}}));
     Put(log, t, "HEARTBEAT", testing::Beat("bdrl-agent", "sac", "alpha", i));
     Put(log, t, kEpisodeChannel, testing::Episode("alpha", i));
   }
@@ -58,11 +59,7 @@ TEST(DashboardTmuxTest, ShowsLogQuitsAndResizes) {
   tmux.Resize(120, 40);
   screen = tmux.WaitForScreen(
       [](const std::string& s) {
-        size_t longest = 0, start = 0;
-        for (size_t end; (end = s.find('\n', start)) != std::string::npos; start = end + 1) {
-          longest = std::max(longest, end - start);
-        }
-        return longest > 80 && s.find("smoothed return") != std::string::npos;
+        return testing::LongestLine(s) > 80 && s.find("smoothed return") != std::string::npos;
       },
       10.0);
   EXPECT_NE(screen.find("smoothed return"), std::string::npos) << screen;
@@ -83,12 +80,12 @@ TEST(DashboardTmuxTest, DumpPrintsOneScreenWithoutATerminal) {
   testing::TempDir dir;
   const std::string log = WriteRunLog(dir);
   int status = 0;
-  const std::string screen =
-      testing::Shell(kDashboard + " --dump --log " + dir / "log.lcmlog" + " --run-id beta", &status);
+  const std::string screen = testing::Shell(
+      kDashboard + " --dump --log " + dir / "log.lcmlog" + " --run-id beta", &status);
   EXPECT_EQ(status, 0);
   EXPECT_NE(screen.find("run 1/1 beta"), std::string::npos) << screen;
   EXPECT_NE(screen.find("episode 3 "), std::string::npos) << screen;
-  EXPECT_NE(screen.find("bdrl-sim"), std::string::npos) << screen;  // shared service
+  EXPECT_NE(screen.find("bdrl-sim"), std::string::npos) << screen;    // shared service
   EXPECT_EQ(screen.find("bdrl-agent"), std::string::npos) << screen;  // alpha's
 }
 

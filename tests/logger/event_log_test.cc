@@ -42,9 +42,9 @@ TEST(EventLogTest, HeaderBytesAreTheLcmFormat) {
   writer.Flush(0);
   std::ifstream in(writer.current_path(), std::ios::binary);
   const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
-  const std::vector<uint8_t> expected = {0xED, 0xA1, 0xDA, 0x01, 0, 0, 0, 0, 0, 0, 0, 0, 1, 2,
-                                         3,    4,    5,    6,    7, 8, 0, 0, 0, 2, 0, 0, 0, 3,
-                                         'C',  'H',  'a',  'b',  'c'};
+  const std::vector<uint8_t> expected = {0xED, 0xA1, 0xDA, 0x01, 0, 0, 0,   0,   0,   0,   0,
+                                         0,    1,    2,    3,    4, 5, 6,   7,   8,   0,   0,
+                                         0,    2,    0,    0,    0, 3, 'C', 'H', 'a', 'b', 'c'};
   EXPECT_EQ(bytes, expected);
   EXPECT_EQ(writer.bytes(), 33);
 }

@@ -82,8 +82,8 @@ TEST_F(LoggerNetnsTest, RecordsOneRunWithCsvsCountersAndCleanExit) {
   bus_->PublishRaw(kEvalChannel, garbage.data(), static_cast<int>(garbage.size()));
   ASSERT_TRUE(WaitFor(
       [&] {
-        return Counter(logger_beat, "filtered") >= 30 && Counter(logger_beat, "decode_error") >= 1 &&
-               Counter(logger_beat, "events") >= 33;
+        return Counter(logger_beat, "filtered") >= 30 &&
+               Counter(logger_beat, "decode_error") >= 1 && Counter(logger_beat, "events") >= 33;
       },
       10.0))
       << "logger counters: events " << Counter(logger_beat, "events") << ", filtered "

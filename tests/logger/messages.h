@@ -45,8 +45,7 @@ inline heartbeat_t Beat(const std::string& service, const std::string& instance,
 
 // Training episode `index` of `run_id`: return -50 + index (capped at 0), success every
 // `success_every`-th episode.
-inline episode_summary_t Episode(const std::string& run_id, int64_t index,
-                                 int success_every = 2) {
+inline episode_summary_t Episode(const std::string& run_id, int64_t index, int success_every = 2) {
   episode_summary_t e;
   e.utime = 1700000000000000 + index * 100000;
   e.run_id = run_id;

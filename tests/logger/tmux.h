@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -20,10 +21,20 @@ inline std::string Shell(const std::string& command, int* status = nullptr) {
   if (pipe == nullptr) return output;
   std::array<char, 4096> buffer{};
   size_t got = 0;
-  while ((got = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), got);
+  while ((got = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    output.append(buffer.data(), got);
   const int code = pclose(pipe);
   if (status != nullptr) *status = code;
   return output;
+}
+
+// The length of the longest line of a captured screen.
+inline size_t LongestLine(const std::string& screen) {
+  size_t longest = 0, start = 0;
+  for (size_t end; (end = screen.find('\n', start)) != std::string::npos; start = end + 1) {
+    longest = std::max(longest, end - start);
+  }
+  return longest;
 }
 
 class TmuxSession {

@@ -81,7 +81,7 @@ TEST(EpisodeCollectorTest, JoiningMidEpisodeAndAbandonedEpisodesAreCounted) {
   EpisodeCollector c;
   EXPECT_FALSE(Feed(c, "run", 0, 1, 30, kMaxEpisodeSteps).has_value());  // started late
   EXPECT_EQ(c.incomplete_episodes(), 1);
-  Feed(c, "run", 0, 2, 0, 10);                                           // never finished
+  Feed(c, "run", 0, 2, 0, 10);  // never finished
   EXPECT_TRUE(Feed(c, "run", 0, 3, 0, kMaxEpisodeSteps).has_value());
   EXPECT_EQ(c.incomplete_episodes(), 2);
 }

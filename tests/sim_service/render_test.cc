@@ -112,8 +112,8 @@ std::map<std::string, std::string> Probe(const fs::path& path) {
 
 // Decodes frame `index` of the video to RGB24 with the ffmpeg program.
 Image DecodeFrame(const fs::path& path, int index) {
-  const std::string raw = Capture("ffmpeg -v error -i '" + path.string() +
-                                  "' -vf 'select=eq(n\\," + std::to_string(index) +
+  const std::string raw = Capture("ffmpeg -v error -i '" + path.string() + "' -vf 'select=eq(n\\," +
+                                  std::to_string(index) +
                                   ")' -fps_mode passthrough -frames:v 1 -f rawvideo "
                                   "-pix_fmt rgb24 -");
   return Image(raw.begin(), raw.end());
@@ -179,7 +179,8 @@ Image Downscale(const Image& image, int scale) {
 void WritePpm(const std::string& path, const Image& image, int size) {
   std::ofstream out(path, std::ios::binary);
   out << "P6\n" << size << " " << size << "\n255\n";
-  out.write(reinterpret_cast<const char*>(image.data()), static_cast<std::streamsize>(image.size()));
+  out.write(reinterpret_cast<const char*>(image.data()),
+            static_cast<std::streamsize>(image.size()));
 }
 
 Image ReadPpm(const std::string& path, int size) {
@@ -293,9 +294,9 @@ TEST_F(RenderTest, BadFramesThrow) {
   EpisodeFrame nan = frames_->front();
   nan.qpos[0] = std::nan("");
   Image rgb(3 * kSize * kSize);
-  EXPECT_THROW(renderer_->RenderFrame(nan.qpos.data(), nan.desired_goal.data(), nullptr,
-                                      rgb.data()),
-               std::invalid_argument);
+  EXPECT_THROW(
+      renderer_->RenderFrame(nan.qpos.data(), nan.desired_goal.data(), nullptr, rgb.data()),
+      std::invalid_argument);
   EXPECT_FALSE(fs::exists(path));
   EXPECT_FALSE(fs::exists(path.string() + ".part"));
   fs::remove_all(path.parent_path());

@@ -1,0 +1,119 @@
+#include "agent_service/agent_options.h"
+
+namespace bdrl::agent {
+namespace {
+
+void AddNetwork(ConfigSchema& s, const std::string& p, std::vector<int>* hidden, float* gamma,
+                float* tau) {
+  s.Add(p + ".hidden", hidden, "hidden layer sizes");
+  s.Add(p + ".gamma", gamma, "discount; 1 - 1/T = 0.98 for Fetch");
+  if (tau != nullptr) s.Add(p + ".tau", tau, "Polyak rate per target update");
+}
+
+}  // namespace
+
+ConfigSchema MakeAgentSchema(AgentOptions* o) {
+  ConfigSchema s;
+  s.Add("task", &o->task, "FetchReach, FetchPush, FetchPickAndPlace or FetchSlide");
+  s.Add("envs", &o->envs, "envs stepped in lockstep");
+  s.Add("env_id_offset", &o->env_id_offset, "first env id on the sim network");
+  s.Add("runs_dir", &o->runs_dir, "parent folder of run folders");
+  s.Add("run_name", &o->run_name, "empty: task__algorithm__seed__time");
+  s.Add("checkpoint_every", &o->checkpoint_every, "training episodes between checkpoints");
+  s.Add("sim_timeout_ms", &o->sim_timeout_ms, "wait per attempt for a bdrl-sim reply");
+  s.Add("sim_attempts", &o->sim_attempts, "attempts before giving up on an env");
+
+  TrainerConfig& t = o->trainer;
+  s.Add("algorithm", &t.algorithm, "ddpg, td3, sac or ppo");
+  s.Add("bayes", &t.bayes, "route actions through bdrl-uncertainty");
+  s.Add("seed", &t.seed, "fixes env sampling, init and exploration");
+  s.Add("episodes", &t.episodes, "training episodes in total");
+  s.Add("her", &t.her, "hindsight relabelling (off-policy algorithms)");
+  s.Add("her_k", &t.her_k, "future goals per real goal: p = 1 - 1/(1+k)");
+  s.Add("batch_size", &t.batch_size, "minibatch per update");
+  s.Add("buffer_size", &t.buffer_size, "replay capacity, transitions");
+  s.Add("updates_per_step", &t.updates_per_step, "update-to-data ratio");
+  s.Add("random_episodes", &t.random_episodes, "first episodes with uniform random actions");
+  s.Add("learning_starts", &t.learning_starts, "episodes stored before the first update");
+  s.Add("eval_every", &t.eval_every, "training episodes between evaluations (0: none)");
+  s.Add("eval_episodes", &t.eval_episodes, "deterministic episodes per evaluation");
+  s.Add("record_every", &t.record_every, "record every Nth episode batch for video (0: none)");
+  s.Add("stats_every", &t.stats_every, "episode batches between training stats");
+
+  AddNetwork(s, "ddpg", &o->ddpg.hidden, &o->ddpg.gamma, &o->ddpg.tau);
+  s.Add("ddpg.actor_lr", &o->ddpg.actor_lr, "");
+  s.Add("ddpg.critic_lr", &o->ddpg.critic_lr, "");
+  s.Add("ddpg.action_l2", &o->ddpg.action_l2, "actor penalty on mean(pi^2)");
+  s.Add("ddpg.noise_eps", &o->ddpg.noise_eps, "Gaussian exploration std");
+  s.Add("ddpg.random_eps", &o->ddpg.random_eps, "probability of a uniform random action");
+  s.Add("ddpg.clip_target", &o->ddpg.clip_target, "clip targets to [-1/(1-gamma), 0]");
+
+  AddNetwork(s, "td3", &o->td3.hidden, &o->td3.gamma, &o->td3.tau);
+  s.Add("td3.actor_lr", &o->td3.actor_lr, "");
+  s.Add("td3.critic_lr", &o->td3.critic_lr, "");
+  s.Add("td3.policy_delay", &o->td3.policy_delay, "critic updates per actor/target update");
+  s.Add("td3.target_noise", &o->td3.target_noise, "target policy smoothing std");
+  s.Add("td3.target_noise_clip", &o->td3.target_noise_clip, "smoothing noise clip");
+  s.Add("td3.exploration_noise", &o->td3.exploration_noise, "Gaussian exploration std");
+  s.Add("td3.random_eps", &o->td3.random_eps, "probability of a uniform random action");
+  s.Add("td3.action_l2", &o->td3.action_l2, "actor penalty on mean(pi^2)");
+  s.Add("td3.clip_target", &o->td3.clip_target, "clip targets to [-1/(1-gamma), 0]");
+
+  AddNetwork(s, "sac", &o->sac.hidden, &o->sac.gamma, &o->sac.tau);
+  s.Add("sac.actor_lr", &o->sac.actor_lr, "");
+  s.Add("sac.critic_lr", &o->sac.critic_lr, "");
+  s.Add("sac.alpha_lr", &o->sac.alpha_lr, "");
+  s.Add("sac.learn_alpha", &o->sac.learn_alpha, "learned temperature");
+  s.Add("sac.initial_alpha", &o->sac.initial_alpha, "temperature at start (fixed if not learned)");
+  s.Add("sac.target_entropy", &o->sac.target_entropy, "0: -action_dim");
+  s.Add("sac.log_std_min", &o->sac.log_std_min, "");
+  s.Add("sac.log_std_max", &o->sac.log_std_max, "");
+  s.Add("sac.clip_target", &o->sac.clip_target, "clip targets to [-1/(1-gamma), 0]");
+
+  AddNetwork(s, "ppo", &o->ppo.hidden, &o->ppo.gamma, nullptr);
+  s.Add("ppo.lr", &o->ppo.lr, "");
+  s.Add("ppo.gae_lambda", &o->ppo.gae_lambda, "");
+  s.Add("ppo.clip_range", &o->ppo.clip_range, "");
+  s.Add("ppo.clip_range_vf", &o->ppo.clip_range_vf, "0: no value clipping");
+  s.Add("ppo.vf_coef", &o->ppo.vf_coef, "");
+  s.Add("ppo.ent_coef", &o->ppo.ent_coef, "");
+  s.Add("ppo.max_grad_norm", &o->ppo.max_grad_norm, "");
+  s.Add("ppo.num_epochs", &o->ppo.num_epochs, "");
+  s.Add("ppo.minibatch_size", &o->ppo.minibatch_size, "");
+  s.Add("ppo.log_std_init", &o->ppo.log_std_init, "");
+  s.Add("ppo.normalize_advantage", &o->ppo.normalize_advantage, "");
+  return s;
+}
+
+void ValidateAgentOptions(const AgentOptions& o) {
+  const auto require = [](bool ok, const std::string& key, const std::string& why) {
+    if (!ok) throw ConfigError("bad value for key '" + key + "': " + why);
+  };
+  const std::string& a = o.trainer.algorithm;
+  require(a == "ddpg" || a == "td3" || a == "sac" || a == "ppo", "algorithm",
+          "'" + a + "' is not ddpg, td3, sac or ppo");
+  require(o.envs >= 1 && o.envs <= 256, "envs", "must be in 1..256");
+  require(o.env_id_offset >= 0, "env_id_offset", "must be >= 0");
+  require(o.trainer.episodes >= 0, "episodes", "must be >= 0");
+  require(o.trainer.batch_size >= 1, "batch_size", "must be >= 1");
+  require(o.trainer.buffer_size >= 50, "buffer_size", "must hold one episode");
+  require(o.trainer.updates_per_step >= 0, "updates_per_step", "must be >= 0");
+  require(o.trainer.her_k >= 0, "her_k", "must be >= 0");
+  require(o.trainer.eval_episodes >= 1, "eval_episodes", "must be >= 1");
+  require(o.checkpoint_every >= 0, "checkpoint_every", "must be >= 0");
+  require(o.sim_timeout_ms >= 1 && o.sim_attempts >= 1, "sim_timeout_ms", "must be >= 1");
+}
+
+AlgorithmPair MakeAlgorithm(const AgentOptions& o, int input_dim, int action_dim) {
+  const uint64_t seed = static_cast<uint64_t>(o.trainer.seed);
+  AlgorithmPair p;
+  const std::string& a = o.trainer.algorithm;
+  if (a == "ddpg") p.off_policy = std::make_unique<Ddpg>(input_dim, action_dim, o.ddpg, seed);
+  if (a == "td3") p.off_policy = std::make_unique<Td3>(input_dim, action_dim, o.td3, seed);
+  if (a == "sac") p.off_policy = std::make_unique<Sac>(input_dim, action_dim, o.sac, seed);
+  if (a == "ppo") p.on_policy = std::make_unique<Ppo>(input_dim, action_dim, o.ppo, seed);
+  if (!p.off_policy && !p.on_policy) throw ConfigError("unknown algorithm '" + a + "'");
+  return p;
+}
+
+}  // namespace bdrl::agent

@@ -1,0 +1,45 @@
+// Everything bdrl-agent can be configured with, bound to flat config keys ("sac.gamma",
+// "trainer.episodes", "task", ...), and the factory that builds the algorithm.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "agent_service/algorithm.h"
+#include "agent_service/config_schema.h"
+#include "agent_service/ddpg.h"
+#include "agent_service/ppo.h"
+#include "agent_service/sac.h"
+#include "agent_service/td3.h"
+#include "agent_service/trainer.h"
+
+namespace bdrl::agent {
+
+struct AgentOptions {
+  std::string task = "FetchReach";  // FetchReach, FetchPush, FetchPickAndPlace, FetchSlide
+  int envs = 2;                     // envs driven in lockstep (ids env_id_offset..+envs-1)
+  int env_id_offset = 0;            // first env id used on the sim network
+  std::string runs_dir = "runs";    // runs/<run_name>/ holds config, checkpoints, logs
+  std::string run_name;             // "" = <task>__<algorithm>__<seed>__<unix time>
+  int checkpoint_every = 100;       // training episodes between checkpoints (and at exit)
+  int sim_timeout_ms = 100;         // wait per attempt for a bdrl-sim reply
+  int sim_attempts = 30;            // attempts before the run stops naming the env id
+  TrainerConfig trainer;
+  DdpgConfig ddpg;
+  Td3Config td3;
+  SacConfig sac;
+  PpoConfig ppo;
+};
+
+// Binds every field of `options` to its key.
+ConfigSchema MakeAgentSchema(AgentOptions* options);
+// Checks cross-field rules (known task and algorithm, positive sizes); throws ConfigError.
+void ValidateAgentOptions(const AgentOptions& options);
+
+struct AlgorithmPair {
+  std::unique_ptr<OffPolicyAlgorithm> off_policy;
+  std::unique_ptr<OnPolicyAlgorithm> on_policy;
+};
+AlgorithmPair MakeAlgorithm(const AgentOptions& options, int input_dim, int action_dim);
+
+}  // namespace bdrl::agent

@@ -1,0 +1,71 @@
+#include "agent_service/env_adapters.h"
+
+#include <stdexcept>
+
+namespace bdrl::agent {
+namespace {
+
+VectorEnvSpec SpecOf(sim::TaskId task, int num_envs) {
+  const sim::TaskParams& p = sim::GetTaskParams(task);
+  VectorEnvSpec spec;
+  spec.task = p.name;
+  spec.num_envs = num_envs;
+  spec.obs_dim = p.has_object ? 25 : 10;
+  spec.goal_dim = sim::kGoalDim;
+  spec.action_dim = sim::kActionDim;
+  spec.max_steps = sim::kMaxEpisodeSteps;
+  return spec;
+}
+
+}  // namespace
+
+FetchVectorEnv::FetchVectorEnv(sim::TaskId task, int num_envs)
+    : spec_(SpecOf(task, num_envs)), rewards_(static_cast<size_t>(num_envs), 0.0) {
+  for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<sim::FetchEnv>(task));
+}
+
+void FetchVectorEnv::Reset(const std::vector<int64_t>& seeds, bool, int64_t) {
+  for (size_t i = 0; i < envs_.size(); ++i) {
+    envs_[i]->Reset(static_cast<uint64_t>(seeds[i]));
+    rewards_[i] = 0.0;
+  }
+}
+
+void FetchVectorEnv::Step(const double* actions) {
+  for (size_t i = 0; i < envs_.size(); ++i) {
+    rewards_[i] = envs_[i]->Step(actions + i * sim::kActionDim).reward;
+  }
+}
+
+bool FetchVectorEnv::success(int i) const {
+  const auto& env = *envs_[static_cast<size_t>(i)];
+  return sim::IsSuccess(env.achieved_goal().data(), env.desired_goal().data());
+}
+
+LcmVectorEnv::LcmVectorEnv(LcmBus& bus, const std::string& run_id, sim::TaskId task,
+                           const std::vector<int>& env_ids, sim::SimClientOptions options)
+    : spec_(SpecOf(task, static_cast<int>(env_ids.size()))),
+      client_(bus, run_id, env_ids, options) {}
+
+void LcmVectorEnv::Check() const {
+  client_.CheckOk();
+  for (int i = 0; i < client_.num_envs(); ++i) {
+    const auto& obs = client_.observation(i);
+    if (obs.task != spec_.task || obs.obs_dim != spec_.obs_dim) {
+      throw std::runtime_error("env " + std::to_string(obs.env_id) + " is served as " + obs.task +
+                               ", but this run trains " + spec_.task);
+    }
+  }
+}
+
+void LcmVectorEnv::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) {
+  client_.Reset(seeds, record, episode);
+  Check();
+}
+
+void LcmVectorEnv::Step(const double* actions) {
+  client_.Step(actions);
+  Check();
+}
+
+}  // namespace bdrl::agent

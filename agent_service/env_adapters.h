@@ -1,0 +1,55 @@
+// VectorEnv over the Fetch tasks: in-process (FetchEnv) or through bdrl-sim over LCM
+// (SimClient: sequence numbers, retransmission, SimTimeoutError naming the env id).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "agent_service/vector_env.h"
+#include "common/lcm_bus.h"
+#include "sim_service/fetch_env.h"
+#include "sim_service/sim_client.h"
+
+namespace bdrl::agent {
+
+class FetchVectorEnv : public VectorEnv {
+ public:
+  FetchVectorEnv(sim::TaskId task, int num_envs);
+  const VectorEnvSpec& spec() const override { return spec_; }
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) override;
+  void Step(const double* actions) override;
+  const double* observation(int i) const override { return envs_[i]->observation().data(); }
+  const double* achieved_goal(int i) const override { return envs_[i]->achieved_goal().data(); }
+  const double* desired_goal(int i) const override { return envs_[i]->desired_goal().data(); }
+  double reward(int i) const override { return rewards_[static_cast<size_t>(i)]; }
+  bool success(int i) const override;
+
+ private:
+  VectorEnvSpec spec_;
+  std::vector<std::unique_ptr<sim::FetchEnv>> envs_;
+  std::vector<double> rewards_;
+};
+
+class LcmVectorEnv : public VectorEnv {
+ public:
+  LcmVectorEnv(LcmBus& bus, const std::string& run_id, sim::TaskId task,
+               const std::vector<int>& env_ids, sim::SimClientOptions options);
+  const VectorEnvSpec& spec() const override { return spec_; }
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) override;
+  void Step(const double* actions) override;
+  const double* observation(int i) const override {
+    return client_.observation(i).observation.data();
+  }
+  const double* achieved_goal(int i) const override { return client_.observation(i).achieved_goal; }
+  const double* desired_goal(int i) const override { return client_.observation(i).desired_goal; }
+  double reward(int i) const override { return client_.observation(i).reward; }
+  bool success(int i) const override { return client_.observation(i).success; }
+  const sim::SimClient& client() const { return client_; }
+
+ private:
+  void Check() const;  // an error reply or a wrong task stops the run with the server's reason
+  VectorEnvSpec spec_;
+  sim::SimClient client_;
+};
+
+}  // namespace bdrl::agent

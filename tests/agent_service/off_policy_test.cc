@@ -1,0 +1,154 @@
+// DDPG, TD3 and SAC alike: Bellman targets clipped to [-1/(1-gamma), 0] (pitfall 5), the same
+// seed gives bit-identical training, and State() / LoadedState() restore an agent exactly.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "agent_service/ddpg.h"
+#include "agent_service/point_mass_env.h"
+#include "agent_service/sac.h"
+#include "agent_service/td3.h"
+#include "common/nn/serialize.h"
+#include "training_loop.h"
+
+namespace bdrl::agent {
+namespace {
+
+constexpr int kIn = 4, kAct = 2;
+
+// Builds a small agent of each kind: (clip_target, critic_lr, seed).
+using Factory = std::function<std::unique_ptr<OffPolicyAlgorithm>(bool, float, uint64_t)>;
+
+std::vector<Factory> Factories() {
+  return {
+      [](bool clip, float lr, uint64_t seed) -> std::unique_ptr<OffPolicyAlgorithm> {
+        DdpgConfig c;
+        c.hidden = {32, 32};
+        c.clip_target = clip;
+        c.critic_lr = lr;
+        return std::make_unique<Ddpg>(kIn, kAct, c, seed);
+      },
+      [](bool clip, float lr, uint64_t seed) -> std::unique_ptr<OffPolicyAlgorithm> {
+        Td3Config c;
+        c.hidden = {32, 32};
+        c.clip_target = clip;
+        c.critic_lr = lr;
+        return std::make_unique<Td3>(kIn, kAct, c, seed);
+      },
+      [](bool clip, float lr, uint64_t seed) -> std::unique_ptr<OffPolicyAlgorithm> {
+        SacConfig c;
+        c.hidden = {32, 32};
+        c.clip_target = clip;
+        c.critic_lr = lr;
+        return std::make_unique<Sac>(kIn, kAct, c, seed);
+      },
+  };
+}
+
+// A fixed batch of random inputs and actions with one constant reward.
+struct Batch {
+  Batch(int n, float reward) : inputs(n * kIn), next(n * kIn), actions(n * kAct), rewards(n) {
+    nn::Rng rng(7);
+    for (auto* v : {&inputs, &next, &actions}) {
+      for (float& x : *v) x = nn::Uniform(rng, -1.0f, 1.0f);
+    }
+    std::fill(rewards.begin(), rewards.end(), reward);
+  }
+  NormalizedBatch view() const {
+    return {static_cast<int>(rewards.size()), inputs.data(), next.data(), actions.data(),
+            rewards.data()};
+  }
+  std::vector<float> inputs, next, actions, rewards;
+};
+
+double MeanQAfter(OffPolicyAlgorithm& algo, float reward, int updates) {
+  const Batch batch(64, reward);
+  for (int i = 0; i < updates; ++i) algo.Update(batch.view());
+  return algo.stats().mean_q;
+}
+
+TEST(OffPolicyTest, TargetsAreClippedToTheReturnRange) {
+  // gamma 0.98: returns lie in [-50, 0]. Reward +1 has the fixed point Q = 50 unclipped but
+  // y = min(1 + gamma Q', 0) = 0 clipped; reward -100 gives y = -50 clipped, Q = -5000 not.
+  for (const Factory& make : Factories()) {
+    const std::string name = make(true, 1e-3f, 1)->name();
+    EXPECT_NEAR(MeanQAfter(*make(true, 1e-3f, 1), 1.0f, 300), 0.0, 0.1) << name;
+    EXPECT_GT(MeanQAfter(*make(false, 1e-3f, 1), 1.0f, 300), 1.5) << name;
+    EXPECT_NEAR(MeanQAfter(*make(true, 1e-2f, 1), -100.0f, 1500), -50.0, 1.0) << name;
+    EXPECT_LT(MeanQAfter(*make(false, 1e-2f, 1), -100.0f, 1500), -100.0) << name;
+  }
+}
+
+// Actions taken while training on the point-mass task, and the final state.
+struct TrainingRun {
+  std::vector<float> actions;
+  std::vector<nn::Matrix> state;
+};
+
+TrainingRun Train(const Factory& make, uint64_t seed) {
+  auto algo = make(true, 1e-3f, seed);
+  PointMassEnv env(PointMassConfig{});
+  testing::OffPolicyLoop loop(env, *algo, {32, 0.8, 1, seed});
+  for (int i = 0; i < 5; ++i) loop.TrainEpisodes();  // 200 env steps and updates
+  TrainingRun run{loop.actions_taken(), {}};
+  for (const nn::NamedTensor& t : algo->State()) run.state.push_back(*t.tensor);
+  return run;
+}
+
+TEST(OffPolicyTest, SameSeedGivesBitIdenticalTraining) {
+  for (const Factory& make : Factories()) {
+    const std::string name = make(true, 1e-3f, 1)->name();
+    const TrainingRun a = Train(make, 21), b = Train(make, 21), c = Train(make, 22);
+    ASSERT_EQ(a.actions.size(), 200u * kAct) << name;
+    EXPECT_EQ(a.actions, b.actions) << name;  // exact float equality
+    EXPECT_NE(a.actions, c.actions) << name;
+    ASSERT_EQ(a.state.size(), b.state.size());
+    for (size_t i = 0; i < a.state.size(); ++i) EXPECT_EQ(a.state[i], b.state[i]) << name << i;
+  }
+}
+
+TEST(OffPolicyTest, CheckpointRestoresTheAgent) {
+  const std::string path =
+      ::testing::TempDir() + "off_policy_state_" + std::to_string(::getpid()) + ".bdrlnn";
+  for (const Factory& make : Factories()) {
+    auto trained = make(true, 1e-3f, 1);
+    const Batch batch(32, -1.0f);
+    for (int i = 0; i < 7; ++i) trained->Update(batch.view());
+    nn::SaveTensors(path, trained->State());
+    auto restored = make(true, 1e-3f, 99);  // other initial weights
+    nn::LoadTensors(path, restored->State());
+    restored->LoadedState();
+    const std::string name = trained->name();
+    EXPECT_EQ(restored->stats().updates, 7) << name;
+    std::vector<float> a(8 * kAct), b(8 * kAct);
+    trained->Act(batch.inputs.data(), 8, false, a.data());
+    restored->Act(batch.inputs.data(), 8, false, b.data());
+    EXPECT_EQ(a, b) << name;
+    const auto sa = trained->State(), sb = restored->State();
+    for (size_t i = 0; i < sa.size(); ++i) EXPECT_EQ(*sa[i].tensor, *sb[i].tensor) << sa[i].name;
+  }
+  std::remove(path.c_str());
+}
+
+TEST(OffPolicyTest, ExplorationStaysInTheActionBox) {
+  for (const Factory& make : Factories()) {
+    auto algo = make(true, 1e-3f, 3);
+    const Batch batch(256, -1.0f);
+    std::vector<float> a(256 * kAct), b(256 * kAct);
+    algo->Act(batch.inputs.data(), 256, true, a.data());
+    algo->Act(batch.inputs.data(), 256, false, b.data());
+    for (float x : a) {
+      EXPECT_GE(x, -1.0f);
+      EXPECT_LE(x, 1.0f);
+    }
+    EXPECT_NE(a, b) << algo->name();
+  }
+}
+
+}  // namespace
+}  // namespace bdrl::agent

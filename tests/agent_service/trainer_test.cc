@@ -1,0 +1,195 @@
+// The Trainer library on the point-mass task: determinism, checkpoints, what it publishes,
+// and a short SAC + HER run that learns. No LCM.
+#include "agent_service/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "agent_service/agent_options.h"
+#include "agent_service/config_schema.h"
+#include "agent_service/point_mass_env.h"
+#include "agent_service/sac.h"
+
+namespace bdrl::agent {
+namespace {
+
+struct Recorder : TrainerObserver {
+  void OnEpisode(const episode_summary_t& s, const episode_data_t* d) override {
+    summaries.push_back(s);
+    if (d) data.push_back(*d);
+  }
+  void OnTrainStats(const training_stats_t& s) override { stats.push_back(s); }
+  void OnEvaluation(const evaluation_result_t& r) override { evals.push_back(r); }
+  std::vector<episode_summary_t> summaries;
+  std::vector<episode_data_t> data;
+  std::vector<training_stats_t> stats;
+  std::vector<evaluation_result_t> evals;
+};
+
+TrainerConfig SmallConfig() {
+  TrainerConfig c;
+  c.run_id = "test-run";
+  c.seed = 3;
+  c.episodes = 400;
+  c.batch_size = 64;
+  c.updates_per_step = 0.5;
+  return c;
+}
+
+SacConfig SmallSac() {
+  SacConfig s;
+  s.hidden = {64, 64};
+  return s;
+}
+
+std::unique_ptr<Trainer> MakeTrainer(PointMassEnv& env, TrainerObserver* observer,
+                                     const TrainerConfig& config = SmallConfig()) {
+  const int in = env.spec().obs_dim + env.spec().goal_dim;
+  return std::make_unique<Trainer>(config, env,
+                                   std::make_unique<Sac>(in, env.spec().action_dim, SmallSac(), 3),
+                                   nullptr, observer);
+}
+
+TEST(TrainerTest, SameSeedSameReturns) {
+  PointMassEnv env_a({}), env_b({});
+  auto a = MakeTrainer(env_a, nullptr);
+  auto b = MakeTrainer(env_b, nullptr);
+  a->Train(6);
+  b->Train(6);
+  ASSERT_EQ(a->returns().size(), 12u);
+  EXPECT_EQ(a->returns(), b->returns());
+}
+
+TEST(TrainerTest, PublishesConsistentEpisodesAndStats) {
+  PointMassEnv env({});
+  Recorder rec;
+  auto trainer = MakeTrainer(env, &rec);
+  trainer->Train(3);
+  ASSERT_EQ(rec.summaries.size(), 6u);
+  ASSERT_EQ(rec.data.size(), 6u);
+  EXPECT_EQ(rec.stats.size(), 3u);
+  EXPECT_EQ(trainer->env_steps(), 6 * env.spec().max_steps);
+  const RewardFunction reward = env.reward_function();
+  for (size_t e = 0; e < rec.data.size(); ++e) {
+    const auto& d = rec.data[e];
+    EXPECT_EQ(d.run_id, "test-run");
+    EXPECT_EQ(d.num_states, d.num_steps + 1);
+    double sum = 0.0;
+    for (int t = 0; t < d.num_steps; ++t) {
+      float r = 0.0f;
+      // r_t is the reward of ag_{t+1} against g (what HER recomputes).
+      reward(d.achieved_goal[static_cast<size_t>(t + 1)].data(), d.desired_goal, 1, 2, &r);
+      EXPECT_EQ(d.reward[static_cast<size_t>(t)], r) << "episode " << e << " t " << t;
+      sum += d.reward[static_cast<size_t>(t)];
+    }
+    EXPECT_EQ(rec.summaries[e].episode_return, sum);
+    EXPECT_EQ(rec.summaries[e].episode, static_cast<int64_t>(e));
+  }
+}
+
+TEST(TrainerTest, CheckpointRoundTripRestoresPolicyAndCounters) {
+  const std::string path = ::testing::TempDir() + "/trainer_ckpt.bnn";
+  PointMassEnv env_a({}), env_b({});
+  auto a = MakeTrainer(env_a, nullptr);
+  a->Train(4);
+  a->SaveCheckpoint(path);
+  auto b = MakeTrainer(env_b, nullptr);
+  b->LoadCheckpoint(path);
+  EXPECT_EQ(b->episodes_done(), a->episodes_done());
+  EXPECT_EQ(b->env_steps(), a->env_steps());
+  const auto ra = a->Evaluate(6);
+  const auto rb = b->Evaluate(6);
+  EXPECT_EQ(ra.mean_return, rb.mean_return);  // same deterministic policy, same eval seeds
+  EXPECT_EQ(ra.success_rate, rb.success_rate);
+}
+
+TEST(TrainerTest, CorruptCheckpointThrowsAndLeavesTrainerUnchanged) {
+  const std::string path = ::testing::TempDir() + "/trainer_bad.bnn";
+  PointMassEnv env({});
+  auto trainer = MakeTrainer(env, nullptr);
+  trainer->Train(2);
+  trainer->SaveCheckpoint(path);
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
+  PointMassEnv env2({});
+  auto fresh = MakeTrainer(env2, nullptr);
+  try {
+    fresh->LoadCheckpoint(path);
+    FAIL() << "a truncated checkpoint loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
+  }
+  EXPECT_EQ(fresh->episodes_done(), 0);
+}
+
+TEST(TrainerTest, SacHerLearnsThePointMassTask) {
+  PointMassEnv env({});
+  Recorder rec;
+  TrainerConfig c = SmallConfig();
+  c.episodes = 160;
+  c.eval_every = 40;
+  c.eval_episodes = 20;
+  auto trainer = MakeTrainer(env, &rec, c);
+  trainer->Train();
+  ASSERT_FALSE(rec.evals.empty());
+  EXPECT_GE(rec.evals.back().success_rate, 0.9);
+}
+
+TEST(AgentOptionsTest, UnknownKeysAndBadValuesAreNamed) {
+  AgentOptions options;
+  ConfigSchema schema = MakeAgentSchema(&options);
+  FlatConfig flat;
+  ApplyOverride("sac.gamma=0.95", &flat);
+  ApplyOverride("episodes = 42", &flat);
+  ApplyOverride("sac.hidden=[32, 16]", &flat);
+  schema.Apply(flat);
+  EXPECT_FLOAT_EQ(options.sac.gamma, 0.95f);
+  EXPECT_EQ(options.trainer.episodes, 42);
+  EXPECT_EQ(options.sac.hidden, (std::vector<int>{32, 16}));
+  const auto message = [&](const std::string& assignment) {
+    FlatConfig f;
+    ApplyOverride(assignment, &f);
+    try {
+      schema.Apply(f);
+      ValidateAgentOptions(options);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message("sac.gama=1").find("'sac.gama'"), std::string::npos);
+  EXPECT_NE(message("episodes=ten").find("'episodes'"), std::string::npos);
+  EXPECT_NE(message("her=maybe").find("'her'"), std::string::npos);
+  EXPECT_NE(message("sac.hidden=[0]").find("'sac.hidden'"), std::string::npos);
+  EXPECT_NE(message("algorithm=a2c").find("'algorithm'"), std::string::npos);
+  EXPECT_THROW(ApplyOverride("novalue", &flat), ConfigError);
+}
+
+TEST(AgentOptionsTest, EffectiveConfigRoundTripsThroughYaml) {
+  AgentOptions options;
+  ConfigSchema schema = MakeAgentSchema(&options);
+  options.sac.tau = 0.125f;
+  options.task = "FetchPush";
+  const std::string path = ::testing::TempDir() + "/effective.yaml";
+  std::ofstream(path) << schema.ToYaml();
+  AgentOptions back;
+  ConfigSchema back_schema = MakeAgentSchema(&back);
+  back_schema.Apply(LoadConfigFile(path));
+  EXPECT_EQ(back.task, "FetchPush");
+  EXPECT_FLOAT_EQ(back.sac.tau, 0.125f);
+  EXPECT_EQ(back_schema.ToYaml(), schema.ToYaml());
+}
+
+TEST(AgentOptionsTest, ShippedConfigsParse) {
+  for (const auto& entry : std::filesystem::directory_iterator(BDRL_SOURCE_DIR "/configs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    AgentOptions options;
+    ConfigSchema schema = MakeAgentSchema(&options);
+    EXPECT_NO_THROW(schema.Apply(LoadConfigFile(entry.path().string()))) << entry.path();
+    EXPECT_NO_THROW(ValidateAgentOptions(options)) << entry.path();
+  }
+}
+
+}  // namespace
+}  // namespace bdrl::agent
