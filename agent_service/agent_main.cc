@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "agent_service/agent_options.h"
+#include "agent_service/bayes_client.h"
 #include "agent_service/env_adapters.h"
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
@@ -124,6 +125,16 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
   AlgorithmPair algo = MakeAlgorithm(o, spec.obs_dim + spec.goal_dim, spec.action_dim);
   LcmObserver observer(bus);
   Trainer trainer(o.trainer, env, std::move(algo.off_policy), std::move(algo.on_policy), &observer);
+  std::unique_ptr<BayesClient> bayes;
+  if (o.trainer.bayes) {
+    if (!sim::WaitForHeartbeat(bus, "bdrl-uncertainty", 5.0)) {
+      spdlog::warn(
+          "no bdrl-uncertainty heartbeat within 5 s: running degraded (policy actions) "
+          "until it answers");
+    }
+    bayes = std::make_unique<BayesClient>(bus, o.run_name, o.bayes_timeout_ms);
+    trainer.set_action_selector(bayes.get());
+  }
   if (!cli.resume.empty()) {
     trainer.LoadCheckpoint(cli.resume + "/checkpoint.bnn");
     spdlog::info("resumed {} at episode {}", cli.resume, trainer.episodes_done());
@@ -140,7 +151,13 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
       const double now = MonotonicSeconds();
       if (beat.Due(now)) {
         std::lock_guard<std::mutex> lock(observer.mutex);
-        beat.SetState(state, "episode " + std::to_string(observer.episodes));
+        const int64_t degraded = bayes ? bayes->degraded_steps() : 0;
+        const bool warn = bayes && bayes->degraded() && state == heartbeat_t::STATE_OK;
+        beat.SetState(
+            warn ? heartbeat_t::STATE_WARN : state.load(),
+            warn ? "Bayes degraded: policy actions (" + std::to_string(degraded) + " steps)"
+                 : "episode " + std::to_string(observer.episodes));
+        counters.Add("bayes_degraded_steps", degraded - counters.Get("bayes_degraded_steps"));
         counters.Add("episodes", observer.episodes - counters.Get("episodes"));
         counters.Add("sim_retransmits",
                      env.client().retransmits() - counters.Get("sim_retransmits"));

@@ -22,6 +22,7 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("checkpoint_every", &o->checkpoint_every, "training episodes between checkpoints");
   s.Add("sim_timeout_ms", &o->sim_timeout_ms, "wait per attempt for a bdrl-sim reply");
   s.Add("sim_attempts", &o->sim_attempts, "attempts before giving up on an env");
+  s.Add("bayes_timeout_ms", &o->bayes_timeout_ms, "wait for bdrl-uncertainty per step");
 
   TrainerConfig& t = o->trainer;
   s.Add("algorithm", &t.algorithm, "ddpg, td3, sac or ppo");
@@ -102,6 +103,7 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(o.trainer.eval_episodes >= 1, "eval_episodes", "must be >= 1");
   require(o.checkpoint_every >= 0, "checkpoint_every", "must be >= 0");
   require(o.sim_timeout_ms >= 1 && o.sim_attempts >= 1, "sim_timeout_ms", "must be >= 1");
+  require(o.bayes_timeout_ms >= 1, "bayes_timeout_ms", "must be >= 1");
 }
 
 AlgorithmPair MakeAlgorithm(const AgentOptions& o, int input_dim, int action_dim) {

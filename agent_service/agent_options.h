@@ -24,6 +24,7 @@ struct AgentOptions {
   int checkpoint_every = 100;       // training episodes between checkpoints (and at exit)
   int sim_timeout_ms = 100;         // wait per attempt for a bdrl-sim reply
   int sim_attempts = 30;            // attempts before the run stops naming the env id
+  int bayes_timeout_ms = 20;        // wait for bdrl-uncertainty before a degraded step
   TrainerConfig trainer;
   DdpgConfig ddpg;
   Td3Config td3;

@@ -22,6 +22,9 @@ struct Trainer::Batch {
   // PPO: rows t * n + i, as Rollout wants them
   std::vector<float> inputs, log_prob, value;
   std::vector<float> sampled_action;  // unclipped samples: their log-probs are what PPO stored
+  // Bayesian mechanism, n x T: where each executed action came from, and its uncertainties
+  std::vector<int8_t> source;
+  std::vector<float> u_model, u_aleatoric, u_reward;
 };
 
 namespace {
@@ -73,6 +76,10 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
   b->action.resize(static_cast<size_t>(n * steps * ad));
   b->reward.resize(static_cast<size_t>(n * steps));
   b->success.assign(static_cast<size_t>(n), 0);
+  b->source.assign(static_cast<size_t>(n * steps), kSourcePolicy);
+  b->u_model.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->u_aleatoric.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->u_reward.assign(static_cast<size_t>(n * steps), 0.0f);
   if (on_policy_) {
     b->inputs.resize(static_cast<size_t>(steps * n * in));
     b->log_prob.resize(static_cast<size_t>(steps * n));
@@ -96,6 +103,7 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
   scratch_goal_.resize(static_cast<size_t>(n * gd));
   std::vector<float> actions(static_cast<size_t>(n * ad));
   std::vector<double> actions_d(static_cast<size_t>(n * ad));
+  std::vector<float> prev_action(static_cast<size_t>(n * ad), 0.0f);  // a_{t-1}, zeros at t = 0
   for (int t = 0; t <= steps; ++t) {
     for (int i = 0; i < n; ++i) {
       const size_t s = static_cast<size_t>(i * (steps + 1) + t);
@@ -122,6 +130,7 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
       std::copy(actions.begin(), actions.end(),
                 b->sampled_action.begin() + static_cast<long>(row * ad));
     }
+    if (selector_ != nullptr && !random) Select(evaluation, t, b, &actions, &prev_action);
     for (int i = 0; i < n; ++i) {
       for (int k = 0; k < ad; ++k) {
         const float a = std::clamp(actions[static_cast<size_t>(i * ad + k)], -1.0f, 1.0f);
@@ -132,6 +141,36 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
     env_.Step(actions_d.data());
   }
   env_seconds_ += MonotonicSeconds() - env_start;
+}
+
+void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actions,
+                     std::vector<float>* prev_action) {
+  const int n = b->n, ad = spec_.action_dim, in = input_dim();
+  std::vector<float> proposal(actions->size());
+  for (size_t j = 0; j < proposal.size(); ++j) proposal[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
+  selector_->Select(inputs_.data(), prev_action->data(), proposal.data(), n, in, ad, evaluation,
+                    episodes_done_, &selection_);
+  bool any_bayes = false;
+  for (int i = 0; i < n; ++i) {
+    const size_t cell = static_cast<size_t>(i * b->steps + t), e = static_cast<size_t>(i);
+    b->source[cell] = selection_.source[e];
+    b->u_model[cell] = selection_.u_model[e];
+    b->u_aleatoric[cell] = selection_.u_aleatoric[e];
+    b->u_reward[cell] = selection_.u_reward[e];
+    any_bayes = any_bayes || selection_.source[e] == kSourceBayes;
+  }
+  if (any_bayes) {
+    *actions = selection_.action;
+    if (on_policy_ && !evaluation) {
+      // PPO learns from the executed action: its log-probability under the current policy.
+      const size_t row = static_cast<size_t>(t * n);
+      on_policy_->Evaluate(inputs_.data(), actions->data(), n, &b->log_prob[row], &b->value[row]);
+      std::copy(actions->begin(), actions->end(),
+                b->sampled_action.begin() + static_cast<long>(row * ad));
+    }
+  }
+  for (size_t j = 0; j < actions->size(); ++j)
+    (*prev_action)[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
 }
 
 void Trainer::StoreAndTrain(const Batch& b) {
@@ -235,6 +274,18 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
     s.length = steps;
     s.env_steps = env_steps_;
     s.wall_time_s = MonotonicSeconds() - start_s_;
+    double um = 0, ua = 0, ur = 0, bayes = 0;
+    for (int t = 0; t < steps; ++t) {
+      const size_t cell = static_cast<size_t>(i * steps + t);
+      um += b.u_model[cell] / steps;
+      ua += b.u_aleatoric[cell] / steps;
+      ur += b.u_reward[cell] / steps;
+      bayes += (b.source[cell] == kSourceBayes ? 1.0 : 0.0) / steps;
+    }
+    s.mean_u_model = um;
+    s.mean_u_aleatoric = ua;
+    s.mean_u_reward = ur;
+    s.bayes_action_fraction = bayes;
     if (!evaluation) {
       returns_.push_back(ret);
       successes_.push_back(s.success ? 1 : 0);
@@ -270,10 +321,14 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
     }
     d.reward.assign(&b.reward[static_cast<size_t>(i * steps)],
                     &b.reward[static_cast<size_t>(i * steps)] + steps);
-    d.source.assign(static_cast<size_t>(steps), 0);
-    d.u_model.assign(static_cast<size_t>(steps), 0.0f);
-    d.u_aleatoric.assign(static_cast<size_t>(steps), 0.0f);
-    d.u_reward.assign(static_cast<size_t>(steps), 0.0f);
+    const auto cells = [&](const auto& v) {
+      using T = typename std::decay_t<decltype(v)>::value_type;
+      return std::vector<T>(v.begin() + i * steps, v.begin() + (i + 1) * steps);
+    };
+    d.source = cells(b.source);
+    d.u_model = cells(b.u_model);
+    d.u_aleatoric = cells(b.u_aleatoric);
+    d.u_reward = cells(b.u_reward);
     observer_->OnEpisode(s, &d);
   }
 }
@@ -294,6 +349,7 @@ void Trainer::PublishStats() {
   s.mean_q = a.mean_q;
   s.alpha = a.alpha;
   s.entropy = a.entropy;
+  s.degraded_steps = selector_ ? selector_->degraded_steps() : 0;
   s.updates_per_s = update_seconds_ > 0 ? static_cast<double>(updates_) / update_seconds_ : 0.0;
   const double elapsed = MonotonicSeconds() - start_s_;
   s.env_steps_per_s = elapsed > 0 ? static_cast<double>(env_steps_) / elapsed : 0.0;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "agent_service/action_selector.h"
 #include "agent_service/algorithm.h"
 #include "agent_service/normalizer.h"
 #include "agent_service/replay_buffer.h"
@@ -75,10 +76,14 @@ class Trainer {
   double elapsed_s() const;
   const TrainerConfig& config() const { return config_; }
   int input_dim() const { return spec_.obs_dim + spec_.goal_dim; }
+  // Routes every non-random action through `selector` (the Bayesian mechanism); null: off.
+  void set_action_selector(ActionSelector* selector) { selector_ = selector; }
 
  private:
   struct Batch;  // one lockstep episode per env
   void RunEpisodes(bool evaluation, Batch* batch);
+  void Select(bool evaluation, int t, Batch* batch, std::vector<float>* actions,
+              std::vector<float>* prev_action);
   void NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const;
   void StoreAndTrain(const Batch& batch);
   void TrainPpo(const Batch& batch);
@@ -91,6 +96,8 @@ class Trainer {
   std::unique_ptr<OffPolicyAlgorithm> off_policy_;
   std::unique_ptr<OnPolicyAlgorithm> on_policy_;
   TrainerObserver* observer_;
+  ActionSelector* selector_ = nullptr;
+  Selection selection_;
   EpisodeReplayBuffer buffer_;
   ObservationNormalizer obs_norm_, goal_norm_;
   std::mt19937_64 rng_;

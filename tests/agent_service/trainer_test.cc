@@ -136,6 +136,57 @@ TEST(TrainerTest, SacHerLearnsThePointMassTask) {
   EXPECT_GE(rec.evals.back().success_rate, 0.9);
 }
 
+// Passes the policy's action through, or replaces it with a fixed action from "Bayes".
+struct FixedSelector : ActionSelector {
+  bool Select(const float*, const float*, const float* policy, int n, int, int ad, bool, int64_t,
+              Selection* out) override {
+    ++calls;
+    out->action.assign(policy, policy + n * ad);
+    out->source.assign(static_cast<size_t>(n), replace ? kSourceBayes : kSourcePolicy);
+    if (replace) out->action.assign(static_cast<size_t>(n * ad), 0.25f);
+    out->u_model.assign(static_cast<size_t>(n), 0.5f);
+    out->u_aleatoric.assign(static_cast<size_t>(n), 0.25f);
+    out->u_reward.assign(static_cast<size_t>(n), 0.125f);
+    return true;
+  }
+  int64_t degraded_steps() const override { return 0; }
+  bool replace = false;
+  int calls = 0;
+};
+
+TEST(TrainerTest, PassThroughSelectorIsBitIdenticalToNoSelector) {
+  PointMassEnv env_a({}), env_b({});
+  auto plain = MakeTrainer(env_a, nullptr);
+  auto routed = MakeTrainer(env_b, nullptr);
+  FixedSelector selector;
+  routed->set_action_selector(&selector);
+  plain->Train(6);
+  routed->Train(6);
+  EXPECT_GT(selector.calls, 0);
+  EXPECT_EQ(plain->returns(), routed->returns());
+}
+
+TEST(TrainerTest, SelectedActionsAreExecutedAndRecordedWithUncertainties) {
+  PointMassEnv env({});
+  Recorder rec;
+  auto trainer = MakeTrainer(env, &rec);
+  FixedSelector selector;
+  selector.replace = true;
+  trainer->set_action_selector(&selector);
+  trainer->Train(2);
+  ASSERT_FALSE(rec.data.empty());
+  for (const auto& d : rec.data) {
+    for (int t = 0; t < d.num_steps; ++t) {
+      EXPECT_EQ(d.action[static_cast<size_t>(t)][0], 0.25f);
+      EXPECT_EQ(d.source[static_cast<size_t>(t)], kSourceBayes);
+      EXPECT_EQ(d.u_model[static_cast<size_t>(t)], 0.5f);
+    }
+  }
+  EXPECT_NEAR(rec.summaries[0].mean_u_model, 0.5, 1e-6);
+  EXPECT_NEAR(rec.summaries[0].mean_u_reward, 0.125, 1e-6);
+  EXPECT_NEAR(rec.summaries[0].bayes_action_fraction, 1.0, 1e-9);
+}
+
 TEST(AgentOptionsTest, UnknownKeysAndBadValuesAreNamed) {
   AgentOptions options;
   ConfigSchema schema = MakeAgentSchema(&options);

@@ -106,6 +106,19 @@ TEST_F(AgentNetnsTest, DeadSimStopsTheAgentWithAnErrorNotAHang) {
   EXPECT_TRUE(std::filesystem::exists(runs_ + "/dead/checkpoint.bnn"));
 }
 
+TEST_F(AgentNetnsTest, BayesOnWithoutServiceRunsDegradedAndKeepsTraining) {
+  testing::ChildProcess sim({kSim, "--task", "FetchReach", "--envs", "2"});
+  testing::ChildProcess agent({kAgent, "--config", kConfig, "--episodes", "4", "--bayes", "on",
+                               "--set", "runs_dir=" + runs_, "--set", "run_name=degraded", "--set",
+                               "eval_episodes=2", "--set", "bayes_timeout_ms=2"});
+  const int status = RunUntilExit(agent, 120.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(episodes_, 4);
+  EXPECT_GE(stats_.degraded_steps, 4 * 50 / 2);  // every step of both envs fell back
+  EXPECT_GT(stats_.updates, 0);
+}
+
 TEST_F(AgentNetnsTest, BadConfigStopsStartupNamingTheKey) {
   testing::ChildProcess agent({kAgent, "--config", kConfig, "--set", "sac.gama=0.9"});
   const int status = RunUntilExit(agent, 30.0);
