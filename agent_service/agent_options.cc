@@ -39,6 +39,7 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("eval_every", &t.eval_every, "training episodes between evaluations (0: none)");
   s.Add("eval_episodes", &t.eval_episodes, "deterministic episodes per evaluation");
   s.Add("record_every", &t.record_every, "record every Nth episode batch for video (0: none)");
+  s.Add("record_eval", &t.record_eval, "record every evaluation episode for video");
   s.Add("stats_every", &t.stats_every, "episode batches between training stats");
 
   AddNetwork(s, "ddpg", &o->ddpg.hidden, &o->ddpg.gamma, &o->ddpg.tau);

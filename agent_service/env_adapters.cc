@@ -64,7 +64,8 @@ void LcmVectorEnv::Reset(const std::vector<int64_t>& seeds, bool record, int64_t
 }
 
 void LcmVectorEnv::Step(const double* actions) {
-  client_.Step(actions);
+  client_.Step(actions, uncertainty_.empty() ? nullptr : uncertainty_.data());
+  uncertainty_.clear();
   Check();
 }
 

@@ -45,8 +45,12 @@ class LcmVectorEnv : public VectorEnv {
   double reward(int i) const override { return client_.observation(i).reward; }
   bool success(int i) const override { return client_.observation(i).success; }
   const sim::SimClient& client() const { return client_; }
+  void SetStepUncertainty(const float* uncertainty) override {
+    uncertainty_.assign(uncertainty, uncertainty + 3 * spec_.num_envs);
+  }
 
  private:
+  std::vector<float> uncertainty_;
   void Check() const;  // an error reply or a wrong task stops the run with the server's reason
   VectorEnvSpec spec_;
   sim::SimClient client_;

@@ -93,7 +93,8 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
                                     (evaluation ? kEvalSeedOffset + batches_ * n : 0);
   }
   const bool record =
-      !evaluation && config_.record_every > 0 && (episodes_done_ / n) % config_.record_every == 0;
+      evaluation ? config_.record_eval
+                 : config_.record_every > 0 && (episodes_done_ / n) % config_.record_every == 0;
   const double env_start = MonotonicSeconds();
   env_.Reset(seeds, record, episodes_done_);
   const bool random = !evaluation && episodes_done_ < config_.random_episodes;
@@ -171,6 +172,13 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
   }
   for (size_t j = 0; j < actions->size(); ++j)
     (*prev_action)[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
+  std::vector<float> u(static_cast<size_t>(3 * n));
+  for (size_t i = 0; i < static_cast<size_t>(n); ++i) {
+    u[3 * i] = selection_.u_model[i];
+    u[3 * i + 1] = selection_.u_aleatoric[i];
+    u[3 * i + 2] = selection_.u_reward[i];
+  }
+  env_.SetStepUncertainty(u.data());
 }
 
 void Trainer::StoreAndTrain(const Batch& b) {

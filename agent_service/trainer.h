@@ -39,7 +39,8 @@ struct TrainerConfig {
   int learning_starts = 1;        // episodes in the buffer before the first update
   int eval_every = 0;             // evaluate every N training episodes (0: never)
   int eval_episodes = 10;         // deterministic episodes per evaluation
-  int record_every = 0;           // record every Nth training episode for the renderer (0: none)
+  int record_every = 0;           // record every Nth training episode batch for video (0: none)
+  bool record_eval = false;       // record every evaluation episode for video
   int stats_every = 1;            // publish training stats every N episode batches
 };
 

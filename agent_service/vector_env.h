@@ -28,6 +28,9 @@ class VectorEnv {
   virtual void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) = 0;
   // Steps every env; actions holds num_envs rows of action_dim values in [-1, 1].
   virtual void Step(const double* actions) = 0;
+  // Uncertainties of the actions of the next Step (num_envs rows of U_model, U_aleatoric,
+  // U_reward), for the video strip; envs that cannot carry them ignore them.
+  virtual void SetStepUncertainty(const float* /*uncertainty*/) {}
   // State after the last Reset or Step.
   virtual const double* observation(int env) const = 0;    // obs_dim values
   virtual const double* achieved_goal(int env) const = 0;  // goal_dim values

@@ -11,6 +11,7 @@ bool Finite(double v) { return std::isfinite(v); }
 EpisodeFrame FrameOf(const sim_state_t& state) {
   EpisodeFrame frame;
   frame.qpos = state.qpos;
+  frame.uncertainty = {state.u_model, state.u_aleatoric, state.u_reward};
   std::copy(state.desired_goal, state.desired_goal + kGoalDim, frame.desired_goal.begin());
   frame.step = state.step;
   frame.reward = state.reward;

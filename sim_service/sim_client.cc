@@ -94,9 +94,12 @@ void SimClient::Reset(const std::vector<int64_t>& seeds, bool record, int64_t ep
   SendAndWait();
 }
 
-void SimClient::Step(const double* actions) {
+void SimClient::Step(const double* actions, const float* uncertainty) {
   for (size_t i = 0; i < commands_.size(); ++i) {
     commands_[i].command = sim_command_t::COMMAND_STEP;
+    commands_[i].u_model = uncertainty ? uncertainty[3 * i] : 0.0f;
+    commands_[i].u_aleatoric = uncertainty ? uncertainty[3 * i + 1] : 0.0f;
+    commands_[i].u_reward = uncertainty ? uncertainty[3 * i + 2] : 0.0f;
     commands_[i].action_dim = kActionDim;
     commands_[i].action.assign(actions + i * kActionDim, actions + (i + 1) * kActionDim);
   }

@@ -41,8 +41,9 @@ class SimClient {
 
   // Resets every env, env i with seeds[i]. `record` streams the episodes on SIM_STATE.
   void Reset(const std::vector<int64_t>& seeds, bool record = false, int64_t episode = 0);
-  // Steps every env; `actions` holds num_envs rows of 4 values.
-  void Step(const double* actions);
+  // Steps every env; `actions` holds num_envs rows of 4 values. `uncertainty` (optional,
+  // num_envs rows of U_model, U_aleatoric, U_reward) travels with the command to SIM_STATE.
+  void Step(const double* actions, const float* uncertainty = nullptr);
   // Sends one raw command per env (tests use this to send bad input) and waits for replies.
   void Exchange(std::vector<sim_command_t>& commands);
 

@@ -73,6 +73,7 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
     slot.recording = command.record;
     slot.episode = command.episode;
     slot.seed = command.seed;
+    slot.u_model = slot.u_aleatoric = slot.u_reward = 0.0f;
     counters_.Add(resets_);
     FillObservation(slot, reply);
   } else if (command.command == sim_command_t::COMMAND_STEP) {
@@ -94,6 +95,9 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
            not_reset_);
     } else {
       const StepResult result = slot.env->Step(action_.data());
+      slot.u_model = command.u_model;
+      slot.u_aleatoric = command.u_aleatoric;
+      slot.u_reward = command.u_reward;
       counters_.Add(steps_);
       FillObservation(slot, reply);
       reply->reward = result.reward;
@@ -152,6 +156,9 @@ void SimServer::FillState(const EnvSlot& slot, sim_state_t* state) const {
                       ? 0.0
                       : ComputeReward(env.achieved_goal().data(), env.desired_goal().data());
   state->success = IsSuccess(env.achieved_goal().data(), env.desired_goal().data());
+  state->u_model = slot.u_model;
+  state->u_aleatoric = slot.u_aleatoric;
+  state->u_reward = slot.u_reward;
 }
 
 }  // namespace bdrl::sim

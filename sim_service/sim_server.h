@@ -58,6 +58,7 @@ class SimServer {
     bool recording = false;
     int64_t episode = 0;
     int64_t seed = 0;
+    float u_model = 0, u_aleatoric = 0, u_reward = 0;  // of the last step's action
   };
 
   void FillObservation(const EnvSlot& slot, sim_observation_t* reply) const;

@@ -11,6 +11,7 @@ set(BDRL_TEST_LIBS_sim_service bdrl_sim_env bdrl_sim_server bdrl_sim_client bdrl
 set(BDRL_TEST_LIBS_agent_service bdrl_agent bdrl_agent_envs)
 set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs)
 set(BDRL_TEST_LIBS_logger bdrl_dashboard bdrl_logger bdrl_transport)
+set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_transport)
 
 add_library(bdrl_test_support INTERFACE)
 target_include_directories(bdrl_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -24,7 +25,10 @@ foreach(area common lcmtypes sim_service agent_service uncertainty_service logge
     target_link_libraries(${target} PRIVATE ${BDRL_TEST_LIBS_${area}} bdrl_test_support
                           GTest::gtest GTest::gtest_main bdrl_warnings Threads::Threads)
     if(area STREQUAL "integration")
-      add_dependencies(${target} bdrl-sim bdrl-demo-reach bdrl-agent)
+      add_dependencies(${target} bdrl-sim bdrl-demo-reach bdrl-agent bdrl-uncertainty)
+    endif()
+    if(area STREQUAL "uncertainty_service")
+      add_dependencies(${target} bdrl-uncertainty)
     endif()
     if(area STREQUAL "logger")
       add_dependencies(${target} bdrl-logger bdrl-dashboard)

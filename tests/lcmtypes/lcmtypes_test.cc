@@ -58,13 +58,13 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["heartbeat_t"] = {0x90169126a1b118faULL,
                           static_cast<uint64_t>(bdrl::heartbeat_t::getHash()),
                           EncodedFingerprint<bdrl::heartbeat_t>()};
-  types["sim_command_t"] = {0x736ab63ee1444d88ULL,
+  types["sim_command_t"] = {0x3e166b88c87fe1f0ULL,
                             static_cast<uint64_t>(bdrl::sim_command_t::getHash()),
                             EncodedFingerprint<bdrl::sim_command_t>()};
   types["sim_observation_t"] = {0xaffac630a863a586ULL,
                                 static_cast<uint64_t>(bdrl::sim_observation_t::getHash()),
                                 EncodedFingerprint<bdrl::sim_observation_t>()};
-  types["sim_state_t"] = {0x84c8b835df62fdb6ULL,
+  types["sim_state_t"] = {0xa143eb42d571a80aULL,
                           static_cast<uint64_t>(bdrl::sim_state_t::getHash()),
                           EncodedFingerprint<bdrl::sim_state_t>()};
   types["training_stats_t"] = {0x51e16720b60af3d7ULL,

@@ -1,0 +1,70 @@
+// The whole Bayesian loop over LCM in a private network namespace: bdrl-sim, bdrl-uncertainty
+// and bdrl-agent --bayes on as real processes, SAC + HER on FetchReach. Every published
+// uncertainty is finite and non-negative, the Bayesian network's actions are executed after
+// warm-up, and U_model falls as the network trains.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "bdrl/episode_summary_t.hpp"
+#include "bdrl/training_stats_t.hpp"
+#include "common/clock.h"
+#include "common/lcm_bus.h"
+#include "support/child_process.h"
+
+namespace bdrl {
+namespace {
+
+TEST(BayesNetnsTest, UncertaintiesAreFiniteAndModelUncertaintyFalls) {
+  BDRL_SKIP_WITHOUT_NETNS();
+  const std::string runs = ::testing::TempDir() + "/bayes_netns_runs";
+  LcmBus bus;
+  std::vector<episode_summary_t> episodes;
+  training_stats_t bayes_stats{}, agent_stats{};
+  bus.Subscribe<episode_summary_t>("AGENT_EPISODE",
+                                   [&](const std::string&, const episode_summary_t& s) {
+                                     if (!s.evaluation) episodes.push_back(s);
+                                   });
+  bus.Subscribe<training_stats_t>(
+      "BAYES_TRAIN", [&](const std::string&, const training_stats_t& s) { bayes_stats = s; });
+  bus.Subscribe<training_stats_t>(
+      "AGENT_TRAIN", [&](const std::string&, const training_stats_t& s) { agent_stats = s; });
+  testing::ChildProcess sim(
+      {BDRL_BINARY_DIR "/sim_service/bdrl-sim", "--task", "FetchReach", "--envs", "2"});
+  testing::ChildProcess bayes(
+      {BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty", "--task", "FetchReach"});
+  testing::ChildProcess agent({BDRL_BINARY_DIR "/agent_service/bdrl-agent", "--config",
+                               BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml", "--bayes", "on",
+                               "--episodes", "120", "--set", "runs_dir=" + runs, "--set",
+                               "eval_episodes=10", "--set", "bayes_timeout_ms=50"});
+  const double deadline = MonotonicSeconds() + 900.0;
+  while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
+  const int status = agent.Stop();
+  ASSERT_TRUE(WIFEXITED(status)) << "agent did not finish";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  ASSERT_EQ(episodes.size(), 120u);
+  double bayes_fraction = 0.0;
+  for (const auto& e : episodes) {
+    for (double u : {e.mean_u_model, e.mean_u_aleatoric, e.mean_u_reward}) {
+      EXPECT_TRUE(std::isfinite(u)) << "episode " << e.episode;
+      EXPECT_GE(u, 0.0) << "episode " << e.episode;
+    }
+    bayes_fraction += e.bayes_action_fraction / static_cast<double>(episodes.size());
+  }
+  EXPECT_GT(bayes_fraction, 0.0) << "the Bayesian network's action was never executed";
+  // U_model of the first 20 episodes after warm-up against the last 20.
+  const auto mean_u = [&](size_t from, size_t to) {
+    double sum = 0.0;
+    for (size_t i = from; i < to; ++i) sum += episodes[i].mean_u_model;
+    return sum / static_cast<double>(to - from);
+  };
+  const double early = mean_u(20, 40), late = mean_u(100, 120);
+  EXPECT_GT(early, 0.0);
+  EXPECT_LT(late, early) << "U_model did not fall: " << early << " -> " << late;
+  EXPECT_GT(bayes_stats.updates, 0);
+  EXPECT_LT(agent_stats.degraded_steps, 120 * 50 / 10) << "too many steps without a reply";
+}
+
+}  // namespace
+}  // namespace bdrl

@@ -1,0 +1,200 @@
+// The service core without LCM: bad requests get error replies and are counted, warm-up
+// returns the policy's action, the same seed gives the same replies, duplicates are cached,
+// malformed episodes are refused, and training lowers the losses.
+#include "uncertainty_service/uncertainty_server.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "uncertainty_service/synthetic_episodes.h"
+
+namespace bdrl::uncertainty {
+namespace {
+
+constexpr int kObs = 10, kState = 13, kAct = 4, kSteps = 50;
+
+UncertaintyServerConfig SmallConfig(uint64_t seed = 1) {
+  UncertaintyServerConfig c;
+  c.network.state_dim = kState;
+  c.network.hidden = {32, 32};
+  c.network.return_hidden = 16;
+  c.estimator.mc_samples = 8;
+  c.trainer.batch_size = 32;
+  c.trainer.buffer_transitions = 20000;
+  c.warmup_episodes = 2;
+  c.warmup_updates = 5;
+  c.seed = seed;
+  return c;
+}
+
+void Feed(UncertaintyServer& server, int episodes, int updates, uint64_t seed = 3) {
+  std::mt19937_64 rng(seed);
+  std::string error;
+  for (int i = 0; i < episodes; ++i) {
+    const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+    ASSERT_TRUE(server.AddEpisode(synthetic::ToMessage(e, kObs, kAct, "run", i), &error)) << error;
+  }
+  for (int u = 0; u < updates; ++u) server.Train();
+}
+
+uncertainty_reply_t Ask(UncertaintyServer& server, const uncertainty_request_t& request) {
+  const uncertainty_reply_t* reply = nullptr;
+  server.HandleRequest(request, &reply);
+  EXPECT_NE(reply, nullptr);
+  return *reply;
+}
+
+TEST(UncertaintyServerTest, BadRequestsGetErrorRepliesAndTheServiceKeepsServing) {
+  UncertaintyServer server(SmallConfig());
+  struct Case {
+    uncertainty_request_t request;
+    std::string error;
+  };
+  std::vector<Case> cases;
+  cases.push_back({synthetic::MakeRequest("run", 1, 2, 12), "state_dim 12"});
+  cases.push_back({synthetic::MakeRequest("run", 2, 0, kState), "num_envs 0"});
+  cases.push_back({synthetic::MakeRequest("run", 3, 2, kState, 3), "action_dim 3"});
+  Case rows{synthetic::MakeRequest("run", 4, 2, kState), "prev_action has 1 rows"};
+  rows.request.prev_action.pop_back();
+  cases.push_back(rows);
+  Case nan{synthetic::MakeRequest("run", 5, 2, kState), "state[1][4] is NaN"};
+  nan.request.state[1][4] = std::numeric_limits<float>::quiet_NaN();
+  cases.push_back(nan);
+  Case inf{synthetic::MakeRequest("run", 6, 2, kState), "policy_action[0][2] is Inf"};
+  inf.request.policy_action[0][2] = std::numeric_limits<float>::infinity();
+  cases.push_back(inf);
+  for (const Case& c : cases) {
+    const uncertainty_reply_t reply = Ask(server, c.request);
+    EXPECT_EQ(reply.status, uncertainty_reply_t::STATUS_BAD_REQUEST);
+    EXPECT_EQ(reply.seq, c.request.seq);
+    EXPECT_NE(reply.error.find(c.error), std::string::npos) << reply.error;
+    EXPECT_EQ(reply.num_envs, 0);
+  }
+  EXPECT_EQ(server.counters().Get("bad_request"), 6);
+  const uncertainty_reply_t good = Ask(server, synthetic::MakeRequest("run", 7, 2, kState));
+  EXPECT_EQ(good.status, uncertainty_reply_t::STATUS_WARMING_UP);
+  EXPECT_TRUE(good.error.empty());
+}
+
+TEST(UncertaintyServerTest, WarmUpReturnsThePolicyActionThenTheSelectorActs) {
+  UncertaintyServer server(SmallConfig());
+  const uncertainty_request_t request = synthetic::MakeRequest("run", 1, 3, kState);
+  uncertainty_reply_t reply = Ask(server, request);
+  ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_WARMING_UP);
+  ASSERT_EQ(reply.num_envs, 3);
+  for (int e = 0; e < 3; ++e) {
+    EXPECT_EQ(reply.action[static_cast<size_t>(e)], request.policy_action[static_cast<size_t>(e)]);
+    EXPECT_EQ(reply.source[static_cast<size_t>(e)], uncertainty_reply_t::SOURCE_POLICY);
+    EXPECT_GT(reply.u_model[static_cast<size_t>(e)], 0.0f);  // computed during warm-up too
+    EXPECT_GT(reply.u_aleatoric[static_cast<size_t>(e)], 0.0f);
+    EXPECT_GE(reply.u_reward[static_cast<size_t>(e)], 0.0f);
+  }
+  Feed(server, 2, 4);
+  EXPECT_FALSE(server.warm());  // 4 < warmup_updates
+  server.Train();
+  ASSERT_TRUE(server.warm());
+  uncertainty_request_t later = request;
+  later.seq = 2;
+  int bayes = 0;
+  for (int i = 0; i < 20; ++i, ++later.seq) {
+    reply = Ask(server, later);
+    ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_OK);
+    for (int e = 0; e < 3; ++e) {
+      const auto i_e = static_cast<size_t>(e);
+      EXPECT_GE(reply.acceptance_rate[i_e], 0.0f);
+      EXPECT_LE(reply.acceptance_rate[i_e], 1.0f);
+      for (float a : reply.action[i_e]) EXPECT_LE(std::fabs(a), 1.0f);
+      if (reply.source[i_e] == uncertainty_reply_t::SOURCE_BAYES) {
+        ++bayes;
+        EXPECT_GT(reply.acceptance_rate[i_e], 0.0f);
+      } else {
+        EXPECT_EQ(reply.action[i_e], later.policy_action[i_e]);
+      }
+    }
+  }
+  EXPECT_GT(bayes, 0);
+}
+
+TEST(UncertaintyServerTest, EvaluationIsGreedyBetweenPolicyAndMeanAction) {
+  UncertaintyServer server(SmallConfig());
+  Feed(server, 2, 5);
+  uncertainty_request_t request = synthetic::MakeRequest("run", 1, 4, kState);
+  request.evaluation = true;
+  const uncertainty_reply_t reply = Ask(server, request);
+  ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_OK);
+  for (int e = 0; e < 4; ++e) {
+    const auto i = static_cast<size_t>(e);
+    EXPECT_EQ(reply.acceptance_rate[i], 0.0f);
+    if (reply.source[i] == uncertainty_reply_t::SOURCE_POLICY) {
+      EXPECT_EQ(reply.action[i], request.policy_action[i]);
+    }
+  }
+}
+
+TEST(UncertaintyServerTest, SameSeedGivesSameRepliesAndDuplicatesAreCached) {
+  UncertaintyServer a(SmallConfig(5)), b(SmallConfig(5)), c(SmallConfig(6));
+  for (UncertaintyServer* s : {&a, &b, &c}) Feed(*s, 3, 8);
+  for (int64_t seq = 1; seq <= 5; ++seq) {
+    const uncertainty_request_t request = synthetic::MakeRequest("run", seq, 2, kState);
+    const uncertainty_reply_t ra = Ask(a, request), rb = Ask(b, request), rc = Ask(c, request);
+    EXPECT_EQ(ra.action, rb.action);
+    EXPECT_EQ(ra.source, rb.source);
+    EXPECT_EQ(ra.u_model, rb.u_model);
+    EXPECT_EQ(ra.u_aleatoric, rb.u_aleatoric);
+    EXPECT_EQ(ra.u_reward, rb.u_reward);
+    EXPECT_EQ(ra.acceptance_rate, rb.acceptance_rate);
+    EXPECT_NE(ra.u_model, rc.u_model);  // another seed: other weights and masks
+  }
+  const uncertainty_reply_t first = Ask(a, synthetic::MakeRequest("run", 3, 2, kState));
+  const uncertainty_reply_t again = Ask(a, synthetic::MakeRequest("run", 3, 2, kState));
+  EXPECT_EQ(first.utime, again.utime);  // the cached reply, not a new one
+  EXPECT_EQ(a.counters().Get("duplicates"), 2);
+}
+
+TEST(UncertaintyServerTest, ForeignRunsAndMalformedEpisodesAreRefused) {
+  UncertaintyServerConfig config = SmallConfig();
+  config.run_id = "mine";
+  UncertaintyServer server(config);
+  const uncertainty_reply_t* reply = nullptr;
+  EXPECT_EQ(server.HandleRequest(synthetic::MakeRequest("other", 1, 1, kState), &reply),
+            UncertaintyServer::Outcome::kForeign);
+  EXPECT_EQ(reply, nullptr);
+  std::mt19937_64 rng(1);
+  const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+  std::string error;
+  episode_data_t bad = synthetic::ToMessage(e, kObs, kAct, "mine", 0);
+  bad.obs_dim = 25;
+  EXPECT_FALSE(server.AddEpisode(bad, &error));
+  EXPECT_NE(error.find("obs_dim 25"), std::string::npos) << error;
+  bad = synthetic::ToMessage(e, kObs, kAct, "mine", 0);
+  bad.action[3][1] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(server.AddEpisode(bad, &error));
+  EXPECT_FALSE(server.AddEpisode(synthetic::ToMessage(e, kObs, kAct, "other", 0), &error));
+  EXPECT_TRUE(server.AddEpisode(synthetic::ToMessage(e, kObs, kAct, "mine", 0), &error));
+  EXPECT_EQ(server.counters().Get("bad_episode"), 2);
+  EXPECT_EQ(server.counters().Get("foreign"), 2);
+  EXPECT_EQ(server.counters().Get("episodes_seen"), 1);
+}
+
+TEST(UncertaintyServerTest, TrainingLowersBothLosses) {
+  UncertaintyServer server(SmallConfig());
+  Feed(server, 10, 0);
+  double first_action = 0, first_return = 0, last_action = 0, last_return = 0;
+  for (int u = 0; u < 400; ++u) {
+    const TrainStats s = server.Train();
+    if (u < 20) first_action += s.action_loss / 20, first_return += s.return_loss / 20;
+    if (u >= 380) last_action += s.action_loss / 20, last_return += s.return_loss / 20;
+  }
+  EXPECT_LT(last_action, first_action);
+  EXPECT_LT(last_return, first_return);
+  const training_stats_t stats = server.TakeStats(1);
+  EXPECT_EQ(stats.source, "uncertainty");
+  EXPECT_EQ(stats.algorithm, "bayes");
+  EXPECT_EQ(stats.updates, 400);
+  EXPECT_EQ(stats.episode, 10);
+}
+
+}  // namespace
+}  // namespace bdrl::uncertainty

@@ -1,0 +1,78 @@
+// BayesianTrainer: trains B_phi from the agent's episodes (spec "Training").
+//   Action + aleatoric heads: weighted heteroscedastic Gaussian NLL toward the executed action,
+//     sum_k (a_k - a_hat_k)^2 / (2 sigma_k^2) + log(sigma_k^2) / 2, a_hat = tanh(f_mu / delta),
+//     weights w = min(exp(beta (G_t - mean G in batch)), w_max).
+//   Return head: cross-entropy of R(. | s, a_t) against the two-hot projection of G_t.
+//   Weight decay lambda (Adam's L2): the KL to the Gaussian prior omega ~ N(0, sigma^2).
+// Inputs are normalised with the service's own ObservationNormalizer pair, updated as the
+// agent updates its pair (a relabelled sample of each new episode, then Recompute).
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "agent_service/normalizer.h"
+#include "common/nn/optim.h"
+#include "uncertainty_service/bayesian_network.h"
+#include "uncertainty_service/hindsight_return_replay.h"
+
+namespace bdrl::uncertainty {
+
+struct BayesianTrainerConfig {
+  int batch_size = 256;                  // transitions per update
+  float lr = 1e-3f;                      // Adam step size
+  float weight_decay = 1e-4f;            // lambda: KL to the Gaussian weight prior
+  float beta = 1.0f;                     // advantage temperature of the action weights
+  float w_max = 20.0f;                   // action weight cap
+  int her_k = 4;                         // future_p = 1 - 1/(1+k); 0 turns HER off
+  int64_t buffer_transitions = 1000000;  // replay capacity (the agent's default)
+  int max_steps = 50;                    // T of every episode
+};
+
+struct TrainStats {
+  double action_loss = 0.0;  // weighted heteroscedastic NLL
+  double return_loss = 0.0;  // cross-entropy of the return head
+};
+
+class BayesianTrainer {
+ public:
+  BayesianTrainer(BayesianNetwork& net, int obs_dim, int goal_dim,
+                  const BayesianTrainerConfig& config, uint64_t seed);
+
+  /// Stores the episode and updates the normalisers. @throws std::invalid_argument on sizes.
+  void AddEpisode(const agent::Episode& episode);
+  /// One Adam step on a HER batch from the replay (requires an episode).
+  TrainStats Update();
+  /// One Adam step on given rows: x = [s, a_prev] (B x in), executed actions (B x k), returns G.
+  TrainStats UpdateOnBatch(const nn::ConstMatrixRef& x, const nn::ConstMatrixRef& action,
+                           const float* return_to_go);
+
+  /// x = [obs_norm(obs), goal_norm(goal), prev_action] for n rows.
+  void NormalizeInputs(const float* obs, const float* goal, const float* prev_action, int n,
+                       float* x) const;
+
+  int64_t episodes() const { return episodes_; }
+  int64_t updates() const { return updates_; }
+  double future_p() const { return future_p_; }
+  const HindsightReturnReplay& replay() const { return replay_; }
+  const agent::ObservationNormalizer& obs_normalizer() const { return obs_norm_; }
+  const agent::ObservationNormalizer& goal_normalizer() const { return goal_norm_; }
+  nn::Adam& optimizer() { return adam_; }
+
+ private:
+  BayesianNetwork& net_;
+  BayesianTrainerConfig config_;
+  double future_p_;
+  HindsightReturnReplay replay_;
+  agent::ObservationNormalizer obs_norm_, goal_norm_;
+  std::mt19937_64 rng_;
+  nn::Adam adam_;
+  ReturnBatch batch_;
+  std::vector<float> scratch_obs_, scratch_goal_;
+  nn::Workspace x_, weights_, grad_mu_, grad_log_var_, grad_raw_, head_in_, targets_, grad_logits_,
+      grad_features_;
+  int64_t episodes_ = 0, updates_ = 0;
+};
+
+}  // namespace bdrl::uncertainty

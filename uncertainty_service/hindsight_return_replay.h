@@ -1,0 +1,60 @@
+// HindsightReturnReplay: bdrl-uncertainty's own episode replay. It relabels exactly as the
+// agent's EpisodeReplayBuffer (future strategy, goals from ag_{t+1..T} via
+// EpisodeReplayBuffer::FutureIndex, the same random draws in the same order, reward recomputed
+// from ag_{t+1}), and adds what the Bayesian network trains on: the previous action a_{t-1}
+// (zeros at t = 0) and the discounted Monte-Carlo return-to-go of the relabelled transition,
+//   G_t = sum_{j=t}^{T-1} gamma^{j-t} r(ag_{j+1}, g').
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "agent_service/replay_buffer.h"
+
+namespace bdrl::uncertainty {
+
+struct ReturnBatch {
+  int size = 0;
+  std::vector<float> obs;           // size x obs_dim, o_t
+  std::vector<float> goal;          // size x goal_dim (relabelled where HER chose to)
+  std::vector<float> action;        // size x action_dim, a_t
+  std::vector<float> prev_action;   // size x action_dim, a_{t-1} (zeros at t = 0)
+  std::vector<float> reward;        // size, r(ag_{t+1}, g')
+  std::vector<float> return_to_go;  // size, G_t
+};
+
+class HindsightReturnReplay {
+ public:
+  HindsightReturnReplay(int64_t capacity_transitions, int num_steps, int obs_dim, int goal_dim,
+                        int action_dim, float gamma,
+                        agent::RewardFunction reward = agent::FetchSparseReward);
+
+  /// @throws std::invalid_argument on wrong sizes.
+  void Store(const agent::Episode& episode);
+  /// Rows (obs, goal, action, reward) equal EpisodeReplayBuffer::Sample's for the same episodes
+  /// and rng state. Allocation-free once `out` has held a batch this large.
+  void Sample(int batch_size, double future_p, std::mt19937_64& rng, ReturnBatch* out) const;
+  /// As EpisodeReplayBuffer::RelabelledInputs: T relabelled (obs, goal) rows for the normalisers.
+  void RelabelledInputs(const agent::Episode& episode, double future_p, std::mt19937_64& rng,
+                        std::vector<float>* obs, std::vector<float>* goal) const;
+
+  int num_episodes() const { return size_; }
+  int num_steps() const { return num_steps_; }
+  int obs_dim() const { return obs_dim_; }
+  int goal_dim() const { return goal_dim_; }
+  int action_dim() const { return action_dim_; }
+
+ private:
+  int Slot(int i) const { return (head_ + capacity_ - size_ + i) % capacity_; }
+  float ReturnToGo(const float* achieved, const float* goal, int t) const;
+
+  int capacity_, num_steps_, obs_dim_, goal_dim_, action_dim_;
+  float gamma_;
+  agent::RewardFunction reward_;
+  int head_ = 0, size_ = 0;
+  std::vector<float> obs_, achieved_, goal_, action_;
+  mutable std::vector<float> next_achieved_, goal_rows_, rewards_;  // Sample() scratch
+};
+
+}  // namespace bdrl::uncertainty

@@ -1,0 +1,51 @@
+// MetropolisHastingsSelector (spec "The action selector"): a short Metropolis-Hastings chain
+// over candidate actions per env step. The chain starts at the policy's action a_pi; each of
+// J proposals a' (drawn from the Bayesian predictive distribution) is accepted with
+//   min(1, exp((f(a') - f(a_cur)) / tau)),
+// tau annealed from tau_start toward tau_end over training episodes. The final state is executed.
+#pragma once
+
+#include <cstdint>
+
+#include "common/nn/rng.h"
+
+namespace bdrl::uncertainty {
+
+struct SelectorConfig {
+  int proposals = 4;                    // J per step
+  float kappa = 1.0f;                   // score penalty on the spread over MC samples
+  float tau_start = 1.0f;               // temperature at episode 0
+  float tau_end = 0.1f;                 // temperature approached late in training
+  double tau_anneal_episodes = 1000.0;  // time constant of the exponential anneal
+};
+
+struct ChainResult {
+  int state = -1;     // index of the executed proposal; -1: the initial state (the policy's)
+  int accepted = 0;   // accepted proposals
+  int proposals = 0;  // proposals tried
+  double acceptance_rate() const {
+    return proposals > 0 ? static_cast<double>(accepted) / proposals : 0.0;
+  }
+};
+
+class MetropolisHastingsSelector {
+ public:
+  /// @throws std::invalid_argument on J < 1 or a non-positive temperature.
+  explicit MetropolisHastingsSelector(const SelectorConfig& config);
+
+  const SelectorConfig& config() const { return config_; }
+  /// tau(episode) = tau_end + (tau_start - tau_end) exp(-episode / tau_anneal_episodes).
+  float Temperature(int64_t episode) const;
+
+  /// Runs the chain from the initial state's score over the J proposal scores.
+  static ChainResult RunChain(float initial_score, const float* proposal_scores, int num_proposals,
+                              float tau, nn::Rng& rng);
+
+  /// Probability that the chain moves from score f_cur to f_new.
+  static double AcceptanceProbability(float f_cur, float f_new, float tau);
+
+ private:
+  SelectorConfig config_;
+};
+
+}  // namespace bdrl::uncertainty

@@ -1,0 +1,104 @@
+#include "uncertainty_service/uncertainty_estimator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace bdrl::uncertainty {
+
+using nn::ConstMatrixMap;
+using nn::ConstMatrixRef;
+using nn::Index;
+
+UncertaintyEstimator::UncertaintyEstimator(BayesianNetwork& net, const EstimatorConfig& config)
+    : net_(net), config_(config) {
+  if (config.mc_samples < 1 || config.random_actions < 1 || config.proposals < 1) {
+    throw std::invalid_argument("UncertaintyEstimator: T, M and J must be >= 1");
+  }
+}
+
+void UncertaintyEstimator::Estimate(const float* state, const float* prev_action,
+                                    const float* policy_action, int n, nn::Rng& rng) {
+  const int t_count = config_.mc_samples, sd = net_.config().state_dim, k = net_.action_dim();
+  // T copies of each env's x = [s, a_prev] as rows env * T + t: one batched pass.
+  x_.resize(n * t_count, sd + k);
+  for (int e = 0; e < n; ++e) {
+    for (int t = 0; t < t_count; ++t) {
+      const Index r = e * t_count + t;
+      std::copy(state + e * sd, state + (e + 1) * sd, &x_(r, 0));
+      std::copy(prev_action + e * k, prev_action + (e + 1) * k, &x_(r, sd));
+    }
+  }
+  net_.ForwardPolicy(x_, rng);
+  estimates_.resize(static_cast<size_t>(n));
+  mean_action_.resize(n, k);
+  proposals_.resize(n * config_.proposals, k);
+  proposal_scores_.resize(static_cast<size_t>(n * config_.proposals));
+  for (int e = 0; e < n; ++e) EstimateEnv(e, policy_action + e * k, rng);
+}
+
+void UncertaintyEstimator::EstimateEnv(int env, const float* policy_action, nn::Rng& rng) {
+  const int t_count = config_.mc_samples, k = net_.action_dim(), j_count = config_.proposals;
+  const int m_count = config_.random_actions, bins = net_.support().num_bins();
+  const ConstMatrixMap actions(net_.action().data() + env * t_count * k, t_count, k);
+  const ConstMatrixMap log_var(net_.log_var().data() + env * t_count * k, t_count, k);
+  EnvEstimate& out = estimates_[static_cast<size_t>(env)];
+
+  // Eq. 7 and Eq. 8.
+  mean_action_.row(env) = actions.colwise().mean();
+  out.u_model = (actions.rowwise() - mean_action_.row(env)).rowwise().squaredNorm().mean();
+  // Eq. 9: (1/T) sum_t sigma_t^2, then the mean over the k action dims.
+  out.u_aleatoric = log_var.array().exp().mean();
+
+  // Candidates: a_pi, a_hat, J proposals, M random actions.
+  candidates_.resize(2 + j_count + m_count, k);
+  candidates_.row(0) = ConstMatrixMap(policy_action, 1, k);
+  candidates_.row(1) = mean_action_.row(env);
+  for (int j = 0; j < j_count; ++j) {
+    const int t = std::min(static_cast<int>(nn::UniformFloat(rng) * t_count), t_count - 1);
+    for (int d = 0; d < k; ++d) {
+      const float sigma = std::exp(0.5f * log_var(t, d));
+      const auto eps = static_cast<float>(nn::StandardNormal(rng));
+      candidates_(2 + j, d) = std::clamp(actions(t, d) + sigma * eps, -1.0f, 1.0f);
+    }
+    proposals_.row(env * j_count + j) = candidates_.row(2 + j);
+  }
+  for (int m = 0; m < m_count; ++m) {
+    for (int d = 0; d < k; ++d) {
+      const auto a = static_cast<float>(config_.random_action_std * nn::StandardNormal(rng));
+      candidates_(2 + j_count + m, d) = std::clamp(a, -1.0f, 1.0f);
+    }
+  }
+
+  evaluator_.SetSamples(net_, net_.features().middleRows(env * t_count, t_count), rng);
+  // Eq. 10: R = (1/T) sum_t R_t(. | s, a_hat_t).
+  expected_.resize(2, bins);
+  expected_.row(0) = evaluator_.EvaluatePaired(net_, actions).colwise().mean();
+  const ConstMatrixMap probs = evaluator_.EvaluateAll(net_, candidates_);
+  // Eq. 11: E = (1/M) sum_m R(. | s, a_m) = mean over the M * T rows of the random actions.
+  expected_.row(1) = probs.bottomRows(static_cast<Index>(m_count) * t_count).colwise().mean();
+  out.u_reward = static_cast<float>(KlDivergence(&expected_(1, 0), &expected_(0, 0), bins));
+
+  scores_.resize(static_cast<size_t>(2 + j_count));
+  Scores(probs, 0, 2 + j_count, scores_.data());
+  out.policy_score = scores_[0];
+  out.mean_score = scores_[1];
+  std::copy(scores_.begin() + 2, scores_.end(),
+            proposal_scores_.begin() + static_cast<long>(env * j_count));
+}
+
+void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int first, int count, float* out) {
+  const int t_count = config_.mc_samples;
+  sample_returns_.resize(1, t_count);
+  for (int c = 0; c < count; ++c) {
+    for (int t = 0; t < t_count; ++t) {
+      sample_returns_(0, t) =
+          net_.support().Expectation(probs.row((first + c) * t_count + t).data());
+    }
+    const float mean = sample_returns_.mean();
+    const float var = (sample_returns_.array() - mean).square().mean();
+    out[c] = mean - config_.kappa * std::sqrt(var);  // f(a)
+  }
+}
+
+}  // namespace bdrl::uncertainty

@@ -1,0 +1,70 @@
+// UncertaintyEstimator: the paper's three uncertainties and the selector's candidate scores for
+// a batch of envs, from one batched pass of T dropout samples per env (N*T rows).
+//   Eq. 7   a_hat = (1/T) sum_t a_hat_t
+//   Eq. 8   U_model = (1/T) sum_t ||a_hat_t - a_hat||^2
+//   Eq. 9   U_aleatoric = (1/T) sum_t sigma_t^2 (k-vector; its mean is reported)
+//   Eq. 10  U_reward = KL(E || R), R = (1/T) sum_t R_t(. | s, a_hat_t)
+//   Eq. 11  E = (1/M) sum_m R(. | s, a_m), a_m ~ N(0, sigma_E^2 I) clipped to [-1, 1]
+//   Score   f(a) = E_{R(.|s,a)}[G] - kappa * std_t(E_{R_t(.|s,a)}[G])
+// Candidates per env, in this order: a_pi, a_hat, J proposals a' = clip(a_hat_t + sigma_t .* eps)
+// for a random sample t, M random actions a_m.
+#pragma once
+
+#include <vector>
+
+#include "common/nn/rng.h"
+#include "common/nn/tensor.h"
+#include "uncertainty_service/bayesian_network.h"
+
+namespace bdrl::uncertainty {
+
+struct EstimatorConfig {
+  int mc_samples = 20;             // T
+  int random_actions = 16;         // M, for the expected distribution E (Eq. 11)
+  float random_action_std = 0.5f;  // sigma_E
+  int proposals = 4;               // J
+  float kappa = 1.0f;              // score penalty on the spread over samples
+};
+
+struct EnvEstimate {
+  float u_model = 0.0f;       // Eq. 8
+  float u_aleatoric = 0.0f;   // Eq. 9, mean over action dims
+  float u_reward = 0.0f;      // Eq. 10
+  float policy_score = 0.0f;  // f(a_pi)
+  float mean_score = 0.0f;    // f(a_hat)
+};
+
+class UncertaintyEstimator {
+ public:
+  /// @throws std::invalid_argument on T < 1, M < 1 or J < 1.
+  UncertaintyEstimator(BayesianNetwork& net, const EstimatorConfig& config);
+
+  /// state (n x state_dim), prev_action and policy_action (n x k), row-major.
+  void Estimate(const float* state, const float* prev_action, const float* policy_action, int n,
+                nn::Rng& rng);
+
+  const EnvEstimate& estimate(int env) const { return estimates_[static_cast<size_t>(env)]; }
+  /// Eq. 7 mean action of env (k values).
+  const float* mean_action(int env) const { return &mean_action_(env, 0); }
+  const float* proposal(int env, int j) const {
+    return &proposals_(env * config_.proposals + j, 0);
+  }
+  const float* proposal_scores(int env) const {
+    return &proposal_scores_[static_cast<size_t>(env * config_.proposals)];
+  }
+  const EstimatorConfig& config() const { return config_; }
+
+ private:
+  void EstimateEnv(int env, const float* policy_action, nn::Rng& rng);
+  // Writes f of candidates [first, first + count) from the EvaluateAll probabilities.
+  void Scores(const nn::ConstMatrixRef& probs, int first, int count, float* out);
+
+  BayesianNetwork& net_;
+  EstimatorConfig config_;
+  std::vector<EnvEstimate> estimates_;
+  nn::Matrix x_, mean_action_, proposals_, candidates_, expected_, sample_returns_;
+  std::vector<float> proposal_scores_, scores_;
+  ReturnHeadEvaluator evaluator_;
+};
+
+}  // namespace bdrl::uncertainty

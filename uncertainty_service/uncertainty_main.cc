@@ -1,0 +1,164 @@
+// bdrl-uncertainty: the Bayesian network service (BAYES_REQUEST -> BAYES_UNCERTAINTY, trains
+// from AGENT_EPISODE_DATA, BAYES_TRAIN statistics, HEARTBEAT at 1 Hz). A thin shell around
+// UncertaintyServer: handle every pending message, then at most one update.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <string>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/heartbeat.h"
+#include "common/lcm_bus.h"
+#include "common/nn/serialize.h"
+#include "common/signals.h"
+#include "uncertainty_service/uncertainty_server.h"
+
+namespace {
+
+using bdrl::uncertainty::UncertaintyServer;
+
+struct ShellOptions {
+  std::string url;
+  std::string checkpoint;           // network weights; loaded at start if present
+  int stats_every = 5;              // episodes between BAYES_TRAIN messages
+  int checkpoint_every = 100;       // episodes between checkpoints
+  double updates_per_episode = 50;  // update budget per episode seen; 0 = unlimited
+};
+
+void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
+  if (path.empty()) return;
+  bdrl::nn::SaveTensors(path, bdrl::nn::ValuesOf(server.network().parameters()));
+  spdlog::info("bdrl-uncertainty: saved {}", path);
+}
+
+int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOptions& shell) {
+  UncertaintyServer server(config);
+  if (!shell.checkpoint.empty() && std::filesystem::exists(shell.checkpoint)) {
+    bdrl::nn::LoadTensors(shell.checkpoint, bdrl::nn::ValuesOf(server.network().parameters()));
+    spdlog::info("bdrl-uncertainty: loaded {}", shell.checkpoint);
+  }
+  bdrl::LcmBus bus(shell.url);
+  bdrl::Heartbeat heartbeat("bdrl-uncertainty",
+                            "state_dim " + std::to_string(config.network.state_dim), config.run_id);
+  bus.Subscribe<bdrl::uncertainty_request_t>(
+      "BAYES_REQUEST",
+      [&](const std::string&, const bdrl::uncertainty_request_t& request) {
+        const bdrl::uncertainty_reply_t* reply = nullptr;
+        if (server.HandleRequest(request, &reply) == UncertaintyServer::Outcome::kForeign) return;
+        if (reply->status == bdrl::uncertainty_reply_t::STATUS_BAD_REQUEST) {
+          spdlog::warn("bad request seq {}: {}", request.seq, reply->error);
+        }
+        bus.Publish("BAYES_UNCERTAINTY", *reply);
+      },
+      [&](const std::string&, const std::string&) { server.CountDecodeError(); }, 4);
+  int64_t last_stats_episode = 0, last_checkpoint_episode = 0;
+  bus.Subscribe<bdrl::episode_data_t>(
+      "AGENT_EPISODE_DATA",
+      [&](const std::string&, const bdrl::episode_data_t& episode) {
+        std::string error;
+        if (!server.AddEpisode(episode, &error) && !error.empty()) {
+          spdlog::warn("dropped episode data: {}", error);
+        }
+      },
+      [&](const std::string&, const std::string&) { server.CountDecodeError(); });
+
+  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {}, on {}", config.network.state_dim,
+               config.estimator.mc_samples, config.network.dropout, bus.url());
+  int64_t replies_at_beat = 0;
+  double beat_time = bdrl::MonotonicSeconds();
+  while (!bdrl::StopRequested()) {
+    const auto& trainer = server.trainer();
+    const bool budget = shell.updates_per_episode <= 0 ||
+                        static_cast<double>(trainer.updates()) <
+                            shell.updates_per_episode * static_cast<double>(trainer.episodes());
+    const bool train = server.CanTrain() && budget;
+    bus.Handle(train ? 0 : 50);  // every pending message first
+    if (train && !bdrl::StopRequested()) server.Train();
+    if (trainer.episodes() - last_stats_episode >= shell.stats_every) {
+      last_stats_episode = trainer.episodes();
+      bus.Publish("BAYES_TRAIN", server.TakeStats(bdrl::WallMicros()));
+    }
+    if (trainer.episodes() - last_checkpoint_episode >= shell.checkpoint_every) {
+      last_checkpoint_episode = trainer.episodes();
+      SaveCheckpoint(server, shell.checkpoint);
+    }
+    const double now = bdrl::MonotonicSeconds();
+    if (heartbeat.Due(now)) {
+      heartbeat.SetState(bdrl::heartbeat_t::STATE_OK,
+                         server.warm() ? "serving"
+                                       : "warming up (" + std::to_string(trainer.episodes()) + "/" +
+                                             std::to_string(config.warmup_episodes) + " episodes)");
+      const int64_t replies = server.counters().Get("replies");
+      heartbeat.Tick(
+          bus, now, server.counters(),
+          static_cast<double>(replies - replies_at_beat) / std::max(now - beat_time, 1e-9));
+      replies_at_beat = replies;
+      beat_time = now;
+    }
+  }
+  SaveCheckpoint(server, shell.checkpoint);
+  heartbeat.SetState(bdrl::heartbeat_t::STATE_STOPPED, "stopped");
+  heartbeat.Tick(bus, bdrl::MonotonicSeconds(), server.counters(), 0.0);
+  spdlog::info("bdrl-uncertainty: stopped after {} requests, {} updates", server.requests(),
+               server.trainer().updates());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bdrl-uncertainty: MC-dropout Bayesian network and action selector over LCM"};
+  bdrl::uncertainty::UncertaintyServerConfig config;
+  ShellOptions shell;
+  std::string task;
+  int state_dim = 0;
+  uint64_t seed = 1;
+  app.add_option("--task", task, "derive --state-dim: FetchReach 13, the others 28");
+  app.add_option("--state-dim", state_dim, "normalised [observation, goal] length")
+      ->check(CLI::Range(4, 4096));
+  app.add_option("--run-id", config.run_id, "serve only this run (default: any)");
+  app.add_option("--lcm-url", shell.url, "LCM URL (default: $LCM_DEFAULT_URL, then udpm ttl=0)");
+  app.add_option("--seed", seed, "network init, training draws and dropout masks");
+  app.add_option("--mc-samples", config.estimator.mc_samples, "T dropout samples")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--dropout", config.network.dropout, "dropout rate p")
+      ->check(CLI::Range(0.0, 0.95));
+  app.add_option("--warmup-episodes", config.warmup_episodes, "N_warm")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--warmup-updates", config.warmup_updates, "updates before the selector acts")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--hidden", config.network.hidden, "trunk hidden sizes")->expected(1, 8);
+  app.add_option("--return-hidden", config.network.return_hidden, "return head hidden units")
+      ->check(CLI::Range(1, 4096));
+  app.add_option("--her-k", config.trainer.her_k, "HER future k (0: off), as the agent")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--batch-size", config.trainer.batch_size)->check(CLI::Range(1, 65536));
+  app.add_option("--updates-per-episode", shell.updates_per_episode, "update budget; 0 unlimited")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--stats-every", shell.stats_every, "episodes between BAYES_TRAIN messages")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--checkpoint", shell.checkpoint, "network weights file (loaded if present)");
+  CLI11_PARSE(app, argc, argv);
+
+  if (state_dim == 0) {
+    if (task.empty() || task == "FetchReach") {
+      state_dim = task.empty() ? 28 : 13;
+    } else if (task == "FetchPush" || task == "FetchPickAndPlace" || task == "FetchSlide") {
+      state_dim = 28;
+    } else {
+      spdlog::error("--task: unknown task '{}'", task);
+      return 2;
+    }
+  }
+  config.network.state_dim = state_dim;
+  config.seed = seed;
+  bdrl::InstallStopHandlers();
+  try {
+    return Run(config, shell);
+  } catch (const std::exception& e) {
+    spdlog::error("bdrl-uncertainty: {}", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,269 @@
+#include "uncertainty_service/uncertainty_server.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "common/clock.h"
+
+namespace bdrl::uncertainty {
+namespace {
+
+// SplitMix64 finaliser: independent dropout-mask streams per (seed, seq).
+uint64_t Mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Checks an array of n rows of `cols` finite values; writes the reason on failure.
+bool CheckRows(const std::vector<std::vector<float>>& rows, int n, int cols, const char* name,
+               std::string* error) {
+  if (static_cast<int>(rows.size()) != n) {
+    *error = std::string(name) + " has " + std::to_string(rows.size()) + " rows, num_envs is " +
+             std::to_string(n);
+    return false;
+  }
+  for (int i = 0; i < n; ++i) {
+    const auto& row = rows[static_cast<size_t>(i)];
+    if (static_cast<int>(row.size()) != cols) {
+      *error = std::string(name) + "[" + std::to_string(i) + "] has " + std::to_string(row.size()) +
+               " values, expected " + std::to_string(cols);
+      return false;
+    }
+    for (int j = 0; j < cols; ++j) {
+      if (!std::isfinite(row[static_cast<size_t>(j)])) {
+        *error = std::string(name) + "[" + std::to_string(i) + "][" + std::to_string(j) + "] is " +
+                 (std::isnan(row[static_cast<size_t>(j)]) ? "NaN" : "Inf");
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+bool AllFinite(const std::vector<float>& v) {
+  return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });
+}
+
+template <typename Rows>
+void Flatten(const Rows& rows, std::vector<float>* out) {
+  out->clear();
+  for (const auto& row : rows) out->insert(out->end(), row.begin(), row.end());
+}
+
+}  // namespace
+
+UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
+    : config_(config),
+      net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
+      trainer_(*net_, config.network.state_dim - config.goal_dim, config.goal_dim, config.trainer,
+               config.seed),
+      estimator_(*net_, config.estimator),
+      selector_(config.selector) {
+  if (config.max_envs < 1 || config.reply_cache < 1) {
+    throw std::invalid_argument("UncertaintyServer: max_envs and reply_cache must be >= 1");
+  }
+  cache_.resize(static_cast<size_t>(config.reply_cache));
+  cache_valid_.assign(cache_.size(), false);
+  requests_ = counters_.Register("requests");
+  replies_ = counters_.Register("replies");
+  duplicates_ = counters_.Register("duplicates");
+  bad_request_ = counters_.Register("bad_request");
+  decode_error_ = counters_.Register("decode_error");
+  episodes_seen_ = counters_.Register("episodes_seen");
+  updates_ = counters_.Register("updates");
+  bad_episode_ = counters_.Register("bad_episode");
+  foreign_ = counters_.Register("foreign");
+}
+
+bool UncertaintyServer::warm() const {
+  return trainer_.episodes() >= config_.warmup_episodes &&
+         trainer_.updates() >= config_.warmup_updates;
+}
+
+UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_request_t& request,
+                                                            const uncertainty_reply_t** reply) {
+  *reply = nullptr;
+  if (!config_.run_id.empty() && request.run_id != config_.run_id) {
+    counters_.Add(foreign_);
+    return Outcome::kForeign;
+  }
+  counters_.Add(requests_);
+  counters_.Add(replies_);
+  for (size_t i = 0; i < cache_.size(); ++i) {
+    if (cache_valid_[i] && cache_[i].seq == request.seq && cache_[i].run_id == request.run_id) {
+      counters_.Add(duplicates_);
+      *reply = &cache_[i];
+      return Outcome::kDuplicate;
+    }
+  }
+  uncertainty_reply_t* slot = &cache_[cache_next_];
+  cache_valid_[cache_next_] = true;
+  cache_next_ = (cache_next_ + 1) % cache_.size();
+  Answer(request, slot);
+  last_run_id_ = request.run_id;
+  *reply = slot;
+  return Outcome::kAnswered;
+}
+
+bool UncertaintyServer::Validate(const uncertainty_request_t& r, std::string* error) const {
+  const int sd = config_.network.state_dim, k = config_.network.action_dim;
+  if (r.num_envs < 1 || r.num_envs > config_.max_envs) {
+    *error = "num_envs " + std::to_string(r.num_envs) + " outside [1, " +
+             std::to_string(config_.max_envs) + "]";
+    return false;
+  }
+  if (r.state_dim != sd) {
+    *error = "state_dim " + std::to_string(r.state_dim) + ", this service expects " +
+             std::to_string(sd) + " (normalised [observation, desired_goal])";
+    return false;
+  }
+  if (r.action_dim != k) {
+    *error = "action_dim " + std::to_string(r.action_dim) + ", expected " + std::to_string(k);
+    return false;
+  }
+  return CheckRows(r.state, r.num_envs, sd, "state", error) &&
+         CheckRows(r.prev_action, r.num_envs, k, "prev_action", error) &&
+         CheckRows(r.policy_action, r.num_envs, k, "policy_action", error);
+}
+
+void UncertaintyServer::Answer(const uncertainty_request_t& request, uncertainty_reply_t* reply) {
+  reply->utime = WallMicros();
+  reply->run_id = request.run_id;
+  reply->seq = request.seq;
+  std::string error;
+  if (!Validate(request, &error)) {
+    counters_.Add(bad_request_);
+    reply->status = uncertainty_reply_t::STATUS_BAD_REQUEST;
+    reply->error = error;
+    reply->num_envs = reply->action_dim = 0;
+    reply->action.clear();
+    reply->source.clear();
+    reply->u_model.clear();
+    reply->u_aleatoric.clear();
+    reply->u_reward.clear();
+    reply->acceptance_rate.clear();
+    return;
+  }
+  const int n = request.num_envs, k = request.action_dim;
+  Flatten(request.state, &state_);
+  Flatten(request.prev_action, &prev_action_);
+  Flatten(request.policy_action, &policy_action_);
+  nn::Rng rng(Mix(config_.seed ^ Mix(static_cast<uint64_t>(request.seq))));
+  estimator_.Estimate(state_.data(), prev_action_.data(), policy_action_.data(), n, rng);
+
+  const bool active = warm();
+  reply->status = active ? uncertainty_reply_t::STATUS_OK : uncertainty_reply_t::STATUS_WARMING_UP;
+  reply->error.clear();
+  reply->num_envs = n;
+  reply->action_dim = k;
+  reply->action.resize(static_cast<size_t>(n));
+  reply->source.resize(static_cast<size_t>(n));
+  reply->u_model.resize(static_cast<size_t>(n));
+  reply->u_aleatoric.resize(static_cast<size_t>(n));
+  reply->u_reward.resize(static_cast<size_t>(n));
+  reply->acceptance_rate.resize(static_cast<size_t>(n));
+  const float tau = selector_.Temperature(request.episode);
+  for (int e = 0; e < n; ++e) {
+    const auto i = static_cast<size_t>(e);
+    const EnvEstimate& est = estimator_.estimate(e);
+    const float* chosen = &policy_action_[i * static_cast<size_t>(k)];
+    int8_t source = uncertainty_reply_t::SOURCE_POLICY;
+    float acceptance = 0.0f;
+    if (active && request.evaluation) {
+      // Greedy between a_pi and a_hat by f.
+      if (est.mean_score > est.policy_score) {
+        chosen = estimator_.mean_action(e);
+        source = uncertainty_reply_t::SOURCE_BAYES;
+      }
+    } else if (active) {
+      const ChainResult chain = MetropolisHastingsSelector::RunChain(
+          est.policy_score, estimator_.proposal_scores(e), config_.estimator.proposals, tau, rng);
+      if (chain.state >= 0) {
+        chosen = estimator_.proposal(e, chain.state);
+        source = uncertainty_reply_t::SOURCE_BAYES;
+      }
+      acceptance = static_cast<float>(chain.acceptance_rate());
+      window_accepted_ += chain.accepted;
+      window_proposals_ += chain.proposals;
+    }
+    reply->action[i].assign(chosen, chosen + k);
+    reply->source[i] = source;
+    reply->u_model[i] = est.u_model;
+    reply->u_aleatoric[i] = est.u_aleatoric;
+    reply->u_reward[i] = est.u_reward;
+    reply->acceptance_rate[i] = acceptance;
+  }
+  env_steps_ += n;
+}
+
+bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) {
+  error->clear();
+  if (!config_.run_id.empty() && d.run_id != config_.run_id) {
+    counters_.Add(foreign_);
+    return false;
+  }
+  const int gd = config_.goal_dim, k = config_.network.action_dim;
+  const int od = config_.network.state_dim - gd, steps = config_.trainer.max_steps;
+  if (d.num_steps != steps || d.num_states != steps + 1 || d.obs_dim != od || d.action_dim != k) {
+    *error = "episode " + std::to_string(d.episode) + ": num_steps " + std::to_string(d.num_steps) +
+             ", obs_dim " + std::to_string(d.obs_dim) + ", action_dim " +
+             std::to_string(d.action_dim) + "; expected " + std::to_string(steps) + ", " +
+             std::to_string(od) + ", " + std::to_string(k);
+  } else {
+    episode_.num_steps = steps;
+    Flatten(d.observation, &episode_.obs);
+    Flatten(d.achieved_goal, &episode_.achieved);
+    episode_.goal.assign(d.desired_goal, d.desired_goal + 3);
+    Flatten(d.action, &episode_.action);
+    if (!AllFinite(episode_.obs) || !AllFinite(episode_.achieved) || !AllFinite(episode_.goal) ||
+        !AllFinite(episode_.action)) {
+      *error = "episode " + std::to_string(d.episode) + " has NaN or Inf values";
+    } else if (gd != 3) {
+      *error = "goal_dim must be 3 for episode_data_t";
+    }
+  }
+  if (error->empty()) {
+    try {
+      trainer_.AddEpisode(episode_);
+    } catch (const std::invalid_argument& e) {
+      *error = e.what();
+    }
+  }
+  if (!error->empty()) {
+    counters_.Add(bad_episode_);
+    return false;
+  }
+  counters_.Add(episodes_seen_);
+  last_run_id_ = d.run_id;
+  return true;
+}
+
+TrainStats UncertaintyServer::Train() {
+  last_train_ = trainer_.Update();
+  counters_.Add(updates_);
+  return last_train_;
+}
+
+training_stats_t UncertaintyServer::TakeStats(int64_t utime) {
+  training_stats_t s{};
+  s.utime = utime;
+  s.run_id = config_.run_id.empty() ? last_run_id_ : config_.run_id;
+  s.source = "uncertainty";
+  s.algorithm = "bayes";
+  s.episode = trainer_.episodes();
+  s.env_steps = trainer_.episodes() * config_.trainer.max_steps;
+  s.updates = trainer_.updates();
+  s.bayes_action_loss = last_train_.action_loss;
+  s.bayes_return_loss = last_train_.return_loss;
+  s.acceptance_rate = window_proposals_ > 0 ? static_cast<double>(window_accepted_) /
+                                                  static_cast<double>(window_proposals_)
+                                            : 0.0;
+  window_accepted_ = window_proposals_ = 0;
+  return s;
+}
+
+}  // namespace bdrl::uncertainty
