@@ -37,7 +37,8 @@ run_one() {  # task algo seed port
   echo "start $name (port $port)"
   if "$build/agent_service/bdrl-agent" --config "$root/configs/learning_her.yaml" \
       --task "$task" --algo "$algo" --seed "$seed" --episodes "$episodes" \
-      --set runs_dir="$out" --set run_name="$name" "${extra[@]}" > "$dir/agent.log" 2>&1; then
+      --set runs_dir="$out" --set run_name="$name" "${extra[@]}" > "$dir/agent.log" 2>&1 &&
+      [ -f "$dir/summary.json" ]; then
     echo "done  $name: $(cat "$dir/summary.json")"
   else
     echo "FAILED $name (see $dir/agent.log)"

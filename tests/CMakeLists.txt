@@ -9,9 +9,9 @@ endif()
 set(BDRL_TEST_LIBS_lcmtypes bdrl_lcmtypes)
 set(BDRL_TEST_LIBS_sim_service bdrl_sim_env bdrl_sim_server bdrl_sim_client bdrl_render)
 set(BDRL_TEST_LIBS_agent_service bdrl_agent bdrl_agent_envs)
-set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs)
+set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs bdrl_launcher)
 set(BDRL_TEST_LIBS_logger bdrl_dashboard bdrl_logger bdrl_transport)
-set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_transport)
+set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_transport bdrl_agent_envs)
 
 add_library(bdrl_test_support INTERFACE)
 target_include_directories(bdrl_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -25,7 +25,8 @@ foreach(area common lcmtypes sim_service agent_service uncertainty_service logge
     target_link_libraries(${target} PRIVATE ${BDRL_TEST_LIBS_${area}} bdrl_test_support
                           GTest::gtest GTest::gtest_main bdrl_warnings Threads::Threads)
     if(area STREQUAL "integration")
-      add_dependencies(${target} bdrl-sim bdrl-demo-reach bdrl-agent bdrl-uncertainty)
+      add_dependencies(${target} bdrl-sim bdrl-demo-reach bdrl-agent bdrl-uncertainty bdrl-launch
+                       bdrl-logger bdrl-render)
     endif()
     if(area STREQUAL "uncertainty_service")
       add_dependencies(${target} bdrl-uncertainty)

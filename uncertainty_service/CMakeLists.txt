@@ -1,8 +1,8 @@
 # bdrl_uncertainty: the Bayesian network, the uncertainties, the selector and the service core,
 # without LCM. bdrl-uncertainty: the thin LCM shell around it.
 add_library(bdrl_uncertainty bayesian_network.cc bayesian_trainer.cc hindsight_return_replay.cc
-            metropolis_hastings_selector.cc return_distribution.cc uncertainty_estimator.cc
-            uncertainty_server.cc)
+            in_process_selector.cc metropolis_hastings_selector.cc return_distribution.cc
+            uncertainty_estimator.cc uncertainty_server.cc)
 target_include_directories(bdrl_uncertainty PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_uncertainty PUBLIC bdrl_nn bdrl_agent bdrl_common bdrl_lcmtypes
                       PRIVATE bdrl_warnings)

@@ -3,6 +3,9 @@
 // J proposals a' (drawn from the Bayesian predictive distribution) is accepted with
 //   min(1, exp((f(a') - f(a_cur)) / tau)),
 // tau annealed from tau_start toward tau_end over training episodes. The final state is executed.
+// With advantage_score (the default) the server scores the initial state a_pi as the margin m
+// and each proposal by g(a'), the lower confidence bound of its advantage over a_pi, so a'
+// replaces a_pi with probability min(1, exp((g(a') - m) / tau)).
 #pragma once
 
 #include <cstdint>
@@ -12,11 +15,20 @@
 namespace bdrl::uncertainty {
 
 struct SelectorConfig {
-  int proposals = 4;                    // J per step
-  float kappa = 1.0f;                   // score penalty on the spread over MC samples
-  float tau_start = 1.0f;               // temperature at episode 0
-  float tau_end = 0.1f;                 // temperature approached late in training
+  int proposals = 4;   // J per step
+  float kappa = 1.0f;  // score penalty on the spread over MC samples
+  // Temperatures in return units. The spec's 1 -> 0.1 accepted ~80 % of proposals on
+  // FetchReach (a one-step action change moves E[G] by well under 1): docs/method.md.
+  float tau_start = 0.1f;               // temperature at episode 0
+  float tau_end = 0.01f;                // temperature approached late in training
   double tau_anneal_episodes = 1000.0;  // time constant of the exponential anneal
+  // true: the chain runs on g(a), the lower confidence bound of a's paired advantage over a_pi
+  // (g(a_pi) = 0), and evaluation takes a_hat only when g(a_hat) > 0; false: the spec's f(a).
+  bool advantage_score = true;
+  // m, in return units: a Bayesian action must beat a_pi by g(a) > m to be preferred, i.e. the
+  // chain and the evaluation use g(a) - m. Default: one bin of the return support (the return
+  // head's resolution; on [-50, 0] with 51 bins, one step's reward).
+  float advantage_margin = 1.0f;
 };
 
 struct ChainResult {

@@ -34,6 +34,7 @@ void UncertaintyEstimator::Estimate(const float* state, const float* prev_action
   mean_action_.resize(n, k);
   proposals_.resize(n * config_.proposals, k);
   proposal_scores_.resize(static_cast<size_t>(n * config_.proposals));
+  proposal_advantages_.resize(static_cast<size_t>(n * config_.proposals));
   for (int e = 0; e < n; ++e) EstimateEnv(e, policy_action + e * k, rng);
 }
 
@@ -80,24 +81,43 @@ void UncertaintyEstimator::EstimateEnv(int env, const float* policy_action, nn::
   out.u_reward = static_cast<float>(KlDivergence(&expected_(1, 0), &expected_(0, 0), bins));
 
   scores_.resize(static_cast<size_t>(2 + j_count));
-  Scores(probs, 0, 2 + j_count, scores_.data());
+  advantages_.resize(static_cast<size_t>(2 + j_count));
+  Scores(probs, 2 + j_count, scores_.data(), advantages_.data());
   out.policy_score = scores_[0];
   out.mean_score = scores_[1];
+  out.mean_advantage = advantages_[1];
   std::copy(scores_.begin() + 2, scores_.end(),
             proposal_scores_.begin() + static_cast<long>(env * j_count));
+  std::copy(advantages_.begin() + 2, advantages_.end(),
+            proposal_advantages_.begin() + static_cast<long>(env * j_count));
 }
 
-void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int first, int count, float* out) {
+void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int count, float* f, float* g) {
   const int t_count = config_.mc_samples;
   sample_returns_.resize(1, t_count);
+  policy_returns_.resize(static_cast<size_t>(t_count));
   for (int c = 0; c < count; ++c) {
     for (int t = 0; t < t_count; ++t) {
-      sample_returns_(0, t) =
-          net_.support().Expectation(probs.row((first + c) * t_count + t).data());
+      sample_returns_(0, t) = net_.support().Expectation(probs.row(c * t_count + t).data());
     }
     const float mean = sample_returns_.mean();
     const float var = (sample_returns_.array() - mean).square().mean();
-    out[c] = mean - config_.kappa * std::sqrt(var);  // f(a)
+    f[c] = mean - config_.kappa * std::sqrt(var);  // f(a)
+    if (c == 0) {
+      std::copy(sample_returns_.data(), sample_returns_.data() + t_count, policy_returns_.begin());
+      g[0] = 0.0f;
+      continue;
+    }
+    // g(a): the same statistic on the paired differences d_t = Q_t(a) - Q_t(a_pi).
+    double d_mean = 0.0, d_sq = 0.0;
+    for (int t = 0; t < t_count; ++t) {
+      const double d = double{sample_returns_(0, t)} - policy_returns_[static_cast<size_t>(t)];
+      d_mean += d;
+      d_sq += d * d;
+    }
+    d_mean /= t_count;
+    const double d_var = std::max(0.0, d_sq / t_count - d_mean * d_mean);
+    g[c] = static_cast<float>(d_mean - config_.kappa * std::sqrt(d_var));
   }
 }
 

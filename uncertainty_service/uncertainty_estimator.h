@@ -6,6 +6,10 @@
 //   Eq. 10  U_reward = KL(E || R), R = (1/T) sum_t R_t(. | s, a_hat_t)
 //   Eq. 11  E = (1/M) sum_m R(. | s, a_m), a_m ~ N(0, sigma_E^2 I) clipped to [-1, 1]
 //   Score   f(a) = E_{R(.|s,a)}[G] - kappa * std_t(E_{R_t(.|s,a)}[G])
+//   Advantage score (what the selector uses, docs/method.md "The selector"), paired over the T
+//   samples that share their return-head masks across candidates:
+//           d_t(a) = Q_t(a) - Q_t(a_pi),  Q_t(a) = E_{R_t(.|s,a)}[G]
+//           g(a)   = mean_t d_t(a) - kappa * std_t d_t(a)       (g(a_pi) = 0)
 // Candidates per env, in this order: a_pi, a_hat, J proposals a' = clip(a_hat_t + sigma_t .* eps)
 // for a random sample t, M random actions a_m.
 #pragma once
@@ -27,11 +31,12 @@ struct EstimatorConfig {
 };
 
 struct EnvEstimate {
-  float u_model = 0.0f;       // Eq. 8
-  float u_aleatoric = 0.0f;   // Eq. 9, mean over action dims
-  float u_reward = 0.0f;      // Eq. 10
-  float policy_score = 0.0f;  // f(a_pi)
-  float mean_score = 0.0f;    // f(a_hat)
+  float u_model = 0.0f;         // Eq. 8
+  float u_aleatoric = 0.0f;     // Eq. 9, mean over action dims
+  float u_reward = 0.0f;        // Eq. 10
+  float policy_score = 0.0f;    // f(a_pi)
+  float mean_score = 0.0f;      // f(a_hat)
+  float mean_advantage = 0.0f;  // g(a_hat): lower confidence bound of a_hat's advantage over a_pi
 };
 
 class UncertaintyEstimator {
@@ -52,18 +57,24 @@ class UncertaintyEstimator {
   const float* proposal_scores(int env) const {
     return &proposal_scores_[static_cast<size_t>(env * config_.proposals)];
   }
+  /// g(a'_j) of env's J proposals: lower confidence bounds of their advantage over a_pi.
+  const float* proposal_advantages(int env) const {
+    return &proposal_advantages_[static_cast<size_t>(env * config_.proposals)];
+  }
   const EstimatorConfig& config() const { return config_; }
 
  private:
   void EstimateEnv(int env, const float* policy_action, nn::Rng& rng);
-  // Writes f of candidates [first, first + count) from the EvaluateAll probabilities.
-  void Scores(const nn::ConstMatrixRef& probs, int first, int count, float* out);
+  // Writes f and g of candidates [0, count) from the EvaluateAll probabilities (candidate 0 is
+  // a_pi, the reference of g).
+  void Scores(const nn::ConstMatrixRef& probs, int count, float* f, float* g);
 
   BayesianNetwork& net_;
   EstimatorConfig config_;
   std::vector<EnvEstimate> estimates_;
   nn::Matrix x_, mean_action_, proposals_, candidates_, expected_, sample_returns_;
-  std::vector<float> proposal_scores_, scores_;
+  std::vector<float> policy_returns_;
+  std::vector<float> proposal_scores_, proposal_advantages_, scores_, advantages_;
   ReturnHeadEvaluator evaluator_;
 };
 

@@ -173,15 +173,22 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, uncertainty
     const float* chosen = &policy_action_[i * static_cast<size_t>(k)];
     int8_t source = uncertainty_reply_t::SOURCE_POLICY;
     float acceptance = 0.0f;
+    const bool advantage = config_.selector.advantage_score;
+    const float margin = config_.selector.advantage_margin;
     if (active && request.evaluation) {
-      // Greedy between a_pi and a_hat by f.
-      if (est.mean_score > est.policy_score) {
+      // Greedy between a_pi and a_hat: by g (a_hat only if confidently better), or by f.
+      if (advantage ? est.mean_advantage > margin : est.mean_score > est.policy_score) {
         chosen = estimator_.mean_action(e);
         source = uncertainty_reply_t::SOURCE_BAYES;
       }
     } else if (active) {
-      const ChainResult chain = MetropolisHastingsSelector::RunChain(
-          est.policy_score, estimator_.proposal_scores(e), config_.estimator.proposals, tau, rng);
+      const ChainResult chain =
+          advantage
+              ? MetropolisHastingsSelector::RunChain(margin, estimator_.proposal_advantages(e),
+                                                     config_.estimator.proposals, tau, rng)
+              : MetropolisHastingsSelector::RunChain(est.policy_score,
+                                                     estimator_.proposal_scores(e),
+                                                     config_.estimator.proposals, tau, rng);
       if (chain.state >= 0) {
         chosen = estimator_.proposal(e, chain.state);
         source = uncertainty_reply_t::SOURCE_BAYES;

@@ -60,6 +60,8 @@ class UncertaintyServer {
   const UncertaintyServerConfig& config() const { return config_; }
   BayesianNetwork& network() { return *net_; }
   BayesianTrainer& trainer() { return trainer_; }
+  /// The estimator of the last answered request (scores, proposals; for diagnostics).
+  const UncertaintyEstimator& estimator() const { return estimator_; }
 
  private:
   bool Validate(const uncertainty_request_t& request, std::string* error) const;

@@ -49,9 +49,9 @@ TEST(MetropolisHastingsSelectorTest, ChainMovesFromItsCurrentState) {
 TEST(MetropolisHastingsSelectorTest, TemperatureAnnealsTowardTauEnd) {
   SelectorConfig config;
   MetropolisHastingsSelector selector(config);
-  EXPECT_FLOAT_EQ(selector.Temperature(0), 1.0f);
+  EXPECT_FLOAT_EQ(selector.Temperature(0), config.tau_start);
   EXPECT_LT(selector.Temperature(1000), selector.Temperature(10));
-  EXPECT_NEAR(selector.Temperature(100000), 0.1f, 1e-6f);
+  EXPECT_NEAR(selector.Temperature(100000), config.tau_end, 1e-6f);
   config.proposals = 0;
   EXPECT_THROW(MetropolisHastingsSelector{config}, std::invalid_argument);
 }

@@ -79,7 +79,12 @@ TEST(UncertaintyServerTest, BadRequestsGetErrorRepliesAndTheServiceKeepsServing)
 }
 
 TEST(UncertaintyServerTest, WarmUpReturnsThePolicyActionThenTheSelectorActs) {
-  UncertaintyServer server(SmallConfig());
+  // A permissive selector (no margin, hot chain), so that the barely trained network's
+  // proposals are sometimes executed; the default is conservative (docs/method.md).
+  UncertaintyServerConfig config = SmallConfig();
+  config.selector.advantage_margin = 0.0f;
+  config.selector.tau_start = config.selector.tau_end = 1.0f;
+  UncertaintyServer server(config);
   const uncertainty_request_t request = synthetic::MakeRequest("run", 1, 3, kState);
   uncertainty_reply_t reply = Ask(server, request);
   ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_WARMING_UP);

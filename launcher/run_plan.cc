@@ -1,0 +1,124 @@
+#include "launcher/run_plan.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace bdrl::launcher {
+namespace {
+
+template <typename T>
+T Get(const YAML::Node& root, const std::string& key, T fallback) {
+  const YAML::Node n = root[key];
+  if (!n) return fallback;
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error("effective config: bad value for '" + key + "': " + e.what());
+  }
+}
+
+std::string Bin(const LaunchOptions& o, const std::string& rel) { return o.build_dir + "/" + rel; }
+
+}  // namespace
+
+RunSettings ParseEffectiveConfig(const std::string& yaml) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(std::string("effective config does not parse: ") + e.what());
+  }
+  if (!root.IsMap() || !root["task"] || !root["algorithm"]) {
+    throw std::runtime_error("effective config lacks task or algorithm");
+  }
+  RunSettings s;
+  s.task = Get<std::string>(root, "task", "");
+  s.algorithm = Get<std::string>(root, "algorithm", "");
+  s.runs_dir = Get<std::string>(root, "runs_dir", "runs");
+  s.run_name = Get<std::string>(root, "run_name", "");
+  s.bayes = Get<bool>(root, "bayes", false);
+  s.her = Get<bool>(root, "her", false);
+  s.seed = Get<long long>(root, "seed", 1);
+  s.episodes = Get<long long>(root, "episodes", 0);
+  s.envs = Get<int>(root, "envs", 1);
+  s.env_id_offset = Get<int>(root, "env_id_offset", 0);
+  s.her_k = Get<int>(root, "her_k", 0);
+  s.record = Get<int>(root, "record_every", 0) > 0 || Get<bool>(root, "record_eval", false);
+  if (s.runs_dir.empty()) s.runs_dir = ".";
+  return s;
+}
+
+std::string MakeRunName(const RunSettings& s, std::time_t now) {
+  char stamp[32];
+  std::tm local{};
+  localtime_r(&now, &local);
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", &local);
+  return s.task + "__" + s.algorithm + (s.bayes ? "_bayes" : "") + "__" + std::to_string(s.seed) +
+         "__" + stamp;
+}
+
+RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
+  if (s.run_name.empty()) throw std::invalid_argument("MakeRunPlan: run name not set");
+  RunPlan plan;
+  plan.run_name = s.run_name;
+  plan.run_dir = s.runs_dir + "/" + s.run_name;
+  plan.logs_dir = plan.run_dir + "/logs";
+  std::vector<std::pair<std::string, std::string>> env;
+  if (!o.lcm_url.empty()) env.emplace_back("LCM_DEFAULT_URL", o.lcm_url);
+  auto service = [&](const std::string& name, const std::string& hb,
+                     std::vector<std::string> argv) {
+    ServiceSpec spec;
+    spec.name = name;
+    spec.heartbeat_service = hb;
+    spec.argv = std::move(argv);
+    spec.log_path = plan.logs_dir + "/" + name + ".log";
+    spec.env = env;
+    spec.max_restarts = o.max_restarts;
+    spec.restart_delay_s = o.restart_delay_s;
+    return spec;
+  };
+  const std::string& id = s.run_name;
+  plan.services.push_back(
+      service("bdrl-logger", "bdrl-logger",
+              {Bin(o, "logger/bdrl-logger"), "--run-id", id, "--run-dir", plan.run_dir}));
+  const int sims = std::max(1, std::min(o.sims, s.envs));
+  for (int k = 0; k < sims; ++k) {
+    const int first = s.env_id_offset + k * s.envs / sims;
+    const int count = s.env_id_offset + (k + 1) * s.envs / sims - first;
+    plan.services.push_back(
+        service("bdrl-sim#" + std::to_string(k), "bdrl-sim",
+                {Bin(o, "sim_service/bdrl-sim"), "--task", s.task, "--envs", std::to_string(count),
+                 "--id-offset", std::to_string(first), "--run-id", id}));
+  }
+  if (s.bayes) {
+    plan.services.push_back(
+        service("bdrl-uncertainty", "bdrl-uncertainty",
+                {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id,
+                 "--seed", std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0),
+                 "--checkpoint", plan.run_dir + "/bayes.bnn"}));
+  }
+  if (o.render) {
+    plan.services.push_back(service("bdrl-render", "bdrl-render",
+                                    {Bin(o, "sim_service/bdrl-render"), "--out-dir", s.runs_dir,
+                                     "--run-id", id, "--nice", "10", "--max-queue", "256"}));
+  }
+  plan.agent = service("bdrl-agent", "", {Bin(o, "agent_service/bdrl-agent")});
+  for (const auto& a : o.agent_args) plan.agent.argv.push_back(a);
+  plan.agent.argv.insert(plan.agent.argv.end(), {"--set", "run_name=" + id});
+  plan.agent.restart = false;
+  plan.agent.stop_timeout_s = 60.0;  // it saves a checkpoint on the way out
+  if (o.dashboard) {
+    plan.dashboard = service("bdrl-dashboard", "",
+                             {Bin(o, "logger/bdrl-dashboard"), "--run-id", id, "--target-episodes",
+                              std::to_string(s.episodes)});
+    plan.dashboard.log_path.clear();  // the terminal
+    plan.dashboard.own_process_group = false;
+    plan.dashboard.restart = false;
+    plan.dashboard.stop_timeout_s = 5.0;
+  }
+  return plan;
+}
+
+}  // namespace bdrl::launcher

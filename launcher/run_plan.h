@@ -1,0 +1,50 @@
+// RunPlan: what one run consists of, with no LCM and no processes. The run's settings come from
+// the agent's effective configuration (bdrl-agent ... --print-config), so the config file,
+// --task/--algo/--bayes/--seed/--episodes and --set all count exactly as the agent sees them;
+// the plan then names the run and gives every service the same run id and run folder.
+#pragma once
+
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include "launcher/supervisor.h"
+
+namespace bdrl::launcher {
+
+// The keys of the effective config the launcher needs.
+struct RunSettings {
+  std::string task, algorithm, runs_dir = "runs", run_name;
+  bool bayes = false, her = false, record = false;
+  long long seed = 1, episodes = 0;
+  int envs = 1, env_id_offset = 0, her_k = 0;
+};
+
+// Parses the YAML printed by bdrl-agent --print-config; throws std::runtime_error.
+RunSettings ParseEffectiveConfig(const std::string& yaml);
+
+// <task>__<algorithm>[_bayes]__<seed>__<YYYYMMDD-HHMMSS>, as bdrl-agent's own default.
+std::string MakeRunName(const RunSettings& s, std::time_t now);
+
+struct LaunchOptions {
+  std::string build_dir;                // holds sim_service/, agent_service/, ...
+  std::vector<std::string> agent_args;  // passed to bdrl-agent unchanged
+  std::string lcm_url;                  // "" = the environment's LCM_DEFAULT_URL
+  int sims = 1;                         // bdrl-sim processes sharing the envs
+  bool render = true, dashboard = false;
+  int max_restarts = 3;
+  double restart_delay_s = 1.0;
+};
+
+struct RunPlan {
+  std::string run_name, run_dir, logs_dir;
+  std::vector<ServiceSpec> services;  // start order; awaited heartbeats before the agent
+  ServiceSpec agent;
+  ServiceSpec dashboard;  // argv empty when off
+};
+
+// The services of the run (logger, sims, uncertainty when Bayes is on, render), the agent and
+// the dashboard. `settings.run_name` must be set.
+RunPlan MakeRunPlan(const LaunchOptions& options, const RunSettings& settings);
+
+}  // namespace bdrl::launcher

@@ -1,0 +1,125 @@
+#!/usr/bin/env bash
+# Reproduces the paper's experiments: {ddpg, td3, sac, ppo} x {plain, bayes} x the four Fetch
+# tasks x seeds, each a whole run under bdrl-launch on its own LCM port (so parallel runs never
+# meet), as many at once as there are cores; then 300 deterministic test episodes of the SAC runs
+# (bdrl-agent --resume <run> --eval N) and the report: results/table2.md (Table II, ours beside
+# the paper's), results/fig4_<task>_<algo>.png (return per episode, mean +- std over seeds) and
+# results/fig5_success.png (SAC vs SAC+Bayes). Finished runs (summary.json) are skipped, so it
+# resumes where it stopped.
+#   scripts/reproduce.sh [--algos "ddpg td3 sac ppo"] [--variants "plain bayes"]
+#     [--tasks "FetchReach FetchPush FetchPickAndPlace FetchSlide"] [--seeds "1 2 3"]
+#     [--episodes 3000] [--eval-episodes 300] [--eval-algos sac] [--jobs N]
+#     [--config configs/learning_her.yaml] [--out runs/reproduce] [--results results]
+#     [--set key=value ...] [--no-build] [--report-only]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${BDRL_BUILD_DIR:-$root/build}"
+algos="ddpg td3 sac ppo"; variants="plain bayes"; seeds="1 2 3"; episodes=3000
+tasks="FetchReach FetchPush FetchPickAndPlace FetchSlide"; eval_episodes=300; eval_algos="sac"
+jobs=$(nproc); config="$root/configs/learning_her.yaml"; out="$root/runs/reproduce"
+results="$root/results"; extra=(); do_build=1; report_only=0; port=${BDRL_PORT_BASE:-7800}
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --algos) algos="$2"; shift 2 ;;
+    --variants) variants="$2"; shift 2 ;;
+    --tasks) tasks="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    --episodes) episodes="$2"; shift 2 ;;
+    --eval-episodes) eval_episodes="$2"; shift 2 ;;
+    --eval-algos) eval_algos="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --results) results="$2"; shift 2 ;;
+    --set) extra+=(--set "$2"); shift 2 ;;
+    --no-build) do_build=0; shift ;;
+    --report-only) report_only=1; shift ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    *) echo "reproduce.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+if [ "$do_build" = 1 ]; then "$root/scripts/build.sh" > /dev/null; fi
+if ! ip route get 239.255.76.67 > /dev/null 2>&1; then
+  echo "reproduce.sh: LCM needs a multicast route: sudo ip route add 224.0.0.0/4 dev lo" >&2
+  echo "  (or run it in a namespace: unshare -n sh -c 'ip link set lo up; ip route add 224.0.0.0/4 dev lo; $0 ...')" >&2
+  exit 1
+fi
+mkdir -p "$out" "$results"
+launch="$build/launcher/bdrl-launch"
+
+suffix() { if [ "$1" = bayes ]; then echo _bayes; fi; }  # variant -> run-name suffix
+url() { echo "udpm://239.255.76.67:$1?ttl=0&recv_buf_size=4194304"; }
+
+run_one() {  # task algo variant seed port
+  local task=$1 algo=$2 variant=$3 seed=$4 p=$5 bayes=off name
+  if [ "$variant" = bayes ]; then bayes=on; fi
+  name="${task}__${algo}$(suffix "$variant")__${seed}"
+  local dir="$out/$name" log="$out/$name.log"
+  if [ ! -f "$dir/summary.json" ]; then
+    rm -rf "$dir"
+    "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$name" \
+      --progress 60 --config "$config" --task "$task" --algo "$algo" --bayes "$bayes" \
+      --seed "$seed" --episodes "$episodes" --set runs_dir="$out" --set record_every=0 \
+      --set record_eval=false "${extra[@]}" >> "$log" 2>&1 || {
+        echo "FAILED $name (see $log)"; return 0; }
+  fi
+  case " $eval_algos " in *" $algo "*) ;; *) return 0 ;; esac
+  local eval_name="${name}__eval${eval_episodes}"
+  if [ ! -s "$out/$eval_name/evaluation.csv" ] || [ "$(wc -l < "$out/$eval_name/evaluation.csv")" -lt 2 ]; then
+    rm -rf "${out:?}/$eval_name"
+    "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$eval_name" \
+      --progress 60 --resume "$dir" --eval "$eval_episodes" --set runs_dir="$out" \
+      >> "$log" 2>&1 || echo "FAILED evaluation of $name (see $log)"
+  fi
+}
+
+grid=()
+for seed in $seeds; do for task in $tasks; do for algo in $algos; do for v in $variants; do
+  grid+=("$task $algo $v $seed")
+done; done; done; done
+total=${#grid[@]}
+started=$(date +%s)
+
+progress() {  # prints done/total, the running runs' latest episode, an estimate of the time left
+  local done=0 line="" g t a v s n dir eps
+  for g in "${grid[@]}"; do
+    read -r t a v s <<< "$g"
+    n="${t}__${a}$(suffix "$v")__${s}"
+    dir="$out/$n"
+    if [ -f "$dir/summary.json" ]; then done=$((done + 1))
+    elif [ -f "$dir/episodes.csv" ]; then
+      eps=$(awk -F, 'NR > 1 && $9 == 0 { e = $7 } END { print e + 1 }' "$dir/episodes.csv")
+      line+=" $n:${eps}/$episodes"
+    fi
+  done
+  local el=$(( $(date +%s) - started )) eta="?"
+  if [ "$done" -gt "$skipped" ]; then eta="$(( el * (total - done) / (done - skipped) / 60 )) min"; fi
+  echo "[$(date +%H:%M:%S)] $done of $total runs done, ETA $eta;${line:- starting}"
+}
+
+if [ "$report_only" = 0 ]; then
+  skipped=0
+  for g in "${grid[@]}"; do
+    read -r t a v s <<< "$g"
+    if [ -f "$out/${t}__${a}$(suffix "$v")__${s}/summary.json" ]; then skipped=$((skipped + 1)); fi
+  done
+  echo "reproduce.sh: $total runs ($skipped finished already), $episodes episodes each, $jobs at once; logs in $out/<run>.log"
+  last=0
+  for g in "${grid[@]}"; do
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do
+      sleep 2
+      if [ $(( $(date +%s) - last )) -ge 30 ]; then progress; last=$(date +%s); fi
+    done
+    # shellcheck disable=SC2086
+    run_one $g "$port" &
+    port=$((port + 1))
+  done
+  while [ "$(jobs -rp | wc -l)" -gt 0 ]; do
+    sleep 2
+    if [ $(( $(date +%s) - last )) -ge 30 ]; then progress; last=$(date +%s); fi
+  done
+  wait
+  progress
+fi
+python3 "$root/scripts/reproduce_report.py" --runs "$out" --results "$results" \
+  --eval-episodes "$eval_episodes"

@@ -1,0 +1,200 @@
+#!/usr/bin/env python3
+"""Report of scripts/reproduce.sh: results/table2.md (Table II beside the paper's numbers),
+Fig. 4-style learning curves and Fig. 5-style success bars, drawn with gnuplot (pngcairo).
+Inputs: <runs>/<task>__<algo>[_bayes]__<seed>/{summary.json,episodes.csv} and the SAC runs'
+test evaluations <runs>/<run>__eval<N>/evaluation.csv."""
+import argparse, csv, json, os, statistics, subprocess, sys
+
+TASKS = ["FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide"]
+ALGOS = ["ddpg", "td3", "sac", "ppo"]
+# Zheng et al., Table II: average episode reward, mean ± std; (plain, with Bayes) per algorithm.
+PAPER = {
+    "FetchReach": {"ddpg": ("-24.16±5.21", "-20.05±4.20"), "td3": ("-23.93±9.08", "-21.80±4.45"),
+                   "sac": ("-7.49±3.83", "-5.84±1.04"), "ppo": ("-15.49±4.83", "-10.49±3.23")},
+    "FetchPush": {"ddpg": ("-26.13±5.46", "-24.05±4.87"), "td3": ("-26.25±8.18", "-23.80±5.32"),
+                  "sac": ("-11.86±12.64", "-9.30±9.14"), "ppo": ("-19.94±6.27", "-12.34±4.12")},
+    "FetchPickAndPlace": {"ddpg": ("-27.32±6.79", "-23.64±5.01"),
+                          "td3": ("-25.20±8.12", "-23.61±5.98"),
+                          "sac": ("-13.86±9.97", "-10.45±8.63"),
+                          "ppo": ("-23.55±8.73", "-17.54±5.93")},
+    # The paper prints TD3 Slide as "-30.13.93±14.59".
+    "FetchSlide": {"ddpg": ("-29.16±9.78", "-26.01±7.32"), "td3": ("-30.13.93±14.59", "-23.17±8.66"),
+                   "sac": ("-17.62±6.15", "-14.67±5.24"), "ppo": ("-21.09±8.91", "-9.82±5.57")},
+}
+WINDOW = 20  # moving average of each seed's curve before mean ± std over seeds
+
+
+def parse_name(name):
+    parts = name.split("__")
+    if len(parts) != 3:
+        return None
+    task, algo, seed = parts
+    bayes = algo.endswith("_bayes")
+    return task, algo[:-6] if bayes else algo, bayes, seed
+
+
+def cell(values, fmt="{:.2f}"):
+    if not values:
+        return "–"
+    if len(values) == 1:
+        return fmt.format(values[0]) + " (1 seed)"
+    return (fmt + " ± " + fmt).format(statistics.mean(values), statistics.stdev(values))
+
+
+def returns_of(path):
+    rows = []
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            if r["evaluation"] in ("0", "false"):
+                rows.append((int(r["episode"]), float(r["episode_return"])))
+    rows.sort()
+    out, acc = [], []
+    for _, ret in rows:
+        acc.append(ret)
+        window = acc[-WINDOW:]
+        out.append(sum(window) / len(window))
+    return out
+
+
+def test_success(runs, name):
+    for d in sorted(os.listdir(runs)):
+        if d.startswith(name + "__eval"):
+            path = os.path.join(runs, d, "evaluation.csv")
+            if os.path.exists(path):
+                rows = list(csv.DictReader(open(path)))
+                if rows:
+                    return float(rows[-1]["success_rate"]), int(rows[-1]["num_episodes"])
+    return None
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", required=True)
+    ap.add_argument("--results", required=True)
+    ap.add_argument("--eval-episodes", type=int, default=300)
+    a = ap.parse_args()
+    os.makedirs(a.results, exist_ok=True)
+    runs = {}  # (task, algo, bayes) -> list of dicts
+    for name in sorted(os.listdir(a.runs)):
+        key = parse_name(name)
+        summary = os.path.join(a.runs, name, "summary.json")
+        if not key or not os.path.exists(summary):
+            continue
+        task, algo, bayes, seed = key
+        r = json.load(open(summary))
+        r["seed"], r["name"] = seed, name
+        csv_path = os.path.join(a.runs, name, "episodes.csv")
+        r["curve"] = returns_of(csv_path) if os.path.exists(csv_path) else []
+        r["test"] = test_success(a.runs, name)
+        runs.setdefault((task, algo, bayes), []).append(r)
+    if not runs:
+        print("reproduce_report.py: no finished runs in " + a.runs, file=sys.stderr)
+        return 1
+    tasks = [t for t in TASKS if any(k[0] == t for k in runs)]
+    algos = [x for x in ALGOS if any(k[1] == x for k in runs)]
+
+    md = ["# Table II, reproduced", "",
+          "Average episode return (each episode's return in [-50, 0]), mean ± std over seeds.",
+          "*last-100*: mean training return of each run's last 100 episodes; *all*: mean over",
+          "every training episode (the paper does not say which it reports); *paper*: Zheng et",
+          "al., Table II. *det. success*: deterministic success after training (the run's final",
+          f"evaluation; in brackets the {a.eval_episodes}-episode test of Fig. 5 where run).", ""]
+    for title, field in (("last-100 training episodes", "mean_return_last100"),
+                         ("all training episodes", "mean_return_all")):
+        md += [f"## Return, {title}", ""]
+        header = "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |"
+        md += [header, "|---" * (1 + 2 * len(algos)) + "|"]
+        for t in tasks:
+            cells = []
+            for x in algos:
+                for b in (False, True):
+                    rs = runs.get((t, x, b), [])
+                    paper = PAPER.get(t, {}).get(x, ("–", "–"))[int(b)]
+                    cells.append(f"{cell([r[field] for r in rs])} (paper {paper})")
+            md.append(f"| {t} | " + " | ".join(cells) + " |")
+        md.append("")
+    md += ["## Deterministic success", "",
+           "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |",
+           "|---" * (1 + 2 * len(algos)) + "|"]
+    for t in tasks:
+        cells = []
+        for x in algos:
+            for b in (False, True):
+                rs = runs.get((t, x, b), [])
+                c = cell([100 * r["eval_success"] for r in rs], "{:.0f} %")
+                tests = [100 * r["test"][0] for r in rs if r["test"]]
+                if tests:
+                    c += f" [{cell(tests, '{:.0f} %')}]"
+                cells.append(c)
+        md.append(f"| {t} | " + " | ".join(cells) + " |")
+    md += ["", "Runs: " + ", ".join(f"{t} {x}{' + Bayes' if b else ''}: {len(rs)} seed(s), "
+                                    f"{rs[0]['episodes']} episodes"
+                                    for (t, x, b), rs in sorted(runs.items())) + ".", ""]
+    open(os.path.join(a.results, "table2.md"), "w").write("\n".join(md))
+    print("wrote " + os.path.join(a.results, "table2.md"))
+
+    pngs = []
+    for t in tasks:
+        for x in algos:
+            series = {b: [r["curve"] for r in runs.get((t, x, b), []) if r["curve"]]
+                      for b in (False, True)}
+            if not any(series.values()):
+                continue
+            dat = os.path.join(a.results, f"fig4_{t}_{x}.dat")
+            n = max(len(c) for cs in series.values() for c in cs)
+            with open(dat, "w") as f:
+                f.write("# episode mean_plain std_plain mean_bayes std_bayes\n")
+                for i in range(n):
+                    row = [str(i)]
+                    for b in (False, True):
+                        v = [c[i] for c in series[b] if i < len(c)]
+                        row += [f"{statistics.mean(v):.3f}" if v else "NaN",
+                                f"{statistics.pstdev(v):.3f}" if v else "NaN"]
+                    f.write(" ".join(row) + "\n")
+            png = os.path.join(a.results, f"fig4_{t}_{x}.png")
+            gp = f"""set terminal pngcairo size 800,500
+set output '{png}'
+set title '{t}: {x.upper()} vs {x.upper()} + Bayes (mean ± std over seeds, {WINDOW}-episode average)'
+set xlabel 'episode'; set ylabel 'return'; set yrange [-52:2]; set key bottom right
+set style fill transparent solid 0.25 noborder
+plot '{dat}' using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d62728' notitle, \\
+     '' using 1:2 with lines lw 2 lc rgb '#d62728' title '{x.upper()}', \\
+     '' using 1:($4-$5):($4+$5) with filledcurves lc rgb '#1f77b4' notitle, \\
+     '' using 1:4 with lines lw 2 lc rgb '#1f77b4' title '{x.upper()} + Bayes'
+"""
+            subprocess.run(["gnuplot"], input=gp, text=True, check=True)
+            pngs.append(png)
+
+    bars = []
+    for t in tasks:
+        row = [t]
+        for b in (False, True):
+            v = [100 * r["test"][0] for r in runs.get((t, "sac", b), []) if r["test"]]
+            row += [f"{statistics.mean(v):.2f}" if v else "NaN",
+                    f"{statistics.stdev(v):.2f}" if len(v) > 1 else "0"]
+        bars.append(row)
+    if any(r[1] != "NaN" or r[3] != "NaN" for r in bars):
+        dat = os.path.join(a.results, "fig5_success.dat")
+        with open(dat, "w") as f:
+            f.write("# task sac std sac_bayes std (success %, deterministic test episodes)\n")
+            for r in bars:
+                f.write(" ".join(r) + "\n")
+        png = os.path.join(a.results, "fig5_success.png")
+        gp = f"""set terminal pngcairo size 800,500
+set output '{png}'
+set title 'Deterministic success, {a.eval_episodes} test episodes: SAC vs SAC + Bayes'
+set ylabel 'success rate (%)'; set yrange [0:105]; set key top right
+set style data histograms; set style histogram errorbars gap 1 lw 1
+set style fill solid 0.8 border -1
+plot '{dat}' using 2:3:xtic(1) lc rgb '#d62728' title 'SAC', \\
+     '' using 4:5 lc rgb '#1f77b4' title 'SAC + Bayes'
+"""
+        subprocess.run(["gnuplot"], input=gp, text=True, check=True)
+        pngs.append(png)
+    for p in pngs:
+        print("wrote " + p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

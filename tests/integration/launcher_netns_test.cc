@@ -1,0 +1,128 @@
+// bdrl-launch end to end in a private network namespace: a tiny Bayes-on FetchReach run leaves
+// a complete run folder; a service killed mid-run is restarted (a new heartbeat pid and a
+// launch.log line); SIGTERM to the launcher stops every child it started.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/lcm_bus.h"
+#include "support/child_process.h"
+
+namespace bdrl {
+namespace {
+
+const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
+const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
+
+class LauncherNetnsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    BDRL_SKIP_WITHOUT_NETNS();
+    runs_ = ::testing::TempDir() + "/launcher_netns_runs";
+    std::filesystem::remove_all(runs_);
+    bus_ = std::make_unique<LcmBus>();
+    bus_->Subscribe<heartbeat_t>(
+        "HEARTBEAT",
+        [this](const std::string&, const heartbeat_t& b) {
+          if (b.run_id == run_) pids_[b.service].insert(b.pid);
+        },
+        nullptr, 200);
+  }
+
+  std::unique_ptr<testing::ChildProcess> Launch(const std::string& run, int episodes) {
+    run_ = run;
+    return std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{kLaunch,           "--no-dashboard",
+                                 "--run-name",      run,
+                                 "--restart-delay", "0.2",
+                                 "--progress",      "5",
+                                 "--config",        kConfig,
+                                 "--bayes",         "on",
+                                 "--episodes",      std::to_string(episodes),
+                                 "--set",           "runs_dir=" + runs_,
+                                 "--set",           "eval_episodes=2",
+                                 "--set",           "eval_every=0",
+                                 "--set",           "record_every=0"});
+  }
+
+  // Handles traffic until `done` or the timeout; false on timeout.
+  template <typename Done>
+  bool HandleUntil(Done done, double timeout_s) {
+    const double deadline = MonotonicSeconds() + timeout_s;
+    while (!done()) {
+      if (MonotonicSeconds() > deadline) return false;
+      bus_->Handle(50);
+    }
+    return true;
+  }
+
+  std::string Read(const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+
+  std::string runs_, run_;
+  std::unique_ptr<LcmBus> bus_;
+  std::map<std::string, std::set<int>> pids_;
+};
+
+TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder) {
+  auto launcher = Launch("tiny", 24);
+  ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-agent"].empty(); }, 120.0))
+      << "the agent never started (no heartbeat)";
+  ASSERT_EQ(pids_["bdrl-render"].size(), 1u);
+  const int render = *pids_["bdrl-render"].begin();
+  ASSERT_EQ(kill(render, SIGKILL), 0);
+  EXPECT_TRUE(HandleUntil([&] { return pids_["bdrl-render"].size() >= 2; }, 60.0))
+      << "bdrl-render was not restarted";
+  ASSERT_TRUE(HandleUntil([&] { return !launcher->running(); }, 240.0)) << "run did not end";
+  const int status = launcher->Stop();
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::string dir = runs_ + "/tiny";
+  for (const char* f : {"config.yaml", "checkpoint.bnn", "summary.json", "log.lcmlog.00",
+                        "episodes.csv", "logs/launch.log", "logs/bdrl-agent.log"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  }
+  EXPECT_NE(Read(dir + "/logs/launch.log").find("restarted bdrl-render"), std::string::npos);
+  EXPECT_NE(Read(dir + "/summary.json").find("\"episodes\": 24"), std::string::npos);
+  // 24 training + 2 evaluation episodes, one CSV row each, below the header.
+  const std::string csv = Read(dir + "/episodes.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 27);
+  EXPECT_EQ(pids_["bdrl-uncertainty"].size(), 1u);
+  for (const auto& [service, pids] : pids_) {
+    for (int pid : pids) EXPECT_NE(kill(pid, 0), 0) << service << " pid " << pid << " left";
+  }
+}
+
+TEST_F(LauncherNetnsTest, SigtermStopsEveryChild) {
+  auto launcher = Launch("stopped", 100000);
+  ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-agent"].empty(); }, 120.0));
+  HandleUntil([] { return false; }, 1.5);  // a beat from everyone
+  for (const char* s : {"bdrl-logger", "bdrl-sim", "bdrl-uncertainty", "bdrl-render"}) {
+    EXPECT_FALSE(pids_[s].empty()) << s;
+  }
+  const int status = launcher->Stop(SIGTERM, 120.0);
+  ASSERT_TRUE(WIFEXITED(status)) << "launcher did not exit on SIGTERM";
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+  for (const auto& [service, pids] : pids_) {
+    for (int pid : pids) EXPECT_NE(kill(pid, 0), 0) << service << " pid " << pid << " left";
+  }
+  EXPECT_TRUE(std::filesystem::exists(runs_ + "/stopped/checkpoint.bnn"));
+  EXPECT_TRUE(std::filesystem::exists(runs_ + "/stopped/config.yaml"));
+  EXPECT_FALSE(std::filesystem::exists(runs_ + "/stopped/summary.json"));
+}
+
+}  // namespace
+}  // namespace bdrl

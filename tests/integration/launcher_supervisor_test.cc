@@ -1,0 +1,208 @@
+// The launcher's process supervision and run plan, with real short-lived processes and no LCM:
+// a dying service is restarted within its budget and then given up on; the agent is never
+// restarted; StopAll goes in reverse start order and SIGKILLs a service that ignores SIGTERM;
+// every service of a plan gets the same run id and run folder.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "launcher/run_plan.h"
+#include "launcher/supervisor.h"
+
+namespace bdrl::launcher {
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+ServiceSpec Shell(const std::string& name, const std::string& script) {
+  ServiceSpec s;
+  s.name = name;
+  s.argv = {"/bin/sh", "-c", script};
+  s.restart_delay_s = 0.0;
+  s.stop_timeout_s = 5.0;
+  return s;
+}
+
+// Polls until `done` or the timeout; returns every event seen.
+template <typename Done>
+std::vector<SupervisorEvent> PollUntil(Supervisor& sup, Done done, double timeout_s = 20.0) {
+  std::vector<SupervisorEvent> all;
+  const double deadline = Now() + timeout_s;
+  while (!done() && Now() < deadline) {
+    for (const auto& e : sup.Poll(Now())) all.push_back(e);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // poll interval
+  }
+  return all;
+}
+
+TEST(LauncherSupervisor, RestartBudgetIsBoundedThenGivesUp) {
+  Supervisor sup;
+  ServiceSpec spec = Shell("crasher", "exit 3");
+  spec.max_restarts = 2;
+  const size_t i = sup.Add(spec);
+  sup.Start(i);
+  bool gave_up = false;
+  int exits = 0, restarts = 0;
+  const double deadline = Now() + 20.0;
+  while (!gave_up && Now() < deadline) {
+    for (const auto& e : sup.Poll(Now())) {
+      if (e.kind == SupervisorEvent::Kind::kExited) {
+        ++exits;
+        EXPECT_TRUE(e.will_restart);
+        EXPECT_TRUE(WIFEXITED(e.status) && WEXITSTATUS(e.status) == 3);
+      }
+      if (e.kind == SupervisorEvent::Kind::kRestarted) ++restarts;
+      if (e.kind == SupervisorEvent::Kind::kGaveUp) gave_up = true;
+    }
+  }
+  ASSERT_TRUE(gave_up);
+  EXPECT_EQ(exits, 2);
+  EXPECT_EQ(restarts, 2);
+  EXPECT_EQ(sup.starts(i), 3);
+  EXPECT_EQ(sup.restarts(i), 2);
+  EXPECT_FALSE(sup.running(i));
+  // Nothing more happens after giving up.
+  EXPECT_TRUE(sup.Poll(Now() + 100.0).empty());
+}
+
+TEST(LauncherSupervisor, RestartedServiceGetsANewPidAfterItsDelay) {
+  Supervisor sup;
+  ServiceSpec spec = Shell("sleeper", "exec sleep 30");
+  spec.restart_delay_s = 0.2;
+  const size_t i = sup.Add(spec);
+  sup.Start(i);
+  const pid_t first = sup.pid(i);
+  kill(first, SIGKILL);
+  const double killed = Now();
+  auto events = PollUntil(sup, [&] { return sup.running(i) && sup.pid(i) != first; });
+  ASSERT_TRUE(sup.running(i));
+  EXPECT_NE(sup.pid(i), first);
+  EXPECT_GE(Now() - killed, 0.2);
+  ASSERT_GE(events.size(), 2u);
+  EXPECT_EQ(events[0].kind, SupervisorEvent::Kind::kExited);
+  EXPECT_TRUE(WIFSIGNALED(events[0].status));
+  EXPECT_EQ(events.back().kind, SupervisorEvent::Kind::kRestarted);
+  EXPECT_EQ(DescribeStatus(events[0].status).rfind("signal 9", 0), 0u);
+}
+
+TEST(LauncherSupervisor, AgentIsReportedNotRestarted) {
+  Supervisor sup;
+  ServiceSpec spec = Shell("agent", "exit 0");
+  spec.restart = false;
+  const size_t i = sup.Add(spec);
+  sup.Start(i);
+  auto events = PollUntil(sup, [&] { return !sup.running(i); });
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].kind, SupervisorEvent::Kind::kExited);
+  EXPECT_FALSE(events[0].will_restart);
+  EXPECT_TRUE(PollUntil(
+                  sup, [] { return false; }, 0.3)
+                  .empty());
+  EXPECT_EQ(sup.starts(i), 1);
+}
+
+TEST(LauncherSupervisor, StopAllInReverseStartOrderAndKillsAStubbornService) {
+  const std::string order_file = ::testing::TempDir() + "/launcher_stop_order.txt";
+  std::remove(order_file.c_str());
+  Supervisor sup;
+  for (const char* name : {"logger", "sim", "render"}) {
+    sup.Add(Shell(name, std::string("trap 'echo ") + name + " >> " + order_file +
+                            "; exit 0' TERM; while :; do sleep 0.05; done"));
+  }
+  ServiceSpec stubborn = Shell("agent", "trap '' TERM; while :; do sleep 0.05; done");
+  stubborn.stop_timeout_s = 0.5;
+  const size_t agent = sup.Add(stubborn);
+  for (size_t i = 0; i < sup.size(); ++i) sup.Start(i);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the shells set traps
+  const std::vector<pid_t> pids{sup.pid(0), sup.pid(1), sup.pid(2), sup.pid(agent)};
+  const double t0 = Now();
+  const auto order = sup.StopAll();
+  EXPECT_GE(Now() - t0, 0.5);  // waited for the stubborn one, then SIGKILL
+  EXPECT_EQ(order, (std::vector<std::string>{"agent", "render", "sim", "logger"}));
+  std::ifstream in(order_file);
+  std::stringstream written;
+  written << in.rdbuf();
+  EXPECT_EQ(written.str(), "render\nsim\nlogger\n");
+  EXPECT_TRUE(WIFSIGNALED(sup.last_status(agent)));
+  for (pid_t p : pids) EXPECT_NE(kill(p, 0), 0) << "pid " << p << " still there";
+  for (size_t i = 0; i < sup.size(); ++i) EXPECT_FALSE(sup.running(i));
+  EXPECT_TRUE(sup.Poll(Now() + 100.0).empty());  // stopped services are not restarted
+}
+
+TEST(LauncherSupervisor, FailedExecShowsAsExit127) {
+  Supervisor sup;
+  ServiceSpec spec;
+  spec.name = "missing";
+  spec.argv = {"/nonexistent/bdrl-nothing"};
+  spec.restart = false;
+  const size_t i = sup.Add(spec);
+  sup.Start(i);
+  auto events = PollUntil(sup, [&] { return !sup.running(i); });
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(DescribeStatus(events[0].status), "exit 127");
+}
+
+TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
+  const std::string yaml =
+      "algorithm: \"sac\"  # ddpg, td3, sac or ppo\nbayes: true\nenvs: 4\nenv_id_offset: 2\n"
+      "episodes: 200\nher: true\nher_k: 4\nrecord_every: 10\nrun_name: \"\"\n"
+      "runs_dir: \"/tmp/r\"\nseed: 7\ntask: \"FetchPush\"\nsac.tau: 0.05\n";
+  RunSettings s = ParseEffectiveConfig(yaml);
+  EXPECT_EQ(s.task, "FetchPush");
+  EXPECT_TRUE(s.bayes && s.her && s.record);
+  EXPECT_EQ(s.seed, 7);
+  std::tm t{};
+  t.tm_year = 124;
+  t.tm_mon = 0;
+  t.tm_mday = 2;
+  t.tm_hour = 3;
+  t.tm_min = 4;
+  t.tm_sec = 5;
+  t.tm_isdst = -1;
+  s.run_name = MakeRunName(s, std::mktime(&t));
+  EXPECT_EQ(s.run_name, "FetchPush__sac_bayes__7__20240102-030405");
+  LaunchOptions o;
+  o.build_dir = "/b";
+  o.sims = 2;
+  o.agent_args = {"--config", "c.yaml", "--bayes", "on"};
+  o.lcm_url = "udpm://239.255.76.67:7701?ttl=0";
+  const RunPlan plan = MakeRunPlan(o, s);
+  EXPECT_EQ(plan.run_dir, "/tmp/r/" + s.run_name);
+  std::vector<std::string> names;
+  for (const auto& spec : plan.services) {
+    names.push_back(spec.name);
+    EXPECT_EQ(spec.log_path, plan.run_dir + "/logs/" + spec.name + ".log");
+    ASSERT_EQ(spec.env.size(), 1u);
+    EXPECT_EQ(spec.env[0].second, o.lcm_url);
+    bool has_id = false;
+    for (size_t k = 0; k + 1 < spec.argv.size(); ++k) {
+      has_id |= spec.argv[k] == "--run-id" && spec.argv[k + 1] == s.run_name;
+    }
+    EXPECT_TRUE(has_id) << spec.name;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"bdrl-logger", "bdrl-sim#0", "bdrl-sim#1",
+                                             "bdrl-uncertainty", "bdrl-render"}));
+  EXPECT_EQ(plan.services[2].argv,
+            (std::vector<std::string>{"/b/sim_service/bdrl-sim", "--task", "FetchPush", "--envs",
+                                      "2", "--id-offset", "4", "--run-id", s.run_name}));
+  EXPECT_EQ(plan.agent.argv.back(), "run_name=" + s.run_name);
+  EXPECT_FALSE(plan.agent.restart);
+  EXPECT_TRUE(plan.dashboard.argv.empty());
+
+  s.bayes = false;
+  o.render = false;
+  o.sims = 1;
+  const RunPlan plain = MakeRunPlan(o, s);
+  ASSERT_EQ(plain.services.size(), 2u);  // logger and one sim
+  EXPECT_THROW(ParseEffectiveConfig("seed: 1\n"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace bdrl::launcher
