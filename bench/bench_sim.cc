@@ -1,8 +1,8 @@
 // bdrl-bench-sim: physics and env throughput of the four tasks.
 //   BM_MjStep/<task>     raw mj_step rate of the task model (items = mj_step calls)
 //   BM_EnvStep/<task>    in-process env steps (20 substeps + observation; items = env steps)
-//   BM_LcmEnvStep/<task> env steps through a bdrl-sim child process over LCM, 4 envs in
-//                        lockstep (items = env steps). Needs a multicast route: run it
+//   BM_LcmEnvStep/<task>/<envs> env steps through a bdrl-sim child process over LCM, 4 or
+//                        16 envs in lockstep (items = env steps). Needs a multicast route: run it
 //                        through scripts/bench.sh, which uses a private network namespace.
 // Targets (issue 2): EnvStep >= 0.8 x MjStep / 20; LcmEnvStep >= 0.9 x EnvStep.
 #include <benchmark/benchmark.h>
@@ -72,7 +72,7 @@ void BM_EnvStep(benchmark::State& state) {
 }
 
 void BM_LcmEnvStep(benchmark::State& state) {
-  constexpr int kEnvs = 4;
+  const int kEnvs = static_cast<int>(state.range(1));
   const std::string task = bdrl::sim::GetTaskParams(TaskOf(state)).name;
   const std::string sim = BDRL_BINARY_DIR "/sim_service/bdrl-sim";
   const std::string envs = std::to_string(kEnvs);
@@ -87,13 +87,17 @@ void BM_LcmEnvStep(benchmark::State& state) {
     if (!bdrl::sim::WaitForHeartbeat(bus, "bdrl-sim", 20.0)) {
       state.SkipWithError("bdrl-sim did not start");
     } else {
-      bdrl::sim::SimClient client(bus, "bench-" + task, {0, 1, 2, 3});
+      std::vector<int> ids(static_cast<size_t>(kEnvs));
+      for (int i = 0; i < kEnvs; ++i) ids[static_cast<size_t>(i)] = i;
+      bdrl::sim::SimClient client(bus, "bench-" + task, ids);
       const std::vector<double> table = ActionTable(bdrl::sim::kMaxEpisodeSteps * kEnvs);
       int64_t episode = 0;
       int t = bdrl::sim::kMaxEpisodeSteps;
       for (auto _ : state) {
         if (t == bdrl::sim::kMaxEpisodeSteps) {
-          client.Reset({4 * episode, 4 * episode + 1, 4 * episode + 2, 4 * episode + 3});
+          std::vector<int64_t> seeds(static_cast<size_t>(kEnvs));
+          for (int i = 0; i < kEnvs; ++i) seeds[static_cast<size_t>(i)] = kEnvs * episode + i;
+          client.Reset(seeds);
           ++episode;
           t = 0;
         }
@@ -108,13 +112,13 @@ void BM_LcmEnvStep(benchmark::State& state) {
   }
   kill(pid, SIGTERM);
   waitpid(pid, nullptr, 0);
-  state.SetLabel(task + " (4 envs, 1 bdrl-sim)");
+  state.SetLabel(task + " (" + std::to_string(kEnvs) + " envs, 1 bdrl-sim)");
 }
 
 BENCHMARK(BM_MjStep)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EnvStep)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LcmEnvStep)
-    ->DenseRange(0, 3)
+    ->ArgsProduct({{0, 1, 2, 3}, {4, 16}})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime()
     ->MinTime(2.0);
