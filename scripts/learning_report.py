@@ -1,15 +1,18 @@
 #!/usr/bin/env python3
-"""Writes the learning-run report (docs/results.md) from runs/learning/*/summary.json."""
+"""Prints the learning-run table from <dir>/*/summary.json for every directory given."""
 import json, os, statistics, sys, platform, subprocess
 
-out = sys.argv[1]
 runs = {}
-for name in sorted(os.listdir(out)):
-    path = os.path.join(out, name, "summary.json")
-    if not os.path.exists(path):
-        continue
-    task, algo, seed = name.split("__")
-    runs.setdefault((task, algo), []).append(json.load(open(path)))
+for out in sys.argv[1:]:
+    label = os.path.basename(os.path.normpath(out))
+    for name in sorted(os.listdir(out)):
+        path = os.path.join(out, name, "summary.json")
+        if not os.path.exists(path):
+            continue
+        task, algo, seed = name.split("__")
+        if label != "learning":
+            algo += f" ({label})"
+        runs.setdefault((task, algo), []).append(json.load(open(path)))
 
 def cell(values, fmt="{:.1f}"):
     if not values:

@@ -95,9 +95,11 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
            not_reset_);
     } else {
       const StepResult result = slot.env->Step(action_.data());
-      slot.u_model = command.u_model;
-      slot.u_aleatoric = command.u_aleatoric;
-      slot.u_reward = command.u_reward;
+      // Labels for the video only: a non-finite one is shown as 0, never propagated.
+      const auto label = [](float u) { return std::isfinite(u) ? u : 0.0f; };
+      slot.u_model = label(command.u_model);
+      slot.u_aleatoric = label(command.u_aleatoric);
+      slot.u_reward = label(command.u_reward);
       counters_.Add(steps_);
       FillObservation(slot, reply);
       reply->reward = result.reward;

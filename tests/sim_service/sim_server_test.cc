@@ -163,7 +163,19 @@ TEST_F(SimServerTest, RecordedEpisodeStreamsEveryState) {
     EXPECT_EQ(state_.step, t);
     EXPECT_EQ(state_.last, t == kMaxEpisodeSteps);
   }
-  Send(Reset(11, 100, 4));  // not recorded
+  sim_command_t annotated = Reset(11, 99, 3);
+  annotated.record = true;
+  Send(annotated);
+  sim_command_t step = Step(11, 100, {0, 0, 0, 0});
+  step.u_model = 0.5f;
+  step.u_aleatoric = 0.25f;
+  step.u_reward = 2.0f;
+  Send(step);  // the video strip's uncertainties travel from the command to the state
+  ASSERT_TRUE(has_state_);
+  EXPECT_EQ(state_.u_model, 0.5f);
+  EXPECT_EQ(state_.u_aleatoric, 0.25f);
+  EXPECT_EQ(state_.u_reward, 2.0f);
+  Send(Reset(11, 101, 4));  // not recorded
   EXPECT_FALSE(has_state_);
 }
 
