@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Learning runs of issue 3 (not in CI): SAC+HER and DDPG+HER on Push and PickAndPlace, 3000
-# episodes each, for a list of seeds; then docs/results.md. Finished runs (summary.json present)
-# are skipped, so the runs can span several sittings. Each run gets its own LCM port, so
-# parallel runs never see each other's traffic.
+# episodes each, for a list of seeds; then prints the table for docs/results.md. Finished runs
+# (summary.json present) are skipped, so the runs can span several sittings. Each run gets its
+# own LCM port, so parallel runs never see each other's traffic.
 #   scripts/learning_runs.sh [--seeds "1 2"] [--episodes 3000] [--jobs 2]
 #                            [--tasks "FetchPush FetchPickAndPlace"] [--algos "sac ddpg"]
 #                            [--set key=value ...] [--out runs/learning]
@@ -57,5 +57,5 @@ for seed in $seeds; do
   done
 done
 wait
-python3 "$root/scripts/learning_report.py" "$out" > "$root/docs/results.md"
-echo "wrote docs/results.md"
+# The table goes to stdout; paste it into docs/results.md beside the analysis there.
+python3 "$root/scripts/learning_report.py" "$out"
