@@ -147,7 +147,8 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
 void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actions,
                      std::vector<float>* prev_action) {
   const int n = b->n, ad = spec_.action_dim, in = input_dim();
-  std::vector<float> proposal(actions->size());
+  std::vector<float>& proposal = proposal_;  // scratch: Select runs every step
+  proposal.resize(actions->size());
   for (size_t j = 0; j < proposal.size(); ++j) proposal[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
   selector_->Select(inputs_.data(), prev_action->data(), proposal.data(), n, in, ad, evaluation,
                     episodes_done_, &selection_);
@@ -172,7 +173,8 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
   }
   for (size_t j = 0; j < actions->size(); ++j)
     (*prev_action)[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
-  std::vector<float> u(static_cast<size_t>(3 * n));
+  std::vector<float>& u = step_uncertainty_;
+  u.resize(static_cast<size_t>(3 * n));
   for (size_t i = 0; i < static_cast<size_t>(n); ++i) {
     u[3 * i] = selection_.u_model[i];
     u[3 * i + 1] = selection_.u_aleatoric[i];

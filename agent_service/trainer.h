@@ -99,6 +99,7 @@ class Trainer {
   TrainerObserver* observer_;
   ActionSelector* selector_ = nullptr;
   Selection selection_;
+  std::vector<float> proposal_, step_uncertainty_;  // Select() scratch, n x 4 and n x 3
   EpisodeReplayBuffer buffer_;
   ObservationNormalizer obs_norm_, goal_norm_;
   std::mt19937_64 rng_;

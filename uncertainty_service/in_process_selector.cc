@@ -1,17 +1,13 @@
 #include "uncertainty_service/in_process_selector.h"
 
+#include "agent_service/uncertainty_messages.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
 
 namespace bdrl::uncertainty {
 namespace {
-
-std::vector<std::vector<float>> Rows(const float* v, int n, int cols) {
-  std::vector<std::vector<float>> rows(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) rows[static_cast<size_t>(i)].assign(v + i * cols, v + (i + 1) * cols);
-  return rows;
-}
 
 double Distance(const float* a, const float* b, int k) {
   double s = 0.0;
@@ -33,35 +29,18 @@ bool InProcessBayesSelector::Select(const float* inputs, const float* prev_actio
                                     int action_dim, bool evaluation, int64_t episode,
                                     agent::Selection* out) {
   request_.seq = ++seq_;
-  request_.evaluation = evaluation;
-  request_.episode = episode;
-  request_.num_envs = n;
-  request_.state_dim = input_dim;
-  request_.action_dim = action_dim;
-  request_.state = Rows(inputs, n, input_dim);
-  request_.prev_action = Rows(prev_action, n, action_dim);
-  request_.policy_action = Rows(policy_action, n, action_dim);
+  agent::FillUncertaintyRequest(inputs, prev_action, policy_action, n, input_dim, action_dim,
+                                evaluation, episode, &request_);
   const uncertainty_reply_t* reply = nullptr;
   server_.HandleRequest(request_, &reply);
   const auto un = static_cast<size_t>(n), uk = static_cast<size_t>(action_dim);
-  out->action.assign(policy_action, policy_action + un * uk);
-  out->source.assign(un, agent::kSourcePolicy);
-  out->u_model.assign(un, 0.0f);
-  out->u_aleatoric.assign(un, 0.0f);
-  out->u_reward.assign(un, 0.0f);
-  if (reply == nullptr || (reply->status != uncertainty_reply_t::STATUS_OK &&
-                           reply->status != uncertainty_reply_t::STATUS_WARMING_UP)) {
+  if (!agent::ApplyUncertaintyReply(reply, policy_action, n, action_dim, out)) {
     ++degraded_;
     return false;
   }
   const bool active = reply->status == uncertainty_reply_t::STATUS_OK;
   const UncertaintyEstimator& est = server_.estimator();
   for (size_t i = 0; i < un; ++i) {
-    std::copy(reply->action[i].begin(), reply->action[i].end(), out->action.begin() + i * uk);
-    out->source[i] = reply->source[i];
-    out->u_model[i] = reply->u_model[i];
-    out->u_aleatoric[i] = reply->u_aleatoric[i];
-    out->u_reward[i] = reply->u_reward[i];
     ++diag_.steps;
     if (!active) continue;
     if (evaluation) {
