@@ -1,9 +1,14 @@
 // bdrl-bench-sim: physics and env throughput of the four tasks.
 //   BM_MjStep/<task>     raw mj_step rate of the task model (items = mj_step calls)
 //   BM_EnvStep/<task>    in-process env steps (20 substeps + observation; items = env steps)
-//   BM_LcmEnvStep/<task>/<envs> env steps through a bdrl-sim child process over LCM, 4 or
-//                        16 envs in lockstep (items = env steps). Needs a multicast route: run it
-//                        through scripts/bench.sh, which uses a private network namespace.
+//   BM_LcmEnvStep/<task>/<envs>/<batch> env steps through a bdrl-sim child process over LCM,
+//                        4 or 16 envs in lockstep (items = env steps); batch 1 sends each step as
+//                        one SIM_COMMAND_BATCH (SimClient's default), batch 0 as one SIM_COMMAND
+//                        per env (the protocol before batches, for comparison). Needs a multicast
+//                        route: run it through scripts/bench.sh, which uses a private network
+//                        namespace. Counter steps_per_cpu_s: env steps per CPU second of the
+//                        client and bdrl-sim together, which, unlike the wall-clock rate, hardly
+//                        depends on how many other processes share the cores.
 // Targets (issue 2): EnvStep >= 0.8 x MjStep / 20; LcmEnvStep >= 0.9 x EnvStep.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
@@ -11,9 +16,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <ctime>
+#include <fstream>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -37,6 +46,27 @@ std::vector<double> ActionTable(int rows) {
   std::vector<double> table(static_cast<size_t>(rows * bdrl::sim::kActionDim));
   for (auto& a : table) a = u(rng);
   return table;
+}
+
+// CPU seconds (user + system) used so far by process `pid`, from /proc/<pid>/stat.
+double ProcessCpuSeconds(pid_t pid) {
+  std::ifstream file("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  std::getline(file, line);
+  const size_t name_end = line.rfind(')');  // the command name may hold spaces
+  if (name_end == std::string::npos) return 0.0;
+  std::istringstream fields(line.substr(name_end + 1));
+  std::string skipped;
+  for (int field = 3; field < 14; ++field) fields >> skipped;  // state .. cmajflt
+  long user_ticks = 0, system_ticks = 0;
+  fields >> user_ticks >> system_ticks;  // fields 14 and 15
+  return static_cast<double>(user_ticks + system_ticks) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+double OwnCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 void BM_MjStep(benchmark::State& state) {
@@ -73,6 +103,7 @@ void BM_EnvStep(benchmark::State& state) {
 
 void BM_LcmEnvStep(benchmark::State& state) {
   const int kEnvs = static_cast<int>(state.range(1));
+  const bool batch = state.range(2) != 0;
   const std::string task = bdrl::sim::GetTaskParams(TaskOf(state)).name;
   const std::string sim = BDRL_BINARY_DIR "/sim_service/bdrl-sim";
   const std::string envs = std::to_string(kEnvs);
@@ -89,10 +120,13 @@ void BM_LcmEnvStep(benchmark::State& state) {
     } else {
       std::vector<int> ids(static_cast<size_t>(kEnvs));
       for (int i = 0; i < kEnvs; ++i) ids[static_cast<size_t>(i)] = i;
-      bdrl::sim::SimClient client(bus, "bench-" + task, ids);
+      bdrl::sim::SimClientOptions options;
+      options.batch = batch;
+      bdrl::sim::SimClient client(bus, "bench-" + task, ids, options);
       const std::vector<double> table = ActionTable(bdrl::sim::kMaxEpisodeSteps * kEnvs);
       int64_t episode = 0;
       int t = bdrl::sim::kMaxEpisodeSteps;
+      const double cpu_start = OwnCpuSeconds() + ProcessCpuSeconds(pid);
       for (auto _ : state) {
         if (t == bdrl::sim::kMaxEpisodeSteps) {
           std::vector<int64_t> seeds(static_cast<size_t>(kEnvs));
@@ -104,21 +138,26 @@ void BM_LcmEnvStep(benchmark::State& state) {
         client.Step(&table[static_cast<size_t>(t * kEnvs * bdrl::sim::kActionDim)]);
         ++t;
       }
+      const double cpu = OwnCpuSeconds() + ProcessCpuSeconds(pid) - cpu_start;
       state.SetItemsProcessed(state.iterations() * kEnvs);
       state.counters["retransmits"] = static_cast<double>(client.retransmits());
+      state.counters["late_replies"] = static_cast<double>(client.ignored_replies());
+      state.counters["steps_per_cpu_s"] =
+          static_cast<double>(state.iterations() * kEnvs) / std::max(cpu, 1e-9);
     }
   } catch (const std::exception& e) {
     state.SkipWithError(e.what());
   }
   kill(pid, SIGTERM);
   waitpid(pid, nullptr, 0);
-  state.SetLabel(task + " (" + std::to_string(kEnvs) + " envs, 1 bdrl-sim)");
+  state.SetLabel(task + " (" + std::to_string(kEnvs) + " envs, 1 bdrl-sim, " +
+                 (batch ? "batched" : "one message per env") + ")");
 }
 
 BENCHMARK(BM_MjStep)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EnvStep)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LcmEnvStep)
-    ->ArgsProduct({{0, 1, 2, 3}, {4, 16}})
+    ->ArgsProduct({{0, 1, 2, 3}, {4, 16}, {0, 1}})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime()
     ->MinTime(2.0);

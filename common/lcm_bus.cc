@@ -16,6 +16,7 @@ struct LcmBus::Impl {
     int id;
     RawHandler handler;
     lcm_subscription_t* handle = nullptr;
+    std::string channel;  // reused: names over 15 characters would allocate per message
   };
   lcm_t* lcm = nullptr;
   std::string url;
@@ -27,7 +28,8 @@ struct LcmBus::Impl {
     auto* sub = static_cast<Subscription*>(user);
     // Handlers are called through LCM's C frames: never let an exception escape.
     try {
-      sub->handler(channel, rbuf->data, static_cast<int>(rbuf->data_size));
+      sub->channel.assign(channel);
+      sub->handler(sub->channel, rbuf->data, static_cast<int>(rbuf->data_size));
     } catch (const std::exception& e) {
       sub->bus->handler_errors_++;
       sub->bus->last_handler_error_ = std::string(channel) + ": " + e.what();
@@ -85,7 +87,7 @@ void LcmBus::PublishRaw(const std::string& channel, const void* data, int size) 
 }
 
 int LcmBus::SubscribeRaw(const std::string& channel, RawHandler handler, int queue_capacity) {
-  impl_->subscriptions.push_back({this, impl_->next_id++, std::move(handler), nullptr});
+  impl_->subscriptions.push_back({this, impl_->next_id++, std::move(handler), nullptr, {}});
   Impl::Subscription& sub = impl_->subscriptions.back();
   sub.handle = lcm_subscribe(impl_->lcm, channel.c_str(), &Impl::Dispatch, &sub);
   if (sub.handle == nullptr) {

@@ -7,6 +7,8 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/sim_batch_command_t.hpp"
+#include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
 #include "bdrl/sim_observation_t.hpp"
 #include "bdrl/sim_state_t.hpp"
@@ -21,11 +23,13 @@ namespace {
 constexpr size_t kRunIdOffset = 16;  // fingerprint (8) + utime (8)
 
 bool IsBdrlFingerprint(uint64_t fingerprint) {
-  static const std::array<uint64_t, 11> kKnown = {
+  static const std::array<uint64_t, 13> kKnown = {
       static_cast<uint64_t>(episode_data_t::getHash()),
       static_cast<uint64_t>(episode_summary_t::getHash()),
       static_cast<uint64_t>(evaluation_result_t::getHash()),
       static_cast<uint64_t>(heartbeat_t::getHash()),
+      static_cast<uint64_t>(sim_batch_command_t::getHash()),
+      static_cast<uint64_t>(sim_batch_observation_t::getHash()),
       static_cast<uint64_t>(sim_command_t::getHash()),
       static_cast<uint64_t>(sim_observation_t::getHash()),
       static_cast<uint64_t>(sim_state_t::getHash()),

@@ -28,9 +28,24 @@ SimClient::SimClient(LcmBus& bus, std::string run_id, std::vector<int> env_ids,
     command.run_id = run_id_;
     command.action.assign(kActionDim, 0.0);
   }
-  bus_.Subscribe<sim_observation_t>(
+  // As many commands per batch as fit in one message with this run id (64 unless it is long).
+  batch_.run_id = run_id_;
+  batch_.num_commands = 0;
+  const int command_size = commands_[0].getEncodedSize() - 8;  // nested: no fingerprint
+  const int room = (kMaxMessageBytes - batch_.getEncodedSize()) / command_size;
+  batch_capacity_ = std::clamp(std::min(room, num_envs()), 1, kMaxBatchCommands);
+  // Full size for good: PublishBatch sets num_commands, and encode reads only that many.
+  batch_.commands.resize(static_cast<size_t>(batch_capacity_), commands_[0]);
+  subscriptions_.push_back(bus_.Subscribe<sim_observation_t>(
       kSimObservationChannel,
-      [this](const std::string&, const sim_observation_t& reply) { OnReply(reply); });
+      [this](const std::string&, const sim_observation_t& reply) { OnReply(reply); }));
+  subscriptions_.push_back(bus_.SubscribeRaw(
+      kSimObservationBatchChannel,
+      [this](const std::string&, const void* data, int size) { OnBatchReply(data, size); }));
+}
+
+SimClient::~SimClient() {
+  for (const int id : subscriptions_) bus_.Unsubscribe(id);
 }
 
 void SimClient::OnReply(const sim_observation_t& reply) {
@@ -48,7 +63,40 @@ void SimClient::OnReply(const sim_observation_t& reply) {
   }
 }
 
-void SimClient::SendAndWait() {
+void SimClient::OnBatchReply(const void* data, int size) {
+  // The count is checked before decoding, which would size the array from it. An undecodable
+  // reply is dropped, as on SIM_OBSERVATION: the retransmission recovers.
+  const int count = PeekBatchObservationCount(data, size);
+  if (count < 1 || count > kMaxBatchCommands || batch_reply_.decode(data, 0, size) < 0) return;
+  if (batch_reply_.run_id != run_id_) return;  // another run on the same network
+  for (const sim_observation_t& reply : batch_reply_.observations) OnReply(reply);
+}
+
+void SimClient::PublishBatch(int count) {
+  batch_.utime = WallMicros();
+  batch_.num_commands = count;
+  bus_.Publish(batch_channel_, batch_);
+}
+
+void SimClient::PublishPending(bool batched, bool retransmit) {
+  int in_batch = 0;
+  for (size_t i = 0; i < commands_.size(); ++i) {
+    if (received_[i]) continue;
+    if (retransmit) ++retransmits_;
+    if (!batched) {
+      bus_.Publish(command_channel_, commands_[i]);
+      continue;
+    }
+    batch_.commands[static_cast<size_t>(in_batch++)] = commands_[i];  // reuses the buffers
+    if (in_batch == batch_capacity_) {
+      PublishBatch(in_batch);
+      in_batch = 0;
+    }
+  }
+  if (in_batch > 0) PublishBatch(in_batch);
+}
+
+void SimClient::SendAndWait(bool batched) {
   for (size_t i = 0; i < commands_.size(); ++i) {
     commands_[i].utime = WallMicros();
     commands_[i].env_id = env_ids_[i];
@@ -57,11 +105,7 @@ void SimClient::SendAndWait() {
   }
   pending_ = num_envs();
   for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
-    for (size_t i = 0; i < commands_.size(); ++i) {
-      if (received_[i]) continue;
-      if (attempt > 0) ++retransmits_;
-      bus_.Publish(kSimCommandChannel, commands_[i]);
-    }
+    PublishPending(batched, attempt > 0);
     const double deadline = MonotonicSeconds() + options_.attempt_timeout_ms * 1e-3;
     while (pending_ > 0) {
       const double left_ms = (deadline - MonotonicSeconds()) * 1e3;
@@ -91,7 +135,7 @@ void SimClient::Reset(const std::vector<int64_t>& seeds, bool record, int64_t ep
     commands_[i].action_dim = 0;
     commands_[i].action.clear();
   }
-  SendAndWait();
+  SendAndWait(options_.batch);
 }
 
 void SimClient::Step(const double* actions, const float* uncertainty) {
@@ -103,7 +147,7 @@ void SimClient::Step(const double* actions, const float* uncertainty) {
     commands_[i].action_dim = kActionDim;
     commands_[i].action.assign(actions + i * kActionDim, actions + (i + 1) * kActionDim);
   }
-  SendAndWait();
+  SendAndWait(options_.batch);
 }
 
 void SimClient::Exchange(std::vector<sim_command_t>& commands) {
@@ -112,7 +156,7 @@ void SimClient::Exchange(std::vector<sim_command_t>& commands) {
     commands_[i] = commands[i];
     commands_[i].run_id = run_id_;
   }
-  SendAndWait();
+  SendAndWait(false);
 }
 
 void SimClient::CheckOk() const {

@@ -1,7 +1,8 @@
 // SimClient: drives env instances served by any bdrl-sim processes, in lockstep, over LCM.
 // Every command carries a per-env sequence number; a missing reply is retransmitted with the
 // same seq (the server answers from its cache), and after the last attempt the client throws
-// SimTimeoutError naming the env id.
+// SimTimeoutError naming the env id. Reset and Step send the commands of one attempt as one
+// SIM_COMMAND_BATCH (up to 64 per message), so a step of N envs costs one message per bdrl-sim.
 #pragma once
 
 #include <cstdint>
@@ -9,15 +10,19 @@
 #include <string>
 #include <vector>
 
+#include "bdrl/sim_batch_command_t.hpp"
+#include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
 #include "bdrl/sim_observation_t.hpp"
 #include "common/lcm_bus.h"
+#include "sim_service/sim_protocol.h"
 
 namespace bdrl::sim {
 
 struct SimClientOptions {
   int attempt_timeout_ms = 100;  // wait per attempt before retransmitting
   int max_attempts = 30;         // then SimTimeoutError (3 s by default)
+  bool batch = true;             // false: Reset and Step send one SIM_COMMAND per env
 };
 
 class SimTimeoutError : public std::runtime_error {
@@ -34,6 +39,9 @@ class SimClient {
  public:
   SimClient(LcmBus& bus, std::string run_id, std::vector<int> env_ids,
             SimClientOptions options = {});
+  ~SimClient();
+  SimClient(const SimClient&) = delete;
+  SimClient& operator=(const SimClient&) = delete;
 
   int num_envs() const { return static_cast<int>(env_ids_.size()); }
   int env_id(int index) const { return env_ids_[static_cast<size_t>(index)]; }
@@ -44,7 +52,8 @@ class SimClient {
   // Steps every env; `actions` holds num_envs rows of 4 values. `uncertainty` (optional,
   // num_envs rows of U_model, U_aleatoric, U_reward) travels with the command to SIM_STATE.
   void Step(const double* actions, const float* uncertainty = nullptr);
-  // Sends one raw command per env (tests use this to send bad input) and waits for replies.
+  // Sends one raw command per env, each as a lone SIM_COMMAND (tests use this to send bad
+  // input), and waits for the replies.
   void Exchange(std::vector<sim_command_t>& commands);
 
   // The newest reply of env `index` (check status: error replies are returned, not thrown).
@@ -54,21 +63,34 @@ class SimClient {
   // Throws std::runtime_error with the server's message if any reply is an error.
   void CheckOk() const;
 
-  int64_t retransmits() const { return retransmits_; }
+  int64_t retransmits() const { return retransmits_; }  // commands sent again
   int64_t ignored_replies() const { return ignored_; }
 
  private:
   void OnReply(const sim_observation_t& reply);
-  void SendAndWait();
+  void OnBatchReply(const void* data, int size);
+  void SendAndWait(bool batched);
+  // Sends every unanswered command: in batches of at most batch_capacity_, or one by one.
+  void PublishPending(bool batched, bool retransmit);
+  void PublishBatch(int count);
 
   LcmBus& bus_;
   std::string run_id_;
   std::vector<int> env_ids_;
   SimClientOptions options_;
+  // Built once: Publish takes a std::string, and the batch name is too long for the
+  // short-string buffer, so a per-message conversion would allocate.
+  const std::string command_channel_ = kSimCommandChannel;
+  const std::string batch_channel_ = kSimCommandBatchChannel;
   std::vector<int64_t> next_seq_;
   std::vector<sim_command_t> commands_;
   std::vector<sim_observation_t> replies_;
   std::vector<char> received_;
+  // Send and decode buffers of the batch path, reused for every message.
+  sim_batch_command_t batch_;
+  sim_batch_observation_t batch_reply_;
+  int batch_capacity_ = 1;  // commands per batch: at most kMaxBatchCommands, and under 64 KB
+  std::vector<int> subscriptions_;
   int pending_ = 0;
   int64_t retransmits_ = 0;
   int64_t ignored_ = 0;

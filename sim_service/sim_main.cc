@@ -1,5 +1,6 @@
-// bdrl-sim: serves N Fetch env instances over LCM (SIM_COMMAND -> SIM_OBSERVATION, SIM_STATE
-// for recorded episodes, HEARTBEAT at 1 Hz). A thin shell around SimServer.
+// bdrl-sim: serves N Fetch env instances over LCM (SIM_COMMAND -> SIM_OBSERVATION,
+// SIM_COMMAND_BATCH -> SIM_OBSERVATION_BATCH, SIM_STATE for recorded episodes, HEARTBEAT at
+// 1 Hz). A thin shell around SimServer and its SimEndpoint.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -10,11 +11,10 @@
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
 #include "common/signals.h"
+#include "sim_service/sim_endpoint.h"
 #include "sim_service/sim_server.h"
 
 namespace {
-
-constexpr int kMaxCommandBytes = 64 * 1024;
 
 int Run(const bdrl::sim::SimServerOptions& options, const std::string& url,
         const std::string& run_id) {
@@ -25,35 +25,7 @@ int Run(const bdrl::sim::SimServerOptions& options, const std::string& url,
                                std::to_string(options.id_offset + options.num_envs - 1);
   bdrl::Heartbeat heartbeat("bdrl-sim", instance, run_id);
 
-  bdrl::sim_command_t command;
-  bdrl::sim_observation_t reply;
-  bdrl::sim_state_t state;
-  int64_t decode_errors_logged = 0;
-  bus.SubscribeRaw(bdrl::sim::kSimCommandChannel,
-                   [&](const std::string&, const void* data, int size) {
-                     if (size > kMaxCommandBytes) {
-                       server.CountDrop("oversized");
-                       spdlog::warn("dropped an oversized SIM_COMMAND of {} bytes", size);
-                       return;
-                     }
-                     if (command.decode(data, 0, size) < 0) {
-                       server.CountDrop("decode_error");
-                       if (decode_errors_logged++ < 10)
-                         spdlog::warn("dropped a SIM_COMMAND that does not decode");
-                       return;
-                     }
-                     if (!server.Serves(command.env_id)) {
-                       server.CountForeign();
-                       return;
-                     }
-                     bool has_state = false;
-                     server.Handle(command, &reply, &state, &has_state);
-                     if (reply.status != bdrl::sim_observation_t::STATUS_OK) {
-                       spdlog::debug("env {} seq {}: {}", command.env_id, command.seq, reply.error);
-                     }
-                     bus.Publish(bdrl::sim::kSimObservationChannel, reply);
-                     if (has_state) bus.Publish(bdrl::sim::kSimStateChannel, state);
-                   });
+  const bdrl::sim::SimEndpoint endpoint(server, bus);
 
   spdlog::info("bdrl-sim: {} on {}", instance, bus.url());
   heartbeat.SetState(bdrl::heartbeat_t::STATE_OK, "serving " + instance);

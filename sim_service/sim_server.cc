@@ -23,6 +23,8 @@ SimServer::SimServer(const SimServerOptions& options) : options_(options), actio
   foreign_ = counters_.Register("foreign_env");
   counters_.Register("decode_error");
   counters_.Register("oversized");
+  batches_ = counters_.Register("batches");
+  bad_batch_ = counters_.Register("bad_batch");
 }
 
 bool SimServer::Serves(int env_id) const {
@@ -120,6 +122,42 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
     slot.last_reply = *reply;
     slot.has_reply = true;
   }
+  return true;
+}
+
+bool SimServer::HandleBatch(const sim_batch_command_t& batch, sim_batch_observation_t* reply,
+                            std::vector<sim_state_t>* states, int* num_states) {
+  reply->num_observations = 0;
+  *num_states = 0;
+  const size_t count = batch.commands.size();
+  bool consistent = batch.num_commands >= 1 && batch.num_commands <= kMaxBatchCommands &&
+                    static_cast<size_t>(batch.num_commands) == count;
+  for (size_t i = 0; consistent && i < count; ++i) {
+    consistent = batch.commands[i].run_id == batch.run_id;
+  }
+  if (!consistent) {
+    counters_.Add(bad_batch_);
+    return false;
+  }
+  counters_.Add(batches_);
+  reply->utime = WallMicros();
+  reply->run_id = batch.run_id;
+  size_t replies = 0;
+  size_t recorded = 0;
+  for (const sim_command_t& command : batch.commands) {
+    if (!Serves(command.env_id)) {
+      counters_.Add(foreign_);
+      continue;
+    }
+    if (reply->observations.size() <= replies) reply->observations.resize(replies + 1);
+    if (states->size() <= recorded) states->resize(recorded + 1);
+    bool has_state = false;
+    Handle(command, &reply->observations[replies], &(*states)[recorded], &has_state);
+    ++replies;
+    if (has_state) ++recorded;
+  }
+  reply->num_observations = static_cast<int32_t>(replies);
+  *num_states = static_cast<int>(recorded);
   return true;
 }
 

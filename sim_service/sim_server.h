@@ -1,23 +1,23 @@
 // SimServer: bdrl-sim's logic without LCM. Serves env ids [id_offset, id_offset + num_envs)
-// of one task. Each command gets exactly one reply; a repeated (run_id, env_id, seq) gets the
-// cached reply and never steps twice; bad input gets an error reply and a counter.
+// of one task. Each command gets exactly one reply, whether it comes alone or in a batch; a
+// repeated (run_id, env_id, seq) gets the cached reply and never steps twice; bad input gets an
+// error reply and a counter.
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "bdrl/sim_batch_command_t.hpp"
+#include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
 #include "bdrl/sim_observation_t.hpp"
 #include "bdrl/sim_state_t.hpp"
 #include "common/counters.h"
 #include "sim_service/fetch_env.h"
+#include "sim_service/sim_protocol.h"
 
 namespace bdrl::sim {
-
-inline constexpr const char* kSimCommandChannel = "SIM_COMMAND";
-inline constexpr const char* kSimObservationChannel = "SIM_OBSERVATION";
-inline constexpr const char* kSimStateChannel = "SIM_STATE";
 
 struct SimServerOptions {
   TaskId task = TaskId::kReach;
@@ -36,8 +36,17 @@ class SimServer {
   // *has_state. Returns false when the command was a duplicate answered from the cache.
   bool Handle(const sim_command_t& command, sim_observation_t* reply, sim_state_t* state,
               bool* has_state);
+  // Handles a batch: each command for a served env exactly as Handle() would, in order; the
+  // others are counted as foreign. Replies go to reply->observations[0, num_observations) and
+  // the states of recorded episodes to (*states)[0, *num_states). Both vectors only grow, so
+  // their elements' buffers are reused from batch to batch. Returns false, handling nothing,
+  // for a malformed batch (num_commands not the array's length or not in 1..kMaxBatchCommands,
+  // a command of another run than the batch), which is counted as bad_batch.
+  bool HandleBatch(const sim_batch_command_t& batch, sim_batch_observation_t* reply,
+                   std::vector<sim_state_t>* states, int* num_states);
 
-  // Counts a message that could not be decoded or was oversized (the wire layer's drops).
+  // Counts a message that could not be decoded, was oversized or was a malformed batch (the
+  // wire layer's drops).
   void CountDrop(const std::string& counter) { counters_.Add(counter); }
   // Counts a command for an env id another process serves.
   void CountForeign() { counters_.Add(foreign_); }
@@ -70,7 +79,7 @@ class SimServer {
   std::vector<double> action_;
   CounterSet counters_;
   int commands_, resets_, steps_, duplicates_, bad_action_, bad_command_, not_reset_, stale_seq_,
-      foreign_;
+      foreign_, batches_, bad_batch_;
 };
 
 }  // namespace bdrl::sim

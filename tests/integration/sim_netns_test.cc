@@ -1,8 +1,10 @@
 // bdrl-sim as real processes over UDP multicast, inside a private network namespace
-// (tests/netns_run.sh): two processes serve disjoint env ids, replies equal the in-process env
-// bit for bit, bad input is counted on the heartbeat, and a dead peer gives a clear error.
+// (tests/netns_run.sh): two processes serve disjoint env ids (both answering one batch), replies
+// equal the in-process env bit for bit, bad input and malformed batches are counted on the
+// heartbeat, and a dead peer gives a clear error.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -17,6 +19,7 @@
 #include "sim_service/sim_client.h"
 #include "sim_service/sim_server.h"
 #include "support/child_process.h"
+#include "support/sim_commands.h"
 
 namespace bdrl::sim {
 namespace {
@@ -120,6 +123,70 @@ TEST_F(SimNetnsTest, BadInputIsAnsweredOrCountedAndServiceKeepsServing) {
   client.Step(action.data());
   client.CheckOk();
   EXPECT_EQ(client.observation(0).step, 1);
+  EXPECT_TRUE(sims_[0]->running());
+}
+
+TEST_F(SimNetnsTest, OneBatchIsAnsweredByBothProcesses) {
+  const std::string run = "netns-batch";
+  std::vector<sim_batch_observation_t> replies;
+  const int id = bus_->Subscribe<sim_batch_observation_t>(
+      kSimObservationBatchChannel, [&](const std::string&, const sim_batch_observation_t& reply) {
+        if (reply.run_id == run) replies.push_back(reply);
+      });
+  std::vector<sim_command_t> resets;
+  for (int env = 0; env < 4; ++env) resets.push_back(testing::ResetCommand(env, 1, 20 + env, run));
+  bus_->Publish(kSimCommandBatchChannel, testing::BatchCommand(resets, run));
+  EXPECT_TRUE(WaitFor([&] { return replies.size() >= 2; }, 5.0));
+  bus_->Unsubscribe(id);
+  ASSERT_EQ(replies.size(), 2u);
+  std::set<int> ids;
+  for (const auto& reply : replies) {
+    ASSERT_EQ(reply.num_observations, 2);
+    for (const auto& observation : reply.observations) {
+      EXPECT_EQ(observation.status, sim_observation_t::STATUS_OK) << observation.error;
+      ids.insert(observation.env_id);
+    }
+  }
+  EXPECT_EQ(ids, (std::set<int>{0, 1, 2, 3}));
+  // Each process handled the batch and left the other's two ids alone.
+  for (const auto& sim : sims_) {
+    const pid_t pid = sim->pid();
+    EXPECT_TRUE(WaitFor(
+        [&] { return CounterOf(pid, "batches") >= 1 && CounterOf(pid, "foreign_env") >= 2; }, 3.0))
+        << "pid " << pid;
+  }
+}
+
+TEST_F(SimNetnsTest, MalformedBatchesAreCountedAndServiceKeepsServing) {
+  const std::string run = "netns-bad-batch";
+  const auto good = testing::Encode(testing::BatchCommand(
+      {testing::ResetCommand(0, 1, 5, run), testing::ResetCommand(1, 1, 6, run)}, run));
+  auto huge_count = good;
+  huge_count[8 + 8 + 4 + run.size() + 1] = 0x7F;  // num_commands about 2^31
+  const auto mixed_runs = testing::Encode(testing::BatchCommand(
+      {testing::ResetCommand(0, 1, 5, run), testing::ResetCommand(1, 1, 6, "other")}, run));
+  const std::vector<uint8_t> garbage(100, 0xAB);
+  std::vector<uint8_t> huge(70 * 1024, 0);
+  std::copy(good.begin(), good.end(), huge.begin());
+  for (const auto& bytes : {huge_count, mixed_runs, garbage, huge}) {
+    bus_->PublishRaw(kSimCommandBatchChannel, bytes.data(), static_cast<int>(bytes.size()));
+  }
+  const pid_t pid = sims_[0]->pid();
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return CounterOf(pid, "bad_batch") >= 2 && CounterOf(pid, "decode_error") >= 1 &&
+               CounterOf(pid, "oversized") >= 1;
+      },
+      5.0))
+      << "heartbeat did not count the malformed batches";
+  EXPECT_EQ(CounterOf(pid, "resets"), 0);
+
+  SimClient client(*bus_, run, {0, 1});
+  client.Reset({5, 6});
+  const std::vector<double> actions(8, 0.25);
+  client.Step(actions.data());
+  client.CheckOk();
+  EXPECT_EQ(client.observation(1).step, 1);
   EXPECT_TRUE(sims_[0]->running());
 }
 

@@ -16,6 +16,8 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/sim_batch_command_t.hpp"
+#include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
 #include "bdrl/sim_observation_t.hpp"
 #include "bdrl/sim_state_t.hpp"
@@ -58,6 +60,12 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["heartbeat_t"] = {0x90169126a1b118faULL,
                           static_cast<uint64_t>(bdrl::heartbeat_t::getHash()),
                           EncodedFingerprint<bdrl::heartbeat_t>()};
+  types["sim_batch_command_t"] = {0xe8acac1a5b5a8d92ULL,
+                                  static_cast<uint64_t>(bdrl::sim_batch_command_t::getHash()),
+                                  EncodedFingerprint<bdrl::sim_batch_command_t>()};
+  types["sim_batch_observation_t"] = {
+      0x0219f802b8049ccbULL, static_cast<uint64_t>(bdrl::sim_batch_observation_t::getHash()),
+      EncodedFingerprint<bdrl::sim_batch_observation_t>()};
   types["sim_command_t"] = {0x3e166b88c87fe1f0ULL,
                             static_cast<uint64_t>(bdrl::sim_command_t::getHash()),
                             EncodedFingerprint<bdrl::sim_command_t>()};
@@ -67,7 +75,7 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["sim_state_t"] = {0xa143eb42d571a80aULL,
                           static_cast<uint64_t>(bdrl::sim_state_t::getHash()),
                           EncodedFingerprint<bdrl::sim_state_t>()};
-  types["training_stats_t"] = {0x51e16720b60af3d7ULL,
+  types["training_stats_t"] = {0x2564228a3b236f29ULL,
                                static_cast<uint64_t>(bdrl::training_stats_t::getHash()),
                                EncodedFingerprint<bdrl::training_stats_t>()};
   types["uncertainty_reply_t"] = {0xe2f5ce0a47bd4cc4ULL,
