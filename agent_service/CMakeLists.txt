@@ -14,3 +14,8 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/agent_main.cc")
   target_link_libraries(bdrl-agent PRIVATE bdrl_agent_envs CLI11::CLI11 bdrl_warnings
                         Threads::Threads)
 endif()
+
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/experiment_main.cc")
+  add_executable(bdrl-experiment experiment_main.cc)
+  target_link_libraries(bdrl-experiment PRIVATE bdrl_agent_envs CLI11::CLI11 bdrl_warnings)
+endif()

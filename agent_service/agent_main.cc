@@ -75,6 +75,24 @@ void WriteSummary(const std::filesystem::path& path, const Trainer& t,
       << ", \"env_steps_per_s\": " << t.env_steps() / std::max(1e-9, t.elapsed_s()) << "}\n";
 }
 
+// A progress line in the agent's log every kProgressEvery training episodes.
+constexpr int64_t kProgressEvery = 100;
+void LogProgress(const Trainer& t) {
+  const auto& r = t.returns();
+  const auto& s = t.successes();
+  const size_t n = r.size(), last = std::min<size_t>(kProgressEvery, n);
+  double ret = 0, success = 0;
+  for (size_t i = n - last; i < n; ++i) {
+    ret += r[i] / static_cast<double>(last);
+    success += s[i] / static_cast<double>(last);
+  }
+  spdlog::info(
+      "episode {}: last {} training episodes success {:.1f} %, return {:.2f}; {:.0f} env "
+      "steps/s",
+      t.episodes_done(), last, 100.0 * success, ret,
+      static_cast<double>(t.env_steps()) / std::max(1e-9, t.elapsed_s()));
+}
+
 std::string DefaultRunName(const AgentOptions& o) {
   return o.task + "__" + o.trainer.algorithm + (o.trainer.bayes ? "_bayes" : "") + "__" +
          std::to_string(o.trainer.seed) + "__" + std::to_string(WallMicros() / 1000000);
@@ -176,8 +194,13 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
                   o.run_name.c_str(), cli.eval, 100.0 * r.success_rate, r.mean_return);
     } else {
       int64_t next_checkpoint = trainer.episodes_done() + o.checkpoint_every;
+      int64_t next_progress = trainer.episodes_done() + kProgressEvery;
       while (trainer.episodes_done() < o.trainer.episodes && !StopRequested()) {
         trainer.Train(1);
+        if (trainer.episodes_done() >= next_progress) {
+          LogProgress(trainer);
+          next_progress += kProgressEvery;
+        }
         if (o.checkpoint_every > 0 && trainer.episodes_done() >= next_checkpoint) {
           trainer.SaveCheckpoint(checkpoint);
           next_checkpoint += o.checkpoint_every;

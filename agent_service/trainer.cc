@@ -301,7 +301,7 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
       successes_.push_back(s.success ? 1 : 0);
     }
     if (observer_ == nullptr) continue;
-    if (evaluation) {
+    if (evaluation && !config_.eval_data) {
       observer_->OnEpisode(s, nullptr);
       continue;
     }

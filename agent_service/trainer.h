@@ -42,6 +42,8 @@ struct TrainerConfig {
   int record_every = 0;           // record every Nth training episode batch for video (0: none)
   bool record_eval = false;       // record every evaluation episode for video
   int stats_every = 1;            // publish training stats every N episode batches
+  bool eval_data = false;         // also hand evaluation episodes' data to the observer
+                                  // (diagnostics only: the uncertainty service never sees it)
 };
 
 // Receives what the agent publishes; the LCM shell forwards it, tests record it.

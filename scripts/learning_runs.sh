@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
-"$root/scripts/build.sh" > /dev/null
+BDRL_TARGETS="bdrl-agent bdrl-sim" "$root/scripts/build.sh" > /dev/null
 mkdir -p "$out"
 
 run_one() {  # task algo seed port

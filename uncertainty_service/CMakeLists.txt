@@ -8,5 +8,5 @@ target_link_libraries(bdrl_uncertainty PUBLIC bdrl_nn bdrl_agent bdrl_common bdr
                       PRIVATE bdrl_warnings)
 
 add_executable(bdrl-uncertainty uncertainty_main.cc)
-target_link_libraries(bdrl-uncertainty PRIVATE bdrl_uncertainty bdrl_transport CLI11::CLI11
+target_link_libraries(bdrl-uncertainty PRIVATE bdrl_uncertainty bdrl_transport CLI11::CLI11 Threads::Threads
                       bdrl_warnings)

@@ -28,6 +28,7 @@ nn::MlpConfig TrunkConfig(const BayesianNetworkConfig& c) {
   m.layer_sizes.insert(m.layer_sizes.end(), c.hidden.begin(), c.hidden.end());
   m.output_activation = nn::Activation::kRelu;  // h is a hidden representation
   m.dropout = c.dropout;
+  m.concrete_dropout = c.concrete_dropout;
   return m;
 }
 
@@ -35,6 +36,7 @@ nn::MlpConfig ActionHeadConfig(const BayesianNetworkConfig& c) {
   nn::MlpConfig m;
   m.layer_sizes = {c.hidden.back(), 2 * c.action_dim};
   m.dropout = c.dropout;
+  m.concrete_dropout = c.concrete_dropout;
   return m;
 }
 

@@ -26,10 +26,13 @@ struct BayesianNetworkConfig {
   std::vector<int> hidden = {256, 256};  // trunk hidden sizes
   int return_hidden = 64;                // hidden units of the return head
   float dropout = 0.1f;                  // p, before every weight layer, also at inference
-  float delta = 1.0f;                    // Eq. 6 temperature ("inherent noise")
-  int num_bins = 51;                     // n
-  float gamma = 0.98f;                   // support [-1/(1-gamma), 0]
-  float log_var_min = -10.0f;            // aleatoric head clamp
+  // Learn the trunk's and the action head's rates (concrete dropout, Gal, Hron & Kendall 2017;
+  // docs/method.md): p, and with it U_model, then shrinks as the data grows. Off: fixed p.
+  bool concrete_dropout = true;
+  float delta = 1.0f;          // Eq. 6 temperature ("inherent noise")
+  int num_bins = 51;           // n
+  float gamma = 0.98f;         // support [-1/(1-gamma), 0]
+  float log_var_min = -10.0f;  // aleatoric head clamp
   float log_var_max = 2.0f;
 };
 
@@ -60,6 +63,8 @@ class BayesianNetwork {
 
   nn::Mlp& trunk() { return trunk_; }
   nn::Mlp& action_head() { return action_head_; }
+  const nn::Mlp& trunk() const { return trunk_; }
+  const nn::Mlp& action_head() const { return action_head_; }
   nn::Mlp& return_head() { return return_head_; }
   const nn::Mlp& return_head() const { return return_head_; }
 

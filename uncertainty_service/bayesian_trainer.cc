@@ -110,6 +110,11 @@ TrainStats BayesianTrainer::UpdateOnBatch(const ConstMatrixRef& x, const ConstMa
   net_.action_head().Backward(graw, with_input);
   gh += net_.action_head().input_grad();
   net_.trunk().Backward(gh);
+  // Concrete dropout's entropy term, weight 2 / (tau N) with tau = 1 and N the transitions in
+  // the replay (Gal, Hron & Kendall 2017, Eq. 3): its pull toward p = 1/2 fades as data grows.
+  const double n = std::max(1.0, static_cast<double>(replay_.num_episodes()) * replay_.num_steps());
+  net_.trunk().AddDropoutRegulariser(2.0 / n);
+  net_.action_head().AddDropoutRegulariser(2.0 / n);
   adam_.Step();
   ++updates_;
   return stats;

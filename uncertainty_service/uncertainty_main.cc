@@ -1,11 +1,19 @@
 // bdrl-uncertainty: the Bayesian network service (BAYES_REQUEST -> BAYES_UNCERTAINTY, trains
 // from AGENT_EPISODE_DATA, BAYES_TRAIN statistics, HEARTBEAT at 1 Hz). A thin shell around
-// UncertaintyServer: handle every pending message, then at most one update.
+// UncertaintyServer with two threads: the main thread answers requests as they arrive and
+// queues episodes; the training thread ingests the queued episodes and trains within the
+// update budget, so a reply never waits for an update (the server swaps in the new weights
+// between requests).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <condition_variable>
+#include <deque>
 #include <filesystem>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
@@ -29,14 +37,80 @@ struct ShellOptions {
 
 void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
   if (path.empty()) return;
-  bdrl::nn::SaveTensors(path, bdrl::nn::ValuesOf(server.network().parameters()));
+  bdrl::nn::SaveTensors(path, bdrl::nn::ValuesOf(server.parameters()));
   spdlog::info("bdrl-uncertainty: saved {}", path);
+}
+
+// Episodes handed from the LCM thread to the training thread.
+class EpisodeQueue {
+ public:
+  void Push(const bdrl::episode_data_t& episode) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      episodes_.push_back(episode);
+    }
+    ready_.notify_one();
+  }
+  // Moves every queued episode into *out; waits up to timeout_ms when none is queued and
+  // `wait` is set.
+  void Take(std::deque<bdrl::episode_data_t>* out, bool wait, int timeout_ms) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (wait && episodes_.empty()) {
+      ready_.wait_for(lock, std::chrono::milliseconds(timeout_ms));
+    }
+    out->swap(episodes_);
+    episodes_.clear();
+  }
+  void Wake() { ready_.notify_all(); }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<bdrl::episode_data_t> episodes_;
+};
+
+// The training thread: ingest queued episodes, train within the budget, publish statistics
+// (on its own LCM handle) and save checkpoints.
+void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOptions& shell,
+               const std::atomic<bool>& stop) {
+  bdrl::LcmBus bus(shell.url);
+  std::deque<bdrl::episode_data_t> pending;
+  int64_t last_stats_episode = 0, last_checkpoint_episode = 0;
+  while (!stop && !bdrl::StopRequested()) {
+    const bool budget = shell.updates_per_episode <= 0 ||
+                        static_cast<double>(server.updates()) <
+                            shell.updates_per_episode * static_cast<double>(server.episodes());
+    const bool train = server.CanTrain() && budget;
+    queue.Take(&pending, !train, 50);
+    for (const auto& episode : pending) {
+      std::string error;
+      if (!server.AddEpisode(episode, &error) && !error.empty()) {
+        spdlog::warn("dropped episode data: {}", error);
+      }
+    }
+    pending.clear();
+    if (train) server.Train();
+    if (server.episodes() - last_stats_episode >= shell.stats_every) {
+      last_stats_episode = server.episodes();
+      const bdrl::training_stats_t stats = server.TakeStats(bdrl::WallMicros());
+      bus.Publish("BAYES_TRAIN", stats);
+      std::string rates;
+      for (float p : server.DropoutRates()) rates += fmt::format(" {:.3f}", p);
+      spdlog::info("episode {}: {} updates, reference U_model {:.4f}, dropout rates{}",
+                   stats.episode, stats.updates, stats.bayes_reference_u_model, rates);
+    }
+    if (server.episodes() - last_checkpoint_episode >= shell.checkpoint_every) {
+      last_checkpoint_episode = server.episodes();
+      SaveCheckpoint(server, shell.checkpoint);
+    }
+  }
 }
 
 int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOptions& shell) {
   UncertaintyServer server(config);
   if (!shell.checkpoint.empty() && std::filesystem::exists(shell.checkpoint)) {
-    bdrl::nn::LoadTensors(shell.checkpoint, bdrl::nn::ValuesOf(server.network().parameters()));
+    bdrl::nn::LoadTensors(shell.checkpoint, bdrl::nn::ValuesOf(server.parameters()));
+    server.WeightsChanged();
     spdlog::info("bdrl-uncertainty: loaded {}", shell.checkpoint);
   }
   bdrl::LcmBus bus(shell.url);
@@ -53,56 +127,44 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
         bus.Publish("BAYES_UNCERTAINTY", *reply);
       },
       [&](const std::string&, const std::string&) { server.CountDecodeError(); }, 4);
-  int64_t last_stats_episode = 0, last_checkpoint_episode = 0;
+  EpisodeQueue queue;
   bus.Subscribe<bdrl::episode_data_t>(
       "AGENT_EPISODE_DATA",
-      [&](const std::string&, const bdrl::episode_data_t& episode) {
-        std::string error;
-        if (!server.AddEpisode(episode, &error) && !error.empty()) {
-          spdlog::warn("dropped episode data: {}", error);
-        }
-      },
+      [&](const std::string&, const bdrl::episode_data_t& episode) { queue.Push(episode); },
       [&](const std::string&, const std::string&) { server.CountDecodeError(); });
 
-  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {}, on {}", config.network.state_dim,
-               config.estimator.mc_samples, config.network.dropout, bus.url());
+  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {} ({}), on {}",
+               config.network.state_dim, config.estimator.mc_samples, config.network.dropout,
+               config.network.concrete_dropout ? "learned" : "fixed", bus.url());
+  std::atomic<bool> stop{false};
+  std::thread training([&] { TrainLoop(server, queue, shell, stop); });
   int64_t replies_at_beat = 0;
   double beat_time = bdrl::MonotonicSeconds();
   while (!bdrl::StopRequested()) {
-    const auto& trainer = server.trainer();
-    const bool budget = shell.updates_per_episode <= 0 ||
-                        static_cast<double>(trainer.updates()) <
-                            shell.updates_per_episode * static_cast<double>(trainer.episodes());
-    const bool train = server.CanTrain() && budget;
-    bus.Handle(train ? 0 : 50);  // every pending message first
-    if (train && !bdrl::StopRequested()) server.Train();
-    if (trainer.episodes() - last_stats_episode >= shell.stats_every) {
-      last_stats_episode = trainer.episodes();
-      bus.Publish("BAYES_TRAIN", server.TakeStats(bdrl::WallMicros()));
-    }
-    if (trainer.episodes() - last_checkpoint_episode >= shell.checkpoint_every) {
-      last_checkpoint_episode = trainer.episodes();
-      SaveCheckpoint(server, shell.checkpoint);
-    }
+    bus.Handle(50);
     const double now = bdrl::MonotonicSeconds();
     if (heartbeat.Due(now)) {
       heartbeat.SetState(bdrl::heartbeat_t::STATE_OK,
                          server.warm() ? "serving"
-                                       : "warming up (" + std::to_string(trainer.episodes()) + "/" +
+                                       : "warming up (" + std::to_string(server.episodes()) + "/" +
                                              std::to_string(config.warmup_episodes) + " episodes)");
-      const int64_t replies = server.counters().Get("replies");
+      const bdrl::CounterSet counters = server.counters();
+      const int64_t replies = counters.Get("replies");
       heartbeat.Tick(
-          bus, now, server.counters(),
+          bus, now, counters,
           static_cast<double>(replies - replies_at_beat) / std::max(now - beat_time, 1e-9));
       replies_at_beat = replies;
       beat_time = now;
     }
   }
+  stop = true;
+  queue.Wake();
+  training.join();
   SaveCheckpoint(server, shell.checkpoint);
   heartbeat.SetState(bdrl::heartbeat_t::STATE_STOPPED, "stopped");
   heartbeat.Tick(bus, bdrl::MonotonicSeconds(), server.counters(), 0.0);
   spdlog::info("bdrl-uncertainty: stopped after {} requests, {} updates", server.requests(),
-               server.trainer().updates());
+               server.updates());
   return 0;
 }
 
@@ -123,7 +185,10 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "network init, training draws and dropout masks");
   app.add_option("--mc-samples", config.estimator.mc_samples, "T dropout samples")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--dropout", config.network.dropout, "dropout rate p")
+  bool fixed_dropout = false;
+  app.add_flag("--fixed-dropout", fixed_dropout,
+               "keep p fixed (the spec) instead of learning it (concrete dropout)");
+  app.add_option("--dropout", config.network.dropout, "dropout rate p (initial, if learned)")
       ->check(CLI::Range(0.0, 0.95));
   app.add_option("--warmup-episodes", config.warmup_episodes, "N_warm")
       ->check(CLI::NonNegativeNumber);
@@ -141,6 +206,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--checkpoint", shell.checkpoint, "network weights file (loaded if present)");
   CLI11_PARSE(app, argc, argv);
+  config.network.concrete_dropout = !fixed_dropout;
 
   if (state_dim == 0) {
     if (task.empty() || task == "FetchReach") {

@@ -59,10 +59,14 @@ void Flatten(const Rows& rows, std::vector<float>* out) {
 UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
     : config_(config),
       net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
+      serve_net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
+      params_(net_->parameters()),
+      serve_params_(serve_net_->parameters()),
       trainer_(*net_, config.network.state_dim - config.goal_dim, config.goal_dim, config.trainer,
                config.seed),
-      estimator_(*net_, config.estimator),
-      selector_(config.selector) {
+      estimator_(*serve_net_, config.estimator),
+      selector_(config.selector),
+      reference_rng_(Mix(config.seed ^ 0x5EED)) {
   if (config.max_envs < 1 || config.reply_cache < 1) {
     throw std::invalid_argument("UncertaintyServer: max_envs and reply_cache must be >= 1");
   }
@@ -80,22 +84,44 @@ UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
 }
 
 bool UncertaintyServer::warm() const {
-  return trainer_.episodes() >= config_.warmup_episodes &&
-         trainer_.updates() >= config_.warmup_updates;
+  return episodes_ >= config_.warmup_episodes && updates_done_ >= config_.warmup_updates;
+}
+
+void UncertaintyServer::Count(int index, int64_t amount) {
+  std::lock_guard<std::mutex> lock(counters_mutex_);
+  counters_.Add(index, amount);
+}
+
+CounterSet UncertaintyServer::counters() const {
+  std::lock_guard<std::mutex> lock(counters_mutex_);
+  return counters_;
+}
+
+std::vector<nn::Parameter> UncertaintyServer::parameters() { return params_; }
+
+void UncertaintyServer::WeightsChanged() {
+  std::lock_guard<std::mutex> lock(train_mutex_);
+  SyncServingWeights();
+}
+
+void UncertaintyServer::SyncServingWeights() {
+  std::lock_guard<std::mutex> lock(serve_mutex_);
+  for (size_t i = 0; i < params_.size(); ++i) *serve_params_[i].value = *params_[i].value;
 }
 
 UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_request_t& request,
                                                             const uncertainty_reply_t** reply) {
   *reply = nullptr;
   if (!config_.run_id.empty() && request.run_id != config_.run_id) {
-    counters_.Add(foreign_);
+    Count(foreign_);
     return Outcome::kForeign;
   }
-  counters_.Add(requests_);
-  counters_.Add(replies_);
+  Count(requests_);
+  Count(replies_);
+  std::lock_guard<std::mutex> lock(serve_mutex_);
   for (size_t i = 0; i < cache_.size(); ++i) {
     if (cache_valid_[i] && cache_[i].seq == request.seq && cache_[i].run_id == request.run_id) {
-      counters_.Add(duplicates_);
+      Count(duplicates_);
       *reply = &cache_[i];
       return Outcome::kDuplicate;
     }
@@ -104,7 +130,10 @@ UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_re
   cache_valid_[cache_next_] = true;
   cache_next_ = (cache_next_ + 1) % cache_.size();
   Answer(request, slot);
-  last_run_id_ = request.run_id;
+  {
+    std::lock_guard<std::mutex> counters_lock(counters_mutex_);
+    last_run_id_ = request.run_id;
+  }
   *reply = slot;
   return Outcome::kAnswered;
 }
@@ -136,7 +165,7 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, uncertainty
   reply->seq = request.seq;
   std::string error;
   if (!Validate(request, &error)) {
-    counters_.Add(bad_request_);
+    Count(bad_request_);
     reply->status = uncertainty_reply_t::STATUS_BAD_REQUEST;
     reply->error = error;
     reply->num_envs = reply->action_dim = 0;
@@ -210,9 +239,10 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, uncertainty
 bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) {
   error->clear();
   if (!config_.run_id.empty() && d.run_id != config_.run_id) {
-    counters_.Add(foreign_);
+    Count(foreign_);
     return false;
   }
+  std::lock_guard<std::mutex> lock(train_mutex_);
   const int gd = config_.goal_dim, k = config_.network.action_dim;
   const int od = config_.network.state_dim - gd, steps = config_.trainer.max_steps;
   if (d.num_steps != steps || d.num_states != steps + 1 || d.obs_dim != od || d.action_dim != k) {
@@ -241,35 +271,101 @@ bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) 
     }
   }
   if (!error->empty()) {
-    counters_.Add(bad_episode_);
+    Count(bad_episode_);
     return false;
   }
-  counters_.Add(episodes_seen_);
-  last_run_id_ = d.run_id;
+  Count(episodes_seen_);
+  {
+    std::lock_guard<std::mutex> counters_lock(counters_mutex_);
+    last_run_id_ = d.run_id;
+  }
+  KeepReferenceStates(episode_);
+  episodes_ = trainer_.episodes();
   return true;
 }
 
+void UncertaintyServer::KeepReferenceStates(const agent::Episode& e) {
+  const int od = config_.network.state_dim - config_.goal_dim, gd = config_.goal_dim;
+  const int k = config_.network.action_dim, stride = std::max(1, config_.reference_stride);
+  for (int t = 0; t < e.num_steps; t += stride) {
+    if (static_cast<int>(reference_goal_.size()) >= config_.reference_states * gd) return;
+    reference_obs_.insert(reference_obs_.end(), e.obs.begin() + t * od,
+                          e.obs.begin() + (t + 1) * od);
+    reference_goal_.insert(reference_goal_.end(), e.goal.begin(), e.goal.end());
+    for (int j = 0; j < k; ++j) {
+      reference_prev_.push_back(t == 0 ? 0.0f : e.action[static_cast<size_t>((t - 1) * k + j)]);
+    }
+  }
+}
+
+double UncertaintyServer::ReferenceModelUncertainty() {
+  std::lock_guard<std::mutex> lock(train_mutex_);
+  const int gd = config_.goal_dim, n = static_cast<int>(reference_goal_.size()) / gd;
+  if (n == 0) return 0.0;
+  const int in = net_->input_dim(), samples = config_.estimator.mc_samples;
+  reference_x_.resize(n, in);
+  trainer_.NormalizeInputs(reference_obs_.data(), reference_goal_.data(), reference_prev_.data(), n,
+                           reference_x_.data());
+  // T dropout samples of every state as one batched pass, rows i * T + t (as Estimate).
+  reference_rows_.resize(static_cast<nn::Index>(n) * samples, in);
+  for (int i = 0; i < n; ++i) {
+    reference_rows_.middleRows(static_cast<nn::Index>(i) * samples, samples).rowwise() =
+        reference_x_.row(i);
+  }
+  net_->ForwardPolicy(reference_rows_, reference_rng_);
+  const nn::ConstMatrixMap a = net_->action();
+  double total = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const auto block = a.middleRows(static_cast<nn::Index>(i) * samples, samples);
+    const Eigen::RowVectorXf mean = block.colwise().mean();
+    total += (block.rowwise() - mean).rowwise().squaredNorm().mean();  // Eq. 8
+  }
+  return total / n;
+}
+
+std::vector<float> UncertaintyServer::DropoutRates() const {
+  std::lock_guard<std::mutex> lock(train_mutex_);
+  std::vector<float> rates;
+  for (const nn::Mlp* mlp : {&net_->trunk(), &net_->action_head()}) {
+    for (int l = 0; l < mlp->num_layers(); ++l) rates.push_back(mlp->dropout_rate(l));
+  }
+  return rates;
+}
+
 TrainStats UncertaintyServer::Train() {
+  std::lock_guard<std::mutex> lock(train_mutex_);
   last_train_ = trainer_.Update();
-  counters_.Add(updates_);
+  SyncServingWeights();  // requests see each update as soon as it is done
+  updates_done_ = trainer_.updates();
+  Count(updates_);
   return last_train_;
 }
 
 training_stats_t UncertaintyServer::TakeStats(int64_t utime) {
   training_stats_t s{};
   s.utime = utime;
-  s.run_id = config_.run_id.empty() ? last_run_id_ : config_.run_id;
+  {
+    std::lock_guard<std::mutex> lock(counters_mutex_);
+    s.run_id = config_.run_id.empty() ? last_run_id_ : config_.run_id;
+  }
   s.source = "uncertainty";
   s.algorithm = "bayes";
-  s.episode = trainer_.episodes();
-  s.env_steps = trainer_.episodes() * config_.trainer.max_steps;
-  s.updates = trainer_.updates();
-  s.bayes_action_loss = last_train_.action_loss;
-  s.bayes_return_loss = last_train_.return_loss;
-  s.acceptance_rate = window_proposals_ > 0 ? static_cast<double>(window_accepted_) /
-                                                  static_cast<double>(window_proposals_)
-                                            : 0.0;
-  window_accepted_ = window_proposals_ = 0;
+  {
+    std::lock_guard<std::mutex> lock(train_mutex_);
+    s.episode = trainer_.episodes();
+    s.env_steps = trainer_.episodes() * config_.trainer.max_steps;
+    s.updates = trainer_.updates();
+    s.bayes_action_loss = last_train_.action_loss;
+    s.bayes_return_loss = last_train_.return_loss;
+  }
+  {
+    std::lock_guard<std::mutex> lock(serve_mutex_);
+    s.acceptance_rate = window_proposals_ > 0 ? static_cast<double>(window_accepted_) /
+                                                    static_cast<double>(window_proposals_)
+                                              : 0.0;
+    window_accepted_ = window_proposals_ = 0;
+  }
+  s.bayes_reference_u_model = ReferenceModelUncertainty();
   return s;
 }
 

@@ -1,10 +1,18 @@
 // UncertaintyServer: bdrl-uncertainty without LCM. Validates and answers uncertainty requests
 // (uncertainties, selector, warm-up, evaluation, a cache of recent replies for retransmitted
 // seqs), ingests the agent's episodes and runs one training update at a time.
+//
+// Threads: requests may be answered on one thread while another trains. Requests read a
+// serving copy of B_phi's weights that Train() refreshes after each update (a short copy under
+// the serving lock), so a reply never waits for an update in progress. AddEpisode, Train,
+// TakeStats and ReferenceModelUncertainty share the training lock; HandleRequest takes only
+// the serving lock.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -13,6 +21,7 @@
 #include "bdrl/uncertainty_reply_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
 #include "common/counters.h"
+#include "common/nn/rng.h"
 #include "uncertainty_service/bayesian_network.h"
 #include "uncertainty_service/bayesian_trainer.h"
 #include "uncertainty_service/metropolis_hastings_selector.h"
@@ -25,13 +34,15 @@ struct UncertaintyServerConfig {
   BayesianTrainerConfig trainer;
   EstimatorConfig estimator;
   SelectorConfig selector;
-  int goal_dim = 3;          // desired goal length; obs_dim = state_dim - goal_dim
-  int warmup_episodes = 20;  // N_warm: policy actions until trained on this many episodes
-  int warmup_updates = 100;  // ... and this many updates
-  int max_envs = 256;        // largest num_envs accepted in a request
-  int reply_cache = 16;      // recent replies kept for retransmitted seqs
-  uint64_t seed = 1;         // network init, training draws, per-request dropout masks
-  std::string run_id;        // serve only this run ("" = any)
+  int goal_dim = 3;            // desired goal length; obs_dim = state_dim - goal_dim
+  int warmup_episodes = 20;    // N_warm: policy actions until trained on this many episodes
+  int warmup_updates = 100;    // ... and this many updates
+  int max_envs = 256;          // largest num_envs accepted in a request
+  int reply_cache = 16;        // recent replies kept for retransmitted seqs
+  int reference_states = 128;  // states kept from the first episodes to track U_model on
+  int reference_stride = 4;    // keep every 4th step of an episode
+  uint64_t seed = 1;           // network init, training draws, per-request dropout masks
+  std::string run_id;          // serve only this run ("" = any)
 };
 
 class UncertaintyServer {
@@ -46,7 +57,7 @@ class UncertaintyServer {
   Outcome HandleRequest(const uncertainty_request_t& request, const uncertainty_reply_t** reply);
   /// Stores an episode for training; false (with *error) for a malformed or foreign one.
   bool AddEpisode(const episode_data_t& episode, std::string* error);
-  bool CanTrain() const { return trainer_.episodes() > 0; }
+  bool CanTrain() const { return episodes_ > 0; }
   /// One update (requires CanTrain()).
   TrainStats Train();
   /// Trained on N_warm episodes and warmup_updates updates: the selector is active.
@@ -54,30 +65,52 @@ class UncertaintyServer {
 
   /// The BAYES_TRAIN message; resets the acceptance-rate window.
   training_stats_t TakeStats(int64_t utime);
-  void CountDecodeError() { counters_.Add(decode_error_); }
-  const CounterSet& counters() const { return counters_; }
-  int64_t requests() const { return counters_.Get(requests_); }
+  /// Eq. 8 averaged over the reference states: fixed states from the first episodes seen,
+  /// normalised with the current statistics. Unlike the per-step U_model, which follows the
+  /// agent into new states, this isolates how B_phi's epistemic uncertainty shrinks as it
+  /// trains on them. 0 before the first episode.
+  double ReferenceModelUncertainty();
+  /// Dropout rates of the trunk's layers, then the action head's (learned or fixed).
+  std::vector<float> DropoutRates() const;
+  void CountDecodeError() { Count(decode_error_); }
+  /// A snapshot of the counters (they change on both threads).
+  CounterSet counters() const;
+  int64_t requests() const { return counters().Get(requests_); }
+  int64_t episodes() const { return episodes_; }
+  int64_t updates() const { return updates_done_; }
   const UncertaintyServerConfig& config() const { return config_; }
-  BayesianNetwork& network() { return *net_; }
-  BayesianTrainer& trainer() { return trainer_; }
-  /// The estimator of the last answered request (scores, proposals; for diagnostics).
+  /// The trained weights, for checkpoints; call WeightsChanged() after writing them.
+  std::vector<nn::Parameter> parameters();
+  void WeightsChanged();
+  /// The estimator of the last answered request (scores, proposals; for diagnostics; the
+  /// caller must not answer requests on another thread meanwhile).
   const UncertaintyEstimator& estimator() const { return estimator_; }
 
  private:
   bool Validate(const uncertainty_request_t& request, std::string* error) const;
   void Answer(const uncertainty_request_t& request, uncertainty_reply_t* reply);
   uncertainty_reply_t* CacheSlot(const uncertainty_request_t& request);
+  void KeepReferenceStates(const agent::Episode& episode);
+  void Count(int index, int64_t amount = 1);
+  void SyncServingWeights();  // training lock held
 
   UncertaintyServerConfig config_;
-  std::unique_ptr<BayesianNetwork> net_;
+  std::unique_ptr<BayesianNetwork> net_;        // trained (training lock)
+  std::unique_ptr<BayesianNetwork> serve_net_;  // answers requests (serving lock)
+  std::vector<nn::Parameter> params_, serve_params_;
   BayesianTrainer trainer_;
   UncertaintyEstimator estimator_;
   MetropolisHastingsSelector selector_;
   std::vector<uncertainty_reply_t> cache_;
   std::vector<bool> cache_valid_;
   std::vector<float> state_, prev_action_, policy_action_;
+  std::vector<float> reference_obs_, reference_goal_, reference_prev_;  // raw rows
+  nn::Matrix reference_x_, reference_rows_;
+  nn::Rng reference_rng_;
   agent::Episode episode_;
-  std::string last_run_id_;
+  std::string last_run_id_;  // counters lock
+  mutable std::mutex train_mutex_, serve_mutex_, counters_mutex_;
+  std::atomic<int64_t> episodes_{0}, updates_done_{0};
   size_t cache_next_ = 0;
   CounterSet counters_;
   int requests_, replies_, duplicates_, bad_request_, decode_error_, episodes_seen_, updates_,

@@ -1,5 +1,7 @@
 #include "common/nn/layers.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "common/nn/gemm.h"
@@ -94,6 +96,21 @@ void SampleDropoutMask(float p, Rng& rng, MatrixRef mask) {
   for (Index r = 0; r < mask.rows(); ++r) {
     for (Index c = 0; c < mask.cols(); ++c) {
       mask(r, c) = UniformFloat(rng) < p ? 0.0f : keep_scale;
+    }
+  }
+}
+
+void SampleConcreteMask(float p, float temperature, Rng& rng, MatrixRef mask) {
+  if (!(p > 0.0f && p < 1.0f) || !(temperature > 0.0f)) {
+    throw std::invalid_argument("SampleConcreteMask: p must be in (0, 1) and t > 0");
+  }
+  const float logit_p = std::log(p) - std::log1p(-p), keep_scale = 1.0f / (1.0f - p);
+  for (Index r = 0; r < mask.rows(); ++r) {
+    for (Index c = 0; c < mask.cols(); ++c) {
+      const float u = std::clamp(UniformFloat(rng), 1e-7f, 1.0f - 1e-7f);
+      const float z =
+          1.0f / (1.0f + std::exp(-(logit_p + std::log(u) - std::log1p(-u)) / temperature));
+      mask(r, c) = (1.0f - z) * keep_scale;
     }
   }
 }

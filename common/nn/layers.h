@@ -59,6 +59,9 @@ void ActivationBackward(Activation activation, const ConstMatrixRef& y, MatrixRe
 /// Fills `mask` with 0 (probability p) or 1/(1-p); p in [0, 1).
 /// @throws std::invalid_argument if p is outside [0, 1).
 void SampleDropoutMask(float p, Rng& rng, MatrixRef mask);
+/// Relaxed Bernoulli (concrete) dropout mask (Gal, Hron & Kendall 2017):
+/// z = sigmoid((logit p + logit u) / t), mask = (1 - z) / (1 - p), u ~ U(0, 1).
+void SampleConcreteMask(float p, float temperature, Rng& rng, MatrixRef mask);
 
 /// y = x .* mask; the backward pass is the same product on the gradient.
 void ApplyDropout(const ConstMatrixRef& mask, const ConstMatrixRef& x, MatrixRef y);

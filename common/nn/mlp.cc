@@ -1,5 +1,6 @@
 #include "common/nn/mlp.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <utility>
 
@@ -30,6 +31,53 @@ Mlp::Mlp(MlpConfig config) : config_(std::move(config)) {
   bw_input_.resize(n);
   bw_output_.resize(n);
   bw_mask_.resize(n);
+  if (config_.concrete_dropout) {
+    if (!(config_.dropout > 0.0f && config_.dropout < 0.5f)) {
+      throw std::invalid_argument("Mlp: concrete dropout needs an initial rate in (0, 0.5)");
+    }
+    if (!(config_.concrete_temperature > 0.0f)) {
+      throw std::invalid_argument("Mlp: concrete_temperature must be > 0");
+    }
+    const float rho = std::log(config_.dropout / (1.0f - config_.dropout));
+    dropout_logit_.assign(n, Matrix::Constant(1, 1, rho));
+    dropout_logit_grad_.assign(n, Matrix::Zero(1, 1));
+  }
+}
+
+float Mlp::dropout_rate(int l) const {
+  if (!config_.concrete_dropout) return config_.dropout;
+  return 1.0f / (1.0f + std::exp(-dropout_logit_[static_cast<std::size_t>(l)](0, 0)));
+}
+
+double Mlp::AddDropoutRegulariser(double weight) {
+  if (!config_.concrete_dropout) return 0.0;
+  double value = 0.0;
+  for (int l = 0; l < num_layers(); ++l) {
+    const double p = dropout_rate(l), k = size(l);
+    value += weight * k * (p * std::log(p) + (1.0 - p) * std::log(1.0 - p));
+    // d/drho = d/dp * p (1 - p), d/dp = K (log p - log(1 - p))
+    dropout_logit_grad_[static_cast<std::size_t>(l)](0, 0) +=
+        static_cast<float>(weight * k * (std::log(p) - std::log(1.0 - p)) * p * (1.0 - p));
+  }
+  return value;
+}
+
+void Mlp::DropoutLogitGrad(int l, const ConstMatrixRef& dx, const ConstMatrixRef& unmasked,
+                           bool accumulate) {
+  const float p = dropout_rate(l), t = config_.concrete_temperature, q = 1.0f - p;
+  const ConstMatrixMap m = mask(l);
+  // z = 1 - mask (1 - p); dmask/dp = (1 - z) / q^2 - z (1 - z) / (t p q^2).
+  double sum = 0.0;
+  for (Index r = 0; r < dx.rows(); ++r) {
+    for (Index c = 0; c < dx.cols(); ++c) {
+      const float z = 1.0f - m(r, c) * q;
+      const float dmask_dp = (1.0f - z) / (q * q) - z * (1.0f - z) / (t * p * q * q);
+      sum += static_cast<double>(dx(r, c)) * unmasked(r, c) * dmask_dp;
+    }
+  }
+  float& g = dropout_logit_grad_[static_cast<std::size_t>(l)](0, 0);
+  const float grad = static_cast<float>(sum) * p * q;
+  g = accumulate ? g + grad : grad;
 }
 
 Activation Mlp::activation(int l) const {
@@ -72,13 +120,16 @@ ConstMatrixMap Mlp::Run(const ConstMatrixRef& x, MaskSource source, Rng* rng,
     const auto i = static_cast<std::size_t>(l);
     if (masked_) {
       MatrixMap mask = masks_[i].View(batch_, size(l));
-      if (source == MaskSource::kRng) {
+      if (source == MaskSource::kRng && config_.concrete_dropout) {
+        SampleConcreteMask(dropout_rate(l), config_.concrete_temperature, *rng, mask);
+      } else if (source == MaskSource::kRng) {
         SampleDropoutMask(config_.dropout, *rng, mask);
       } else {
         mask = (*masks)[i];
       }
       MatrixMap in = inputs_[i].View(batch_, size(l));
       if (l == 0) {
+        if (config_.concrete_dropout) raw_input_.View(batch_, size(0)) = x;
         ApplyDropout(mask, x, in);
       } else {
         ApplyDropout(mask, outputs_[i - 1].View(batch_, size(l)), in);
@@ -119,6 +170,10 @@ void Mlp::Backward(const ConstMatrixRef& d_out, const BackwardOptions& options) 
   if (from < 0 || from >= input_size()) {
     throw std::invalid_argument("Mlp::Backward: input_grad_from_col out of range");
   }
+  const bool concrete = config_.concrete_dropout && masked_ && options.param_grads;
+  if (concrete && rows != nullptr) {
+    throw std::invalid_argument("Mlp::Backward: concrete dropout does not support row subsets");
+  }
   if (rows != nullptr) {
     Gather(*rows, options.param_grads);
   } else {
@@ -141,10 +196,24 @@ void Mlp::Backward(const ConstMatrixRef& d_out, const BackwardOptions& options) 
     if (options.param_grads) {
       layers_[i].AccumulateParamGrads(view(bw_input_[i], size(l)), g, options.accumulate);
     }
+    if (concrete && l == 0) {
+      // The rate of the input layer needs dL/d(masked x) over every column.
+      MatrixMap full = concrete_dx_.View(n, size(0));
+      layers_[i].InputGrad(g, full, 0);
+      DropoutLogitGrad(0, full, std::as_const(raw_input_).View(n, size(0)), options.accumulate);
+      if (options.input_grad) {
+        MatrixMap dx = input_grad_.View(n, size(0) - from);
+        dx = full.rightCols(dx.cols()).cwiseProduct(mask(0).rightCols(dx.cols()));
+        input_grad_rows_ = n;
+        input_grad_cols_ = dx.cols();
+      }
+      break;
+    }
     if (l == 0 && !options.input_grad) break;
     const int col0 = l == 0 ? from : 0;
     MatrixMap dx = l == 0 ? input_grad_.View(n, size(0) - col0) : grad_[1 - cur].View(n, size(l));
     layers_[i].InputGrad(g, dx, col0);
+    if (concrete) DropoutLogitGrad(l, dx, view(bw_output_[i - 1], size(l)), options.accumulate);
     if (masked_) dx.array() *= view(bw_mask_[i], size(l)).rightCols(dx.cols()).array();
     if (l == 0) {
       input_grad_rows_ = n;
@@ -185,6 +254,10 @@ std::vector<Parameter> Mlp::parameters(const std::string& prefix) {
     for (Parameter& p : layer(l).parameters(prefix + "layer" + std::to_string(l) + ".")) {
       params.push_back(std::move(p));
     }
+  }
+  for (size_t l = 0; l < dropout_logit_.size(); ++l) {
+    params.push_back({prefix + "dropout_logit" + std::to_string(l), &dropout_logit_[l],
+                      &dropout_logit_grad_[l]});
   }
   return params;
 }

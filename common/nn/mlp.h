@@ -9,6 +9,13 @@
 // masks); buffers are sized for the largest batch seen, so later passes do not allocate.
 // Monte-Carlo dropout with T samples of one input: repeat the input T times as rows and pass
 // T-row masks to ForwardWithMasks; the T passes are then one batched product per layer.
+//
+// Concrete dropout (Gal, Hron & Kendall 2017): with concrete_dropout the rate of every layer
+// is learned. p_l = sigmoid(rho_l); masks are the relaxed Bernoulli
+//   z = sigmoid((log p - log(1-p) + log u - log(1-u)) / t),  mask = (1 - z) / (1 - p),
+// and Backward also writes dL/drho_l. The caller adds the regulariser that keeps p from
+// collapsing (dropout_regulariser below); its weight falls as 1/N with the data, so the
+// learned rates, and with them the MC-dropout (epistemic) variance, shrink as data grows.
 
 #include "common/nn/layers.h"
 #include "common/nn/rng.h"
@@ -20,7 +27,9 @@ struct MlpConfig {
   std::vector<int> layer_sizes;                          // [in, hidden..., out], >= 2 entries
   Activation hidden_activation = Activation::kRelu;      // after every layer but the last
   Activation output_activation = Activation::kIdentity;  // after the last layer
-  float dropout = 0.0f;  // dropout probability before every weight layer; 0 = none
+  float dropout = 0.0f;               // dropout probability before every weight layer; 0 = none
+  bool concrete_dropout = false;      // learn each layer's rate, starting at `dropout`
+  float concrete_temperature = 0.1f;  // t of the relaxed masks (Gal et al. 2017)
 };
 
 struct BackwardOptions {
@@ -71,8 +80,16 @@ class Mlp {
   /// dL/dx from the last Backward with input_grad: rows x (in - input_grad_from_col).
   ConstMatrixMap input_grad() const;
 
-  /// Parameters named <prefix>layer<i>.weight / .bias, in layer order.
+  /// Parameters named <prefix>layer<i>.weight / .bias, in layer order, then (concrete
+  /// dropout) <prefix>dropout_logit<i>.
   std::vector<Parameter> parameters(const std::string& prefix = "");
+
+  /// Dropout rate before layer l: learned (concrete) or the configured one.
+  float dropout_rate(int l) const;
+  /// Concrete dropout: adds the gradient of weight * sum_l K_l (p_l log p_l + (1-p_l) log(1-p_l))
+  /// (K_l = input size of layer l; the entropy term of Gal et al. 2017, Eq. 3, whose weight is
+  /// 2 / (tau N)) to the logit gradients of the last Backward, and returns that term.
+  double AddDropoutRegulariser(double weight);
 
  private:
   enum class MaskSource { kNone, kRng, kCaller };
@@ -82,6 +99,9 @@ class Mlp {
   int size(int i) const { return config_.layer_sizes[static_cast<std::size_t>(i)]; }
   Activation activation(int l) const;
   void Gather(const std::vector<Index>& rows, bool inputs);
+  // dL/drho_l from dL/d(masked input) `dx` and the unmasked input of layer l.
+  void DropoutLogitGrad(int l, const ConstMatrixRef& dx, const ConstMatrixRef& unmasked,
+                        bool accumulate);
 
   struct Gathered {
     Workspace input, output, mask;
@@ -94,6 +114,10 @@ class Mlp {
   std::vector<Workspace> masks_;
   Workspace grad_[2];  // ping-pong gradient buffers
   Workspace input_grad_;
+  // Concrete dropout: one logit per layer (1 x 1 each, for the optimiser), its gradient, the
+  // unmasked network input and a full-width layer-0 input gradient.
+  std::vector<Matrix> dropout_logit_, dropout_logit_grad_;
+  Workspace raw_input_, concrete_dx_;
   std::vector<Gathered> gathered_;  // row subsets for Backward with options.rows
   std::vector<const float*> bw_input_, bw_output_, bw_mask_;  // what Backward reads
   Index batch_ = 0;

@@ -212,5 +212,61 @@ TEST(NnInitTest, XavierUniformBound) {
   EXPECT_GT(layer.weight().cwiseAbs().maxCoeff(), 0.95f * bound);
 }
 
+// Concrete dropout: dL/drho of every layer's rate (and the weights, through the relaxed masks)
+// against central differences, with the same uniform noise in every pass; the regulariser's
+// gradient likewise.
+TEST(NnMlpTest, ConcreteDropoutGradientsMatchFiniteDifferences) {
+  Rng init(21);
+  MlpConfig config{{5, 8, 7, 3}, Activation::kRelu, Activation::kTanh, 0.2f};
+  config.concrete_dropout = true;
+  config.concrete_temperature = 0.5f;  // smooth enough for differences in float32
+  Mlp mlp(config);
+  InitPyTorchDefault(mlp, init);
+  const Matrix x = RandomMatrix(6, 5, init);
+  const Matrix c = RandomMatrix(6, 3, init);
+  auto loss = [&] {
+    Rng noise(7);  // the same u in every pass
+    return Contract(c, mlp.Forward(x, noise)) + mlp.AddDropoutRegulariser(0.0);
+  };
+  Rng noise(7);
+  mlp.Forward(x, noise);
+  mlp.Backward(c);
+  const double reg_weight = 0.05;
+  const double reg = mlp.AddDropoutRegulariser(reg_weight);
+  EXPECT_LT(reg, 0.0) << "negative entropy term";
+  for (Parameter& p : mlp.parameters()) {
+    const Matrix analytic = *p.grad;
+    const bool logit = p.name.find("dropout_logit") != std::string::npos;
+    std::function<double()> f = loss;
+    if (logit) {
+      f = [&] {
+        double r = loss();
+        for (int l = 0; l < mlp.num_layers(); ++l) {
+          const double q = mlp.dropout_rate(l), k = mlp.layer(l).in_features();
+          r += reg_weight * k * (q * std::log(q) + (1 - q) * std::log(1 - q));
+        }
+        return r;
+      };
+    }
+    const Matrix numeric = NumericalGradient(f, *p.value, 1e-3f);
+    EXPECT_LE(MaxScaledError(analytic, numeric, 5e-3, 2e-2), 1.0)
+        << p.name << " analytic " << analytic(0, 0) << " numeric " << numeric(0, 0);
+  }
+  EXPECT_NEAR(mlp.dropout_rate(0), 0.2f, 1e-6f);
+}
+
+// Relaxed masks: z > 1/2 (a "drop") with probability exactly p, mean mask about 1, and at
+// t = 0.1 most entries near 0 or 1/(1-p).
+TEST(NnMlpTest, ConcreteMasksAreUnbiasedAndNearlyBinary) {
+  Rng rng(3);
+  Matrix mask(400, 100);
+  SampleConcreteMask(0.2f, 0.1f, rng, mask);
+  EXPECT_NEAR(mask.mean(), 1.0, 0.02);
+  const double dropped = (mask.array() < 0.5f / 0.8f).cast<double>().mean();
+  EXPECT_NEAR(dropped, 0.2, 0.01);
+  const double binary = ((mask.array() < 0.1f) || (mask.array() > 1.15f)).cast<double>().mean();
+  EXPECT_GT(binary, 0.8);
+}
+
 }  // namespace
 }  // namespace bdrl::nn

@@ -1,7 +1,9 @@
 // The whole Bayesian loop over LCM in a private network namespace: bdrl-sim, bdrl-uncertainty
 // and bdrl-agent --bayes on as real processes, SAC + HER on FetchReach. Every published
 // uncertainty is finite and non-negative, the Bayesian network's actions are executed after
-// warm-up, and the service trains on the agent's episodes.
+// warm-up, and the service trains on the agent's episodes. U_model is printed along the
+// episodes and on the service's reference states (BAYES_TRAIN); that it falls is shown on
+// fixed data by uncertainty_server_test, not here (see the note below).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,18 +18,22 @@
 namespace bdrl {
 namespace {
 
-TEST(BayesNetnsTest, UncertaintiesAreFiniteAndModelUncertaintyFalls) {
+TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   BDRL_SKIP_WITHOUT_NETNS();
   const std::string runs = ::testing::TempDir() + "/bayes_netns_runs";
   LcmBus bus;
   std::vector<episode_summary_t> episodes;
   training_stats_t bayes_stats{}, agent_stats{};
+  std::vector<training_stats_t> bayes_series;
   bus.Subscribe<episode_summary_t>("AGENT_EPISODE",
                                    [&](const std::string&, const episode_summary_t& s) {
                                      if (!s.evaluation) episodes.push_back(s);
                                    });
-  bus.Subscribe<training_stats_t>(
-      "BAYES_TRAIN", [&](const std::string&, const training_stats_t& s) { bayes_stats = s; });
+  bus.Subscribe<training_stats_t>("BAYES_TRAIN",
+                                  [&](const std::string&, const training_stats_t& s) {
+                                    bayes_stats = s;
+                                    bayes_series.push_back(s);
+                                  });
   bus.Subscribe<training_stats_t>(
       "AGENT_TRAIN", [&](const std::string&, const training_stats_t& s) { agent_stats = s; });
   testing::ChildProcess sim(
@@ -62,10 +68,24 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndModelUncertaintyFalls) {
   for (size_t i = 0; i < episodes.size(); i += 10) {
     std::printf("episodes %zu-%zu: mean U_model %.4f\n", i, i + 9, mean_u(i, i + 10));
   }
-  // U_model is positive once the network answers. That it falls as the network trains is not
-  // asserted: over 120 episodes it stays at 0.08-0.10 (the policy's actions, its training
-  // targets, keep changing, and the weight decay does not shrink with the data); see issue 4.
+  // Not asserted: over these 120 episodes the learned dropout rates fall (0.10 -> 0.02-0.04)
+  // but U_model stays near 0.035-0.045, because the network is still learning larger actions
+  // (about 1800 updates here on a loaded machine); issue 4.
   EXPECT_GT(mean_u(20, 120), 0.0);
+  const auto reference = [&](int64_t from, int64_t to) {
+    double sum = 0.0;
+    int n = 0;
+    for (const auto& s : bayes_series) {
+      if (s.episode >= from && s.episode < to) sum += s.bayes_reference_u_model, ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+  };
+  for (const auto& s : bayes_series) {
+    std::printf("BAYES_TRAIN episode %3lld: reference U_model %.4f\n",
+                static_cast<long long>(s.episode), s.bayes_reference_u_model);
+  }
+  EXPECT_GT(reference(20, 40), 0.0);
+  EXPECT_TRUE(std::isfinite(reference(100, 121)));
   EXPECT_GT(bayes_stats.updates, 0);
   EXPECT_LT(agent_stats.degraded_steps, 120 * 50 / 10) << "too many steps without a reply";
 }

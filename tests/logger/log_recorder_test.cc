@@ -86,7 +86,7 @@ TEST(LogRecorderTest, WritesLogAndCsvsWithHeadersAndRowCounts) {
   EXPECT_EQ(Header(run + "/training.csv"),
             "utime,run_id,channel,source,algorithm,episode,env_steps,updates,actor_loss,"
             "critic_loss,mean_q,alpha,entropy,updates_per_s,env_steps_per_s,bayes_action_loss,"
-            "bayes_return_loss,acceptance_rate,degraded_steps");
+            "bayes_return_loss,acceptance_rate,degraded_steps,bayes_reference_u_model");
   EXPECT_EQ(ReadLines(run + "/episodes.csv")[4].rfind(
                 "1700000000300000,r1,FetchPush,sac,1,7,3,3,0,-47,0,50,200,2,", 0),
             0u);

@@ -201,5 +201,83 @@ TEST(UncertaintyServerTest, TrainingLowersBothLosses) {
   EXPECT_EQ(stats.episode, 10);
 }
 
+// Episodes whose actions are a fixed smooth function of the state (a proportional controller
+// toward the goal, as a Reach policy).
+agent::Episode ControllerEpisode(std::mt19937_64& rng) {
+  agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+  for (int t = 0; t < kSteps; ++t) {
+    for (int k = 0; k < kAct; ++k) {
+      const float error = k < 3 ? e.goal[static_cast<size_t>(k)] - e.obs[t * kObs + k] : 0.0f;
+      e.action[static_cast<size_t>(t * kAct + k)] = std::tanh(5.0f * error);
+    }
+  }
+  return e;
+}
+
+// The reference-state probe of BAYES_TRAIN: 0 before any episode, then Eq. 8 on fixed states,
+// moved by training and the same for the same seed. (With a fixed dropout rate it does not
+// keep falling on fixed data: from 0.009 at init it rises to about 0.028 within 250 updates
+// and stays at 0.025-0.029 up to 3000, whatever the weight decay; docs/method.md.)
+TEST(UncertaintyServerTest, ReferenceModelUncertaintyTracksTraining) {
+  UncertaintyServerConfig c = SmallConfig();
+  c.estimator.mc_samples = 20;
+  std::vector<double> values;
+  for (int run = 0; run < 2; ++run) {
+    UncertaintyServer server(c);
+    EXPECT_EQ(server.ReferenceModelUncertainty(), 0.0);
+    std::mt19937_64 rng(5);
+    std::string error;
+    for (int i = 0; i < 12; ++i) {
+      ASSERT_TRUE(server.AddEpisode(
+          synthetic::ToMessage(ControllerEpisode(rng), kObs, kAct, "run", i), &error))
+          << error;
+    }
+    const double before = server.ReferenceModelUncertainty();
+    for (int u = 0; u < 300; ++u) server.Train();
+    const double after = server.ReferenceModelUncertainty();
+    EXPECT_TRUE(std::isfinite(before) && before > 0.0) << before;
+    EXPECT_TRUE(std::isfinite(after) && after > 0.0) << after;
+    EXPECT_GT(std::abs(after - before), 0.1 * before) << "training did not move the probe";
+    const double published = server.TakeStats(1).bayes_reference_u_model;
+    EXPECT_NEAR(published, after, 0.5 * after) << "BAYES_TRAIN carries the probe";
+    values.push_back(after);
+  }
+  EXPECT_EQ(values[0], values[1]) << "same seed, same probe";
+}
+
+// Epistemic uncertainty must shrink as B_phi sees more data: episodes arrive one at a time
+// with a fixed update budget per episode, as in a training run. With concrete dropout the
+// reference U_model falls several-fold; with a fixed rate it does not (printed for contrast).
+std::vector<double> ReferenceCurve(bool concrete) {
+  UncertaintyServerConfig c;
+  c.network.state_dim = kState;
+  c.network.hidden = {64, 64};
+  c.network.concrete_dropout = concrete;
+  c.trainer.buffer_transitions = 20000;
+  c.trainer.batch_size = 128;
+  UncertaintyServer server(c);
+  std::mt19937_64 rng(5);
+  std::string error;
+  std::vector<double> curve;
+  for (int i = 0; i < 80; ++i) {
+    EXPECT_TRUE(server.AddEpisode(
+        synthetic::ToMessage(ControllerEpisode(rng), kObs, kAct, "run", i), &error))
+        << error;
+    for (int u = 0; u < 30; ++u) server.Train();
+    if ((i + 1) % 10 == 0) curve.push_back(server.ReferenceModelUncertainty());
+  }
+  return curve;
+}
+
+TEST(UncertaintyServerTest, ModelUncertaintyFallsAsDataGrowsWithConcreteDropout) {
+  const std::vector<double> concrete = ReferenceCurve(true), fixed = ReferenceCurve(false);
+  for (size_t i = 0; i < concrete.size(); ++i) {
+    std::printf("episodes %3zu: reference U_model concrete %.5f fixed p %.5f\n", 10 * (i + 1),
+                concrete[i], fixed[i]);
+  }
+  const double first = (concrete[0] + concrete[1]) / 2, last = (concrete[6] + concrete[7]) / 2;
+  EXPECT_LT(last, 0.5 * first) << "U_model did not fall as the data grew";
+}
+
 }  // namespace
 }  // namespace bdrl::uncertainty
