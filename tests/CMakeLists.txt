@@ -51,3 +51,11 @@ foreach(area common lcmtypes sim_service agent_service uncertainty_service logge
     endif()
   endforeach()
 endforeach()
+
+# Two "hosts" (network namespaces joined by a veth pair): bdrl-sim on one, bdrl-agent on the
+# other, LCM with ttl=1 (README "Sim workers on other machines"). Skipped (77) without root.
+add_test(NAME integration_two_hosts_veth
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/integration/two_hosts_veth_test.sh"
+                 "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
+set_tests_properties(integration_two_hosts_veth PROPERTIES TIMEOUT 700 SKIP_RETURN_CODE 77
+                     LABELS "netns;multiprocess")
