@@ -71,7 +71,10 @@ void Pump(bdrl::LcmBus& bus, Supervisor& sup, const RunPlan& plan, size_t agent,
   for (const auto& e : sup.Poll(bdrl::MonotonicSeconds())) {
     const std::string& name = sup.spec(e.index).name;
     if (e.index == agent || e.index == dash) continue;  // reported by the caller
-    if (e.kind == Kind::kExited) {
+    if (e.kind == Kind::kHung) {
+      spdlog::warn("{} sent no heartbeat for {:.0f} s: killed as hung (see {})", name,
+                   sup.spec(e.index).hang_timeout_s, sup.spec(e.index).log_path);
+    } else if (e.kind == Kind::kExited) {
       spdlog::warn("{} died ({}); restart {} of {} in {:.0f} s (see {})", name,
                    DescribeStatus(e.status), e.restarts + 1, sup.spec(e.index).max_restarts,
                    sup.spec(e.index).restart_delay_s, sup.spec(e.index).log_path);
@@ -117,10 +120,15 @@ int Launch(Cli& cli) {
                settings.bayes ? "on" : "off", settings.episodes);
 
   bdrl::LcmBus bus(o.lcm_url);
+  Supervisor sup;
   HeartbeatBook book{plan.run_name, {}};
   bus.Subscribe<bdrl::heartbeat_t>(
       bdrl::kHeartbeatChannel,
-      [&book](const std::string&, const bdrl::heartbeat_t& b) { book.Add(b); }, nullptr, 200);
+      [&](const std::string&, const bdrl::heartbeat_t& b) {
+        book.Add(b);
+        sup.MarkAlive(static_cast<pid_t>(b.pid), bdrl::MonotonicSeconds());  // our children only
+      },
+      nullptr, 200);
   int64_t recorded = 0;  // recorded episodes finished by the sims, for the render drain
   bus.Subscribe<bdrl::sim_state_t>(
       "SIM_STATE",
@@ -129,7 +137,6 @@ int Launch(Cli& cli) {
       },
       nullptr, 200);
 
-  Supervisor sup;
   for (const auto& spec : plan.services) sup.Add(spec);
   const size_t agent = sup.Add(plan.agent);
   const size_t dash = plan.dashboard.argv.empty() ? SIZE_MAX : sup.Add(plan.dashboard);
@@ -241,6 +248,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-restarts", o.max_restarts, "restarts per service over the run")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--restart-delay", o.restart_delay_s, "seconds between a death and a restart");
+  app.add_option("--hang-timeout", o.hang_timeout_s,
+                 "seconds without a heartbeat before a service is killed as hung (0: never)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--heartbeat-timeout", cli.heartbeat_timeout_s,
                  "seconds to wait for the services' first heartbeats");
   app.add_option("--drain-timeout", cli.drain_timeout_s,

@@ -77,6 +77,7 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     spec.env = env;
     spec.max_restarts = o.max_restarts;
     spec.restart_delay_s = o.restart_delay_s;
+    spec.hang_timeout_s = hb.empty() ? 0.0 : o.hang_timeout_s;
     return spec;
   };
   const std::string& id = s.run_name;

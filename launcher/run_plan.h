@@ -34,6 +34,7 @@ struct LaunchOptions {
   bool render = true, dashboard = false;
   int max_restarts = 3;
   double restart_delay_s = 1.0;
+  double hang_timeout_s = 30.0;  // a service without a heartbeat this long is killed, restarted
 };
 
 struct RunPlan {

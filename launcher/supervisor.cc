@@ -87,16 +87,39 @@ void Supervisor::Start(size_t index) {
   s.pid = pid;
   s.stopped = false;
   s.restart_at = -1.0;
+  s.alive_at = -1.0;  // the clock starts at the first Poll (the caller's clock)
+  s.hung = false;
   ++s.starts;
+}
+
+bool Supervisor::MarkAlive(pid_t pid, double now_s) {
+  for (Service& s : services_) {
+    if (s.pid == pid && pid > 0) {
+      s.alive_at = now_s;
+      return true;
+    }
+  }
+  return false;
 }
 
 std::vector<SupervisorEvent> Supervisor::Poll(double now_s) {
   std::vector<SupervisorEvent> events;
   for (size_t i = 0; i < services_.size(); ++i) {
     Service& s = services_[i];
+    if (s.pid > 0 && s.spec.hang_timeout_s > 0 && !s.hung && !s.stopped) {
+      if (s.alive_at < 0) s.alive_at = now_s;
+      if (now_s - s.alive_at > s.spec.hang_timeout_s) {
+        s.hung = true;
+        kill(s.spec.own_process_group ? -s.pid : s.pid, SIGKILL);
+        events.push_back({SupervisorEvent::Kind::kHung, i, 0, s.restarts});
+      }
+    }
     if (s.pid > 0) {
       int status = 0;
-      if (waitpid(s.pid, &status, WNOHANG) != s.pid) continue;
+      // A SIGKILLed child exits promptly; wait a little for it, never unboundedly.
+      const bool reaped =
+          s.hung ? WaitFor(s.pid, 2.0, &status) : waitpid(s.pid, &status, WNOHANG) == s.pid;
+      if (!reaped) continue;
       s.pid = -1;
       s.last_status = status;
       if (s.stopped) continue;

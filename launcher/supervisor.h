@@ -1,7 +1,10 @@
 // Supervisor: the child processes of one run, with no LCM in it. Starts each service with its
 // output in a log file (and, for services, in a process group of its own so a terminal Ctrl-C
 // reaches only the launcher), restarts a service that dies within a bounded budget, and stops
-// everything in reverse order of addition, SIGTERM first and SIGKILL after a timeout.
+// everything in reverse order of addition, SIGTERM first and SIGKILL after a timeout. A service
+// with a hang timeout that has not been reported alive (MarkAlive, on each of its heartbeats)
+// for that long is killed (SIGKILL: a hung process may not handle SIGTERM) and then restarted
+// like one that died.
 #pragma once
 
 #include <sys/types.h>
@@ -23,10 +26,11 @@ struct ServiceSpec {
   int max_restarts = 3;           // restarts allowed over the whole run
   double restart_delay_s = 1.0;   // wait between an exit and the restart
   double stop_timeout_s = 10.0;   // SIGTERM, then SIGKILL after this long
+  double hang_timeout_s = 0.0;    // > 0: killed when not alive for this long (0: never)
 };
 
 struct SupervisorEvent {
-  enum class Kind { kExited, kRestarted, kGaveUp };
+  enum class Kind { kExited, kRestarted, kGaveUp, kHung };
   Kind kind;
   size_t index;               // into the services, in Add order
   int status = 0;             // wait status of the exit (kExited, kGaveUp)
@@ -48,8 +52,11 @@ class Supervisor {
   // Forks and execs service `index`; throws std::runtime_error when fork fails. A failed exec
   // shows as an exit with status 127.
   void Start(size_t index);
-  // Reaps exited children and performs due restarts; `now_s` is a monotonic clock.
+  // Reaps exited children, kills hung ones and performs due restarts; `now_s` is a monotonic
+  // clock (the one MarkAlive uses).
   std::vector<SupervisorEvent> Poll(double now_s);
+  // The service with this pid showed it is alive (a heartbeat arrived); false: no such child.
+  bool MarkAlive(pid_t pid, double now_s);
   // Stops one service (SIGTERM, then SIGKILL after its timeout); returns its wait status, or -1
   // when it was not running. It is not restarted afterwards.
   int Stop(size_t index);
@@ -72,6 +79,8 @@ class Supervisor {
     int starts = 0, restarts = 0, last_status = 0;
     bool stopped = false;      // stopped on purpose: never restarted
     double restart_at = -1.0;  // >= 0: a restart is due at this time
+    double alive_at = -1.0;    // last sign of life (start or heartbeat); < 0: unknown
+    bool hung = false;         // killed for hanging; its exit is reported as such
   };
   std::vector<Service> services_;
 };

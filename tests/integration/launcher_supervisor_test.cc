@@ -92,6 +92,41 @@ TEST(LauncherSupervisor, RestartedServiceGetsANewPidAfterItsDelay) {
   EXPECT_EQ(DescribeStatus(events[0].status).rfind("signal 9", 0), 0u);
 }
 
+// A service that stays alive but stops beating is killed as hung and restarted; one that keeps
+// reporting itself alive is left alone.
+TEST(LauncherSupervisor, HungServiceIsKilledAndRestartedOnlyWithoutHeartbeats) {
+  Supervisor sup;
+  ServiceSpec hung = Shell("hung", "exec sleep 30");
+  hung.hang_timeout_s = 0.3;
+  ServiceSpec beating = Shell("beating", "exec sleep 30");
+  beating.hang_timeout_s = 0.3;
+  const size_t h = sup.Add(hung), b = sup.Add(beating);
+  sup.Start(h);
+  sup.Start(b);
+  const pid_t first = sup.pid(h), steady = sup.pid(b);
+  std::vector<SupervisorEvent> events;
+  const double start = Now();
+  while (Now() - start < 1.5) {
+    sup.MarkAlive(sup.pid(b), Now());  // the heartbeat of "beating" only
+    for (const auto& e : sup.Poll(Now())) events.push_back(e);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // poll interval
+  }
+  ASSERT_GE(events.size(), 3u);
+  EXPECT_EQ(events[0].kind, SupervisorEvent::Kind::kHung);
+  EXPECT_EQ(events[0].index, h);
+  EXPECT_EQ(events[1].kind, SupervisorEvent::Kind::kExited);
+  EXPECT_TRUE(WIFSIGNALED(events[1].status) && WTERMSIG(events[1].status) == SIGKILL);
+  EXPECT_TRUE(events[1].will_restart);
+  EXPECT_EQ(events[2].kind, SupervisorEvent::Kind::kRestarted);
+  for (const auto& e : events) EXPECT_EQ(e.index, h) << "the beating service was touched";
+  EXPECT_TRUE(sup.running(b));
+  EXPECT_EQ(sup.pid(b), steady);
+  EXPECT_GE(sup.restarts(h), 1);
+  EXPECT_NE(sup.pid(h), first);
+  EXPECT_FALSE(sup.MarkAlive(first, Now())) << "the killed pid is no longer a child";
+  sup.StopAll();
+}
+
 TEST(LauncherSupervisor, AgentIsReportedNotRestarted) {
   Supervisor sup;
   ServiceSpec spec = Shell("agent", "exit 0");
