@@ -13,6 +13,7 @@
 #include "agent_service/agent_options.h"
 #include "agent_service/env_adapters.h"
 #include "common/clock.h"
+#include "sim_service/scripted_push.h"
 
 namespace bdrl::agent {
 namespace {
@@ -100,6 +101,35 @@ class Diagnostics : public TrainerObserver {
   training_stats_t last_stats_{};
 };
 
+// A scripted FetchPush episode (ScriptedPush), each action replaced by a uniform random one
+// with probability `noise`: demonstrations for the diagnosis "can the learner use good data?".
+Episode PushDemonstration(sim::FetchEnv& env, uint64_t seed, double noise, std::mt19937_64& rng,
+                          bool* success) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0), coin(0.0, 1.0);
+  sim::ScriptedPush script;
+  env.Reset(seed);
+  Episode e;
+  e.num_steps = sim::kMaxEpisodeSteps;
+  const auto record = [&] {
+    e.obs.insert(e.obs.end(), env.observation().begin(), env.observation().end());
+    e.achieved.insert(e.achieved.end(), env.achieved_goal().begin(), env.achieved_goal().end());
+  };
+  e.goal.assign(env.desired_goal().begin(), env.desired_goal().end());
+  record();
+  sim::StepResult r{};
+  for (int t = 0; t < sim::kMaxEpisodeSteps; ++t) {
+    auto a = script(env.observation().data(), env.desired_goal().data());
+    if (coin(rng) < noise) {
+      for (auto& v : a) v = u(rng);
+    }
+    r = env.Step(a.data());
+    e.action.insert(e.action.end(), a.begin(), a.end());
+    record();
+  }
+  *success = r.success;
+  return e;
+}
+
 }  // namespace
 }  // namespace bdrl::agent
 
@@ -108,12 +138,15 @@ int main(int argc, char** argv) {
   CLI::App app{"bdrl-experiment: bdrl-agent's trainer on in-process Fetch envs, with diagnostics"};
   std::string config, checkpoint;
   std::vector<std::string> sets;
-  int report = 100, eval = 0;
+  int report = 100, eval = 0, demos = 0;
+  double demo_noise = 0.3;
   app.add_option("--config", config, "YAML config file (configs/)");
   app.add_option("--set", sets, "override key=value (repeatable)");
   app.add_option("--report", report, "training episodes per progress line");
   app.add_option("--checkpoint", checkpoint, "evaluate this checkpoint.bnn only");
   app.add_option("--eval", eval, "deterministic episodes for --checkpoint");
+  app.add_option("--demo-episodes", demos, "FetchPush only: scripted episodes stored first");
+  app.add_option("--demo-noise", demo_noise, "probability of a random action in a demonstration");
   CLI11_PARSE(app, argc, argv);
   AgentOptions o;
   ConfigSchema schema = MakeAgentSchema(&o);
@@ -138,6 +171,21 @@ int main(int argc, char** argv) {
       std::printf("checkpoint %s: success %.1f %%, return %.2f\n", checkpoint.c_str(),
                   100.0 * r.success_rate, r.mean_return);
       return 0;
+    }
+    if (demos > 0) {
+      if (*task != bdrl::sim::TaskId::kPush) throw ConfigError("--demo-episodes needs FetchPush");
+      bdrl::sim::FetchEnv demo_env(*task);
+      std::mt19937_64 rng(static_cast<uint64_t>(o.trainer.seed) + 99);
+      int successes = 0;
+      for (int i = 0; i < demos; ++i) {
+        bool success = false;
+        const Episode e = PushDemonstration(
+            demo_env, (uint64_t{1} << 41) + static_cast<uint64_t>(i), demo_noise, rng, &success);
+        trainer.AddDemonstration(e);
+        successes += success ? 1 : 0;
+      }
+      std::printf("stored %d scripted demonstrations (noise %.2f), %d successful\n", demos,
+                  demo_noise, successes);
     }
     trainer.Train();
     const auto r = trainer.Evaluate(o.trainer.eval_episodes);

@@ -223,6 +223,16 @@ void Trainer::StoreAndTrain(const Batch& b) {
   update_seconds_ += MonotonicSeconds() - start;
 }
 
+void Trainer::AddDemonstration(const Episode& e) {
+  const double future_p = config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0;
+  buffer_.Store(e);
+  buffer_.RelabelledInputs(e, future_p, rng_, &scratch_obs_, &scratch_goal_);
+  obs_norm_.Update(scratch_obs_.data(), e.num_steps);
+  goal_norm_.Update(scratch_goal_.data(), e.num_steps);
+  obs_norm_.Recompute();
+  goal_norm_.Recompute();
+}
+
 void Trainer::TrainPpo(const Batch& b) {
   const int n = b.n, steps = b.steps, od = spec_.obs_dim, gd = spec_.goal_dim;
   const int ad = spec_.action_dim, in = od + gd;

@@ -67,6 +67,10 @@ class Trainer {
   // Runs n deterministic episodes; publishes and returns the result.
   evaluation_result_t Evaluate(int n);
 
+  // Stores an episode not collected by the policy (e.g. a scripted demonstration) in the replay
+  // and updates the normalisers as for a collected one; no update, no message, no counters.
+  void AddDemonstration(const Episode& episode);
+
   // Checkpoint: network and optimiser tensors plus normalisers and counters (the replay buffer
   // is not saved: a resumed run refills it). Written atomically.
   void SaveCheckpoint(const std::string& path);

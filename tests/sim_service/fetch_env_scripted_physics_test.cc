@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "sim_service/fetch_env.h"
+#include "sim_service/scripted_push.h"
 
 namespace bdrl::sim {
 namespace {
@@ -125,49 +126,11 @@ TEST(FetchEnvScriptedTest, ScriptedPickAndPlaceSucceeds) {
 class PushScript {
  public:
   Action operator()(const FetchEnv& env) {
-    const Vec3 grip = Slice3(env.observation(), 0);
-    const Vec3 block = Slice3(env.observation(), 3);
-    const Vec3& goal = env.desired_goal();
-    const double gx = goal[0] - block[0], gy = goal[1] - block[1];
-    const double distance = std::max(std::hypot(gx, gy), 1e-9);
-    const double ux = gx / distance, uy = gy / distance;  // push direction
-    // Gripper offset from the block, along and across the push line.
-    const double rx = grip[0] - block[0], ry = grip[1] - block[1];
-    const double along = rx * ux + ry * uy, across = -rx * uy + ry * ux;
-    if (pushing_ && (std::abs(across) > kRealignLateral || along > 0.0)) pushing_ = false;
-    const Vec3 behind{block[0] - kBehind * ux, block[1] - kBehind * uy, 0.0};
-    if (!pushing_) {
-      const double miss = std::hypot(behind[0] - grip[0], behind[1] - grip[1]);
-      if (miss > kPlaceTolerance) {
-        const double safe_z = block[2] + kClearance;
-        if (grip[2] < safe_z - 0.01) return MoveToward(grip, {grip[0], grip[1], safe_z}, kGain, 0);
-        return MoveToward(grip, {behind[0], behind[1], safe_z}, kGain, 0.0);
-      }
-      if (grip[2] > block[2] + kZTolerance) {
-        return MoveToward(grip, {behind[0], behind[1], block[2] - kPress}, kGain, 0.0);
-      }
-      pushing_ = true;
-    }
-    // Aim the gripper at the contact point behind the goal, steering back onto the line.
-    const Vec3 aim{goal[0] - kContact * ux, goal[1] - kContact * uy, block[2] - kPress};
-    Action a = MoveToward(grip, aim, kPushGain, 0.0);
-    a[0] = std::clamp(a[0] + kLateralGain * across * uy, -1.0, 1.0);
-    a[1] = std::clamp(a[1] - kLateralGain * across * ux, -1.0, 1.0);
-    return a;
+    return script_(env.observation().data(), env.desired_goal().data());
   }
 
  private:
-  static constexpr double kGain = 2.0 / 0.05;
-  static constexpr double kPushGain = 10.0;  // slower near the goal: the block slides on
-  static constexpr double kLateralGain = 20.0;
-  static constexpr double kBehind = 0.06;
-  static constexpr double kContact = 0.04;    // block half-size plus finger half-depth
-  static constexpr double kClearance = 0.06;  // fingertips above the block top
-  static constexpr double kPress = 0.01;      // aim below the block centre: table level
-  static constexpr double kPlaceTolerance = 0.015;
-  static constexpr double kZTolerance = 0.01;
-  static constexpr double kRealignLateral = 0.03;
-  bool pushing_ = false;
+  ScriptedPush script_;
 };
 
 TEST(FetchEnvScriptedTest, ScriptedPushSucceeds) {
