@@ -120,8 +120,7 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
 }
 
 int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
-  const auto task = sim::ParseTask(o.task);
-  if (!task) throw ConfigError("bad value for key 'task': unknown task '" + o.task + "'");
+  const sim::TaskId task = RequireTask(o.task);
   if (o.run_name.empty()) o.run_name = DefaultRunName(o);
   o.trainer.run_id = o.run_name;
   const std::filesystem::path run_dir = std::filesystem::path(o.runs_dir) / o.run_name;
@@ -138,7 +137,7 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
   std::vector<int> ids(static_cast<size_t>(o.envs));
   std::iota(ids.begin(), ids.end(), o.env_id_offset);
   sim::SimClientOptions sim_options{o.sim_timeout_ms, o.sim_attempts};
-  LcmVectorEnv env(bus, o.run_name, *task, ids, sim_options);
+  LcmVectorEnv env(bus, o.run_name, task, ids, sim_options);
   const VectorEnvSpec& spec = env.spec();
   AlgorithmPair algo = MakeAlgorithm(o, spec.obs_dim + spec.goal_dim, spec.action_dim);
   LcmObserver observer(bus);

@@ -3,6 +3,12 @@
 #include <stdexcept>
 
 namespace bdrl::agent {
+
+sim::TaskId RequireTask(const std::string& name) {
+  const auto task = sim::ParseTask(name);
+  if (!task) throw ConfigError("bad value for key 'task': unknown task '" + name + "'");
+  return *task;
+}
 namespace {
 
 VectorEnvSpec SpecOf(sim::TaskId task, int num_envs) {

@@ -3,14 +3,19 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
+#include "agent_service/config_schema.h"
 #include "agent_service/vector_env.h"
 #include "common/lcm_bus.h"
 #include "sim_service/fetch_env.h"
 #include "sim_service/sim_client.h"
 
 namespace bdrl::agent {
+
+// The task of config key `task`; throws ConfigError naming the key for an unknown task.
+sim::TaskId RequireTask(const std::string& name);
 
 class FetchVectorEnv : public VectorEnv {
  public:

@@ -156,12 +156,11 @@ int main(int argc, char** argv) {
     for (const auto& s : sets) ApplyOverride(s, &flat);
     schema.Apply(flat);
     ValidateAgentOptions(o);
-    const auto task = bdrl::sim::ParseTask(o.task);
-    if (!task) throw ConfigError("bad value for key 'task': unknown task '" + o.task + "'");
-    FetchVectorEnv env(*task, o.envs);
+    const bdrl::sim::TaskId task = RequireTask(o.task);
+    FetchVectorEnv env(task, o.envs);
     const VectorEnvSpec& spec = env.spec();
     AlgorithmPair algo = MakeAlgorithm(o, spec.obs_dim + spec.goal_dim, spec.action_dim);
-    Diagnostics diag(bdrl::sim::GetTaskParams(*task).has_object, report, bdrl::MonotonicSeconds());
+    Diagnostics diag(bdrl::sim::GetTaskParams(task).has_object, report, bdrl::MonotonicSeconds());
     o.trainer.run_id = "experiment";
     o.trainer.eval_data = true;
     Trainer trainer(o.trainer, env, std::move(algo.off_policy), std::move(algo.on_policy), &diag);
@@ -173,8 +172,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (demos > 0) {
-      if (*task != bdrl::sim::TaskId::kPush) throw ConfigError("--demo-episodes needs FetchPush");
-      bdrl::sim::FetchEnv demo_env(*task);
+      if (task != bdrl::sim::TaskId::kPush) throw ConfigError("--demo-episodes needs FetchPush");
+      bdrl::sim::FetchEnv demo_env(task);
       std::mt19937_64 rng(static_cast<uint64_t>(o.trainer.seed) + 99);
       int successes = 0;
       for (int i = 0; i < demos; ++i) {

@@ -185,7 +185,7 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
 
 void Trainer::StoreAndTrain(const Batch& b) {
   const int od = spec_.obs_dim, gd = spec_.goal_dim, ad = spec_.action_dim, steps = b.steps;
-  const double future_p = config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0;
+  const double future_p = this->future_p();
   Episode e;
   e.num_steps = steps;
   for (int i = 0; i < b.n; ++i) {
@@ -197,11 +197,7 @@ void Trainer::StoreAndTrain(const Batch& b) {
     e.achieved = slice(b.achieved, (steps + 1) * gd);
     e.goal = slice(b.goal, gd);
     e.action = slice(b.action, steps * ad);
-    buffer_.Store(e);
-    // Normalisers learn from a relabelled sample of the episode, before training on it.
-    buffer_.RelabelledInputs(e, future_p, rng_, &scratch_obs_, &scratch_goal_);
-    obs_norm_.Update(scratch_obs_.data(), steps);
-    goal_norm_.Update(scratch_goal_.data(), steps);
+    StoreEpisode(e);
   }
   obs_norm_.Recompute();
   goal_norm_.Recompute();
@@ -223,12 +219,16 @@ void Trainer::StoreAndTrain(const Batch& b) {
   update_seconds_ += MonotonicSeconds() - start;
 }
 
-void Trainer::AddDemonstration(const Episode& e) {
-  const double future_p = config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0;
+void Trainer::StoreEpisode(const Episode& e) {
   buffer_.Store(e);
-  buffer_.RelabelledInputs(e, future_p, rng_, &scratch_obs_, &scratch_goal_);
+  // Normalisers learn from a relabelled sample of the episode, before training on it.
+  buffer_.RelabelledInputs(e, future_p(), rng_, &scratch_obs_, &scratch_goal_);
   obs_norm_.Update(scratch_obs_.data(), e.num_steps);
   goal_norm_.Update(scratch_goal_.data(), e.num_steps);
+}
+
+void Trainer::AddDemonstration(const Episode& e) {
+  StoreEpisode(e);
   obs_norm_.Recompute();
   goal_norm_.Recompute();
 }

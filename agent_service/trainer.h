@@ -70,6 +70,8 @@ class Trainer {
   // Stores an episode not collected by the policy (e.g. a scripted demonstration) in the replay
   // and updates the normalisers as for a collected one; no update, no message, no counters.
   void AddDemonstration(const Episode& episode);
+  // HER's relabelling probability, 1 - 1/(1 + k); 0 with HER off.
+  double future_p() const { return config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0; }
 
   // Checkpoint: network and optimiser tensors plus normalisers and counters (the replay buffer
   // is not saved: a resumed run refills it). Written atomically.
@@ -93,6 +95,7 @@ class Trainer {
               std::vector<float>* prev_action);
   void NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const;
   void StoreAndTrain(const Batch& batch);
+  void StoreEpisode(const Episode& episode);  // replay + normaliser sums (no Recompute)
   void TrainPpo(const Batch& batch);
   void Publish(const Batch& batch, bool evaluation);
   void PublishStats();

@@ -38,6 +38,12 @@ void UncertaintyEstimator::Estimate(const float* state, const float* prev_action
   for (int e = 0; e < n; ++e) EstimateEnv(e, policy_action + e * k, rng);
 }
 
+float ModelUncertainty(const nn::ConstMatrixRef& samples, nn::Matrix* mean) {
+  mean->resize(1, samples.cols());
+  *mean = samples.colwise().mean();  // Eq. 7
+  return (samples.rowwise() - mean->row(0)).rowwise().squaredNorm().mean();
+}
+
 void UncertaintyEstimator::EstimateEnv(int env, const float* policy_action, nn::Rng& rng) {
   const int t_count = config_.mc_samples, k = net_.action_dim(), j_count = config_.proposals;
   const int m_count = config_.random_actions, bins = net_.support().num_bins();
@@ -46,8 +52,8 @@ void UncertaintyEstimator::EstimateEnv(int env, const float* policy_action, nn::
   EnvEstimate& out = estimates_[static_cast<size_t>(env)];
 
   // Eq. 7 and Eq. 8.
-  mean_action_.row(env) = actions.colwise().mean();
-  out.u_model = (actions.rowwise() - mean_action_.row(env)).rowwise().squaredNorm().mean();
+  out.u_model = ModelUncertainty(actions, &sample_mean_);
+  mean_action_.row(env) = sample_mean_;
   // Eq. 9: (1/T) sum_t sigma_t^2, then the mean over the k action dims.
   out.u_aleatoric = log_var.array().exp().mean();
 

@@ -22,6 +22,10 @@
 
 namespace bdrl::uncertainty {
 
+/// Eq. 8: U_model = (1/T) sum_t ||a_hat_t - a_hat||^2 over the T x k sampled actions of one
+/// state; writes Eq. 7's mean a_hat (1 x k) into *mean (reused: no allocation once sized).
+float ModelUncertainty(const nn::ConstMatrixRef& samples, nn::Matrix* mean);
+
 struct EstimatorConfig {
   int mc_samples = 20;             // T
   int random_actions = 16;         // M, for the expected distribution E (Eq. 11)
@@ -72,7 +76,7 @@ class UncertaintyEstimator {
   BayesianNetwork& net_;
   EstimatorConfig config_;
   std::vector<EnvEstimate> estimates_;
-  nn::Matrix x_, mean_action_, proposals_, candidates_, expected_, sample_returns_;
+  nn::Matrix x_, mean_action_, sample_mean_, proposals_, candidates_, expected_, sample_returns_;
   std::vector<float> policy_returns_;
   std::vector<float> proposal_scores_, proposal_advantages_, scores_, advantages_;
   ReturnHeadEvaluator evaluator_;

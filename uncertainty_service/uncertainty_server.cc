@@ -316,9 +316,8 @@ double UncertaintyServer::ReferenceModelUncertainty() {
   const nn::ConstMatrixMap a = net_->action();
   double total = 0.0;
   for (int i = 0; i < n; ++i) {
-    const auto block = a.middleRows(static_cast<nn::Index>(i) * samples, samples);
-    const Eigen::RowVectorXf mean = block.colwise().mean();
-    total += (block.rowwise() - mean).rowwise().squaredNorm().mean();  // Eq. 8
+    total += ModelUncertainty(a.middleRows(static_cast<nn::Index>(i) * samples, samples),
+                              &reference_mean_);
   }
   return total / n;
 }

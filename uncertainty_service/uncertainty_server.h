@@ -105,7 +105,7 @@ class UncertaintyServer {
   std::vector<bool> cache_valid_;
   std::vector<float> state_, prev_action_, policy_action_;
   std::vector<float> reference_obs_, reference_goal_, reference_prev_;  // raw rows
-  nn::Matrix reference_x_, reference_rows_;
+  nn::Matrix reference_x_, reference_rows_, reference_mean_;
   nn::Rng reference_rng_;
   agent::Episode episode_;
   std::string last_run_id_;  // counters lock

@@ -147,15 +147,29 @@ TEST(LauncherSupervisor, StopAllInReverseStartOrderAndKillsAStubbornService) {
   const std::string order_file = ::testing::TempDir() + "/launcher_stop_order.txt";
   std::remove(order_file.c_str());
   Supervisor sup;
+  // Each shell writes a ready file once its trap is set; the test waits for all four.
+  const std::string ready = ::testing::TempDir() + "/launcher_ready_";
+  for (const char* name : {"logger", "sim", "render", "agent"}) {
+    std::remove((ready + name).c_str());
+  }
   for (const char* name : {"logger", "sim", "render"}) {
     sup.Add(Shell(name, std::string("trap 'echo ") + name + " >> " + order_file +
-                            "; exit 0' TERM; while :; do sleep 0.05; done"));
+                            "; exit 0' TERM; : > " + ready + name +
+                            "; while :; do sleep 0.05; done"));
   }
-  ServiceSpec stubborn = Shell("agent", "trap '' TERM; while :; do sleep 0.05; done");
+  ServiceSpec stubborn =
+      Shell("agent", "trap '' TERM; : > " + ready + "agent; while :; do sleep 0.05; done");
   stubborn.stop_timeout_s = 0.5;
   const size_t agent = sup.Add(stubborn);
   for (size_t i = 0; i < sup.size(); ++i) sup.Start(i);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the shells set traps
+  const auto all_ready = [&] {
+    for (const char* name : {"logger", "sim", "render", "agent"}) {
+      if (!std::ifstream(ready + name)) return false;
+    }
+    return true;
+  };
+  PollUntil(sup, all_ready);
+  ASSERT_TRUE(all_ready()) << "the shells did not set their traps";
   const std::vector<pid_t> pids{sup.pid(0), sup.pid(1), sup.pid(2), sup.pid(agent)};
   const double t0 = Now();
   const auto order = sup.StopAll();

@@ -3,35 +3,13 @@
 // (The lone-command path is checked too; LCM's own C allocations are not counted.)
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "common/lcm_bus.h"
 #include "sim_service/sim_client.h"
 #include "sim_service/sim_endpoint.h"
 #include "sim_service/sim_server.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// Counting replacements of the global allocation functions (this test binary only). They pair
-// malloc with free by design; GCC's inliner mistakes that for a new/free mismatch.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "support/counting_allocator.h"
 
 namespace bdrl::sim {
 namespace {
@@ -50,10 +28,10 @@ long AllocationsOfTwoEpisodes(bool batch) {
   SimClient client(bus, "bench-run-with-a-name-longer-than-sso", {0, 1, 2, 3}, options);
   const std::vector<double> actions(4 * kActionDim, 0.25);
   const std::vector<int64_t> seeds = {1, 2, 3, 4};
-  const long start = g_allocations.load();
+  const long start = bdrl::testing::Allocations();
   long before = 0;
   for (int episode = 0; episode < 3; ++episode) {
-    if (episode == 1) before = g_allocations.load();
+    if (episode == 1) before = bdrl::testing::Allocations();
     client.Reset(seeds);
     for (int t = 0; t < kMaxEpisodeSteps; ++t) client.Step(actions.data());
   }
@@ -61,7 +39,7 @@ long AllocationsOfTwoEpisodes(bool batch) {
   EXPECT_GT(before - start, 0);
   EXPECT_EQ(server.counters().Get("batches") > 0, batch);
   EXPECT_EQ(client.retransmits(), 0);
-  return g_allocations.load() - before;
+  return bdrl::testing::Allocations() - before;
 }
 
 TEST(SimBatchAllocationTest, BatchedStepAndResetDoNotAllocate) {
@@ -73,10 +51,10 @@ TEST(SimBatchAllocationTest, LoneCommandStepAndResetDoNotAllocate) {
 }
 
 TEST(SimBatchAllocationTest, CounterSeesAllocations) {
-  const long before = g_allocations.load();
+  const long before = bdrl::testing::Allocations();
   void* volatile p = ::operator new(16);  // a direct call cannot be elided
   ::operator delete(p);
-  EXPECT_GT(g_allocations.load(), before);  // the replacement is really in use
+  EXPECT_GT(bdrl::testing::Allocations(), before);  // the replacement is really in use
 }
 
 }  // namespace
