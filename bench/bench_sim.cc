@@ -1,10 +1,16 @@
 // bdrl-bench-sim: physics and env throughput of the four tasks.
 //   BM_MjStep/<task>     raw mj_step rate of the task model (items = mj_step calls)
 //   BM_EnvStep/<task>    in-process env steps (20 substeps + observation; items = env steps)
-//   BM_LcmEnvStep/<task>/<envs>/<batch> env steps through a bdrl-sim child process over LCM,
-//                        4 or 16 envs in lockstep (items = env steps); batch 1 sends each step as
-//                        one SIM_COMMAND_BATCH (SimClient's default), batch 0 as one SIM_COMMAND
-//                        per env (the protocol before batches, for comparison). Needs a multicast
+//   BM_EnvStepLockstep/<task>/<envs> in-process, 4 or 16 envs stepped in turn, as one bdrl-sim
+//                        steps the envs it serves (items = env steps): the same work as
+//                        BM_LcmEnvStep without LCM, so the two differ only by the transport.
+//   BM_LcmEnvStep/<task>/<envs>/<batch>/<pinned> env steps through a bdrl-sim child process
+//                        over LCM, 4 or 16 envs in lockstep (items = env steps); batch 1 sends
+//                        each step as one SIM_COMMAND_BATCH (SimClient's default), batch 0 as
+//                        one SIM_COMMAND per env (the protocol before batches, for comparison);
+//                        pinned 1 runs client and sim on one CPU, as bdrl-launch places an agent
+//                        and its sim (launcher/cpu_placement.h), pinned 0 lets the scheduler
+//                        place them (each round then pays a cross-core wake-up). Needs a multicast
 //                        route: run it through scripts/bench.sh, which uses a private network
 //                        namespace. Counter steps_per_cpu_s: env steps per CPU second of the
 //                        client and bdrl-sim together, which, unlike the wall-clock rate, hardly
@@ -12,6 +18,7 @@
 // Targets (issue 2): EnvStep >= 0.8 x MjStep / 20; LcmEnvStep >= 0.9 x EnvStep.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -101,9 +108,65 @@ void BM_EnvStep(benchmark::State& state) {
   state.SetLabel(bdrl::sim::GetTaskParams(TaskOf(state)).name);
 }
 
+void BM_EnvStepLockstep(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(1));
+  std::vector<std::unique_ptr<FetchEnv>> envs;
+  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<FetchEnv>(TaskOf(state)));
+  const std::vector<double> table = ActionTable(bdrl::sim::kMaxEpisodeSteps * n);
+  int64_t episode = 0;
+  int t = bdrl::sim::kMaxEpisodeSteps;
+  for (auto _ : state) {
+    if (t == bdrl::sim::kMaxEpisodeSteps) {
+      for (int i = 0; i < n; ++i) envs[static_cast<size_t>(i)]->Reset(n * episode + i);
+      ++episode;
+      t = 0;
+    }
+    for (int i = 0; i < n; ++i) {
+      benchmark::DoNotOptimize(envs[static_cast<size_t>(i)]->Step(
+          &table[static_cast<size_t>((t * n + i) * bdrl::sim::kActionDim)]));
+    }
+    ++t;
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+  state.SetLabel(std::string(bdrl::sim::GetTaskParams(TaskOf(state)).name) + " (" +
+                 std::to_string(n) + " envs in turn)");
+}
+
+// Pins this process (and the children it forks afterwards) to its last allowed CPU for its
+// lifetime; restores the affinity it had when destroyed.
+class PinToOneCpu {
+ public:
+  explicit PinToOneCpu(bool pin) {
+    CPU_ZERO(&saved_);
+    if (!pin || sched_getaffinity(0, sizeof(saved_), &saved_) != 0) return;
+    int last = -1;
+    for (int c = 0; c < CPU_SETSIZE; ++c) {
+      if (CPU_ISSET(c, &saved_)) last = c;
+    }
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(last, &one);
+    pinned_ = sched_setaffinity(0, sizeof(one), &one) == 0;
+    cpu_ = last;
+  }
+  ~PinToOneCpu() {
+    if (pinned_) sched_setaffinity(0, sizeof(saved_), &saved_);
+  }
+  PinToOneCpu(const PinToOneCpu&) = delete;
+  PinToOneCpu& operator=(const PinToOneCpu&) = delete;
+  bool pinned() const { return pinned_; }
+  int cpu() const { return cpu_; }
+
+ private:
+  cpu_set_t saved_;
+  bool pinned_ = false;
+  int cpu_ = -1;
+};
+
 void BM_LcmEnvStep(benchmark::State& state) {
   const int kEnvs = static_cast<int>(state.range(1));
   const bool batch = state.range(2) != 0;
+  const PinToOneCpu pin(state.range(3) != 0);
   const std::string task = bdrl::sim::GetTaskParams(TaskOf(state)).name;
   const std::string sim = BDRL_BINARY_DIR "/sim_service/bdrl-sim";
   const std::string envs = std::to_string(kEnvs);
@@ -151,13 +214,27 @@ void BM_LcmEnvStep(benchmark::State& state) {
   kill(pid, SIGTERM);
   waitpid(pid, nullptr, 0);
   state.SetLabel(task + " (" + std::to_string(kEnvs) + " envs, 1 bdrl-sim, " +
-                 (batch ? "batched" : "one message per env") + ")");
+                 (batch ? "batched" : "one message per env") + ", " +
+                 (pin.pinned() ? "pinned to CPU " + std::to_string(pin.cpu()) : "unpinned") + ")");
 }
 
 BENCHMARK(BM_MjStep)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EnvStep)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EnvStepLockstep)->ArgsProduct({{0, 1, 2, 3}, {4, 16}})->Unit(benchmark::kMicrosecond);
+// {task, envs, batch, pinned}: batched pinned (bdrl-launch's placement), batched unpinned, and
+// one message per env pinned.
+void LcmEnvStepArgs(benchmark::internal::Benchmark* b) {
+  for (int task = 0; task < 4; ++task) {
+    for (int envs : {4, 16}) {
+      b->Args({task, envs, 1, 1});
+      b->Args({task, envs, 1, 0});
+      b->Args({task, envs, 0, 1});
+    }
+  }
+}
+
 BENCHMARK(BM_LcmEnvStep)
-    ->ArgsProduct({{0, 1, 2, 3}, {4, 16}, {0, 1}})
+    ->Apply(LcmEnvStepArgs)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime()
     ->MinTime(2.0);

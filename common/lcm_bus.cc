@@ -116,15 +116,19 @@ int LcmBus::Handle(int timeout_ms) {
   }
   if (ready == 0) return 0;
   int handled = 0;
-  // Drain: handleTimeout(0) until nothing is left (lcm-notes 1.8).
+  // Drain (lcm-notes 1.8). A readable fileno means a whole message is queued (udpm's receive
+  // thread writes its notify pipe per complete message), so lcm_handle does not block; then
+  // poll(0) asks whether another is queued. One syscall per check instead of
+  // lcm_handle_timeout(0)'s select plus its own, which the lockstep pays on every step.
   while (true) {
-    const int status = lcm_handle_timeout(impl_->lcm, 0);
-    if (status > 0) {
-      ++handled;
-      continue;
-    }
-    if (status < 0 && errno == EINTR) continue;
-    break;
+    if (lcm_handle(impl_->lcm) != 0) break;
+    ++handled;
+    pfd.revents = 0;
+    int more = 0;
+    do {
+      more = poll(&pfd, 1, 0);
+    } while (more < 0 && errno == EINTR);
+    if (more <= 0) break;
   }
   return handled;
 }

@@ -1,6 +1,6 @@
 # bdrl_launcher: process supervision and the run plan (no LCM). bdrl-launch: the thin shell that
 # waits for heartbeats over LCM and supervises a whole run.
-add_library(bdrl_launcher supervisor.cc run_plan.cc)
+add_library(bdrl_launcher supervisor.cc run_plan.cc cpu_placement.cc)
 target_include_directories(bdrl_launcher PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_launcher PUBLIC yaml-cpp PRIVATE bdrl_warnings)
 

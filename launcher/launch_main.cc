@@ -20,6 +20,7 @@
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
 #include "common/signals.h"
+#include "launcher/cpu_placement.h"
 #include "launcher/run_plan.h"
 #include "launcher/supervisor.h"
 
@@ -118,6 +119,7 @@ int Launch(Cli& cli) {
   spdlog::info("run {} in {} ({} {} on {}, Bayes {}, {} episodes)", plan.run_name, plan.run_dir,
                settings.algorithm, settings.her ? "+ HER" : "", settings.task,
                settings.bayes ? "on" : "off", settings.episodes);
+  spdlog::info("{}", plan.cpu_placement);
 
   bdrl::LcmBus bus(o.lcm_url);
   Supervisor sup;
@@ -259,10 +261,15 @@ int main(int argc, char** argv) {
   app.add_flag("--no-dashboard", cli.no_dashboard, "never start bdrl-dashboard");
   app.add_flag("--dashboard", cli.force_dashboard, "start bdrl-dashboard even without a tty");
   app.add_flag("--no-render", cli.no_render, "no bdrl-render (no videos)");
+  app.add_option("--cpus", o.cpus,
+                 "CPUs of the agent and its sims: auto (one sim: the last allowed CPU, the other "
+                 "services on the rest), off, or a list such as 1 or 2-3")
+      ->capture_default_str();
   app.add_option("--lcm-url", o.lcm_url, "LCM URL for every process (default $LCM_DEFAULT_URL)");
   CLI11_PARSE(app, argc, argv);
   o.agent_args = app.remaining();
   o.render = !cli.no_render;
+  o.allowed_cpus = bdrl::launcher::AllowedCpus();
   o.dashboard = !cli.no_dashboard && (cli.force_dashboard || isatty(STDOUT_FILENO));
   bdrl::InstallStopHandlers();
   try {

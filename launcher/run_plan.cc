@@ -1,5 +1,7 @@
 #include "launcher/run_plan.h"
 
+#include "launcher/cpu_placement.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -81,10 +83,12 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     return spec;
   };
   const std::string& id = s.run_name;
+  const int sims = std::max(1, std::min(o.sims, s.envs));
+  const CpuPlacement cpus = PlaceCpus(o.cpus, sims, o.allowed_cpus);
+  plan.cpu_placement = cpus.reason;
   plan.services.push_back(
       service("bdrl-logger", "bdrl-logger",
               {Bin(o, "logger/bdrl-logger"), "--run-id", id, "--run-dir", plan.run_dir}));
-  const int sims = std::max(1, std::min(o.sims, s.envs));
   for (int k = 0; k < sims; ++k) {
     const int first = s.env_id_offset + k * s.envs / sims;
     const int count = s.env_id_offset + (k + 1) * s.envs / sims - first;
@@ -109,6 +113,10 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
   for (const auto& a : o.agent_args) plan.agent.argv.push_back(a);
   plan.agent.argv.insert(plan.agent.argv.end(), {"--set", "run_name=" + id});
   plan.agent.restart = false;
+  for (auto& spec : plan.services) {
+    spec.cpus = spec.name.rfind("bdrl-sim#", 0) == 0 ? cpus.lockstep : cpus.others;
+  }
+  plan.agent.cpus = cpus.lockstep;
   plan.agent.stop_timeout_s = 60.0;  // it saves a checkpoint on the way out
   if (o.dashboard) {
     plan.dashboard = service("bdrl-dashboard", "",
@@ -118,6 +126,7 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     plan.dashboard.own_process_group = false;
     plan.dashboard.restart = false;
     plan.dashboard.stop_timeout_s = 5.0;
+    plan.dashboard.cpus = cpus.others;
   }
   return plan;
 }

@@ -34,18 +34,22 @@ struct LaunchOptions {
   bool render = true, dashboard = false;
   int max_restarts = 3;
   double restart_delay_s = 1.0;
-  double hang_timeout_s = 30.0;  // a service without a heartbeat this long is killed, restarted
+  double hang_timeout_s = 30.0;   // a service without a heartbeat this long is killed, restarted
+  std::string cpus = "auto";      // PlaceCpus mode: auto, off or a CPU list for agent and sims
+  std::vector<int> allowed_cpus;  // the launcher's own affinity (AllowedCpus())
 };
 
 struct RunPlan {
   std::string run_name, run_dir, logs_dir;
   std::vector<ServiceSpec> services;  // start order; awaited heartbeats before the agent
   ServiceSpec agent;
-  ServiceSpec dashboard;  // argv empty when off
+  ServiceSpec dashboard;      // argv empty when off
+  std::string cpu_placement;  // what PlaceCpus decided, for the launch log
 };
 
 // The services of the run (logger, sims, uncertainty when Bayes is on, render), the agent and
-// the dashboard. `settings.run_name` must be set.
+// the dashboard, placed on CPUs by PlaceCpus(options.cpus, ...). `settings.run_name` must be
+// set; throws std::invalid_argument for a bad CPU list.
 RunPlan MakeRunPlan(const LaunchOptions& options, const RunSettings& settings);
 
 }  // namespace bdrl::launcher

@@ -1,6 +1,7 @@
 #include "launcher/supervisor.h"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -60,6 +61,11 @@ void Supervisor::Start(size_t index) {
   Service& s = services_.at(index);
   if (s.pid > 0) return;
   std::vector<char*> args = CArgs(s.spec.argv);
+  cpu_set_t cpus;  // built before fork: the child only makes the system call
+  CPU_ZERO(&cpus);
+  for (int c : s.spec.cpus) {
+    if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &cpus);
+  }
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed for " + s.spec.name);
@@ -80,6 +86,10 @@ void Supervisor::Start(size_t index) {
       if (null_fd >= 0) dup2(null_fd, STDIN_FILENO);
     }
     for (const auto& [k, v] : s.spec.env) setenv(k.c_str(), v.c_str(), 1);
+    if (!s.spec.cpus.empty() && sched_setaffinity(0, sizeof(cpus), &cpus) != 0) {
+      static const char kMsg[] = "bdrl-launch: sched_setaffinity failed; running unpinned\n";
+      (void)!write(STDERR_FILENO, kMsg, sizeof(kMsg) - 1);
+    }
     execv(args[0], args.data());
     _exit(127);
   }

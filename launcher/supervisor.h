@@ -27,6 +27,7 @@ struct ServiceSpec {
   double restart_delay_s = 1.0;   // wait between an exit and the restart
   double stop_timeout_s = 10.0;   // SIGTERM, then SIGKILL after this long
   double hang_timeout_s = 0.0;    // > 0: killed when not alive for this long (0: never)
+  std::vector<int> cpus;          // CPU affinity set in the child before exec (empty: inherited)
 };
 
 struct SupervisorEvent {

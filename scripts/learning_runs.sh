@@ -24,18 +24,20 @@ while [ $# -gt 0 ]; do
   esac
 done
 BDRL_TARGETS="bdrl-agent bdrl-sim" "$root/scripts/build.sh" > /dev/null
+# shellcheck source=cpu_slots.sh
+source "$root/scripts/cpu_slots.sh"
 mkdir -p "$out"
 
-run_one() {  # task algo seed port
-  local task=$1 algo=$2 seed=$3 port=$4 name="$1__$2_her__$3"
+run_one() {  # task algo seed port cpu (agent and sim share it)
+  local task=$1 algo=$2 seed=$3 port=$4 cpu=$5 name="$1__$2_her__$3"
   local dir="$out/$name"
   [ -f "$dir/summary.json" ] && { echo "skip $name (finished)"; return 0; }
   mkdir -p "$dir"
   export LCM_DEFAULT_URL="udpm://239.255.76.67:$port?ttl=0&recv_buf_size=4194304"
-  "$build/sim_service/bdrl-sim" --task "$task" --envs 2 > "$dir/sim.log" 2>&1 &
+  taskset -c "$cpu" "$build/sim_service/bdrl-sim" --task "$task" --envs 2 > "$dir/sim.log" 2>&1 &
   local sim=$!
-  echo "start $name (port $port)"
-  if "$build/agent_service/bdrl-agent" --config "$root/configs/learning_her.yaml" \
+  echo "start $name (port $port, CPU $cpu)"
+  if taskset -c "$cpu" "$build/agent_service/bdrl-agent" --config "$root/configs/learning_her.yaml" \
       --task "$task" --algo "$algo" --seed "$seed" --episodes "$episodes" \
       --set runs_dir="$out" --set run_name="$name" "${extra[@]}" > "$dir/agent.log" 2>&1 &&
       [ -f "$dir/summary.json" ]; then
@@ -50,8 +52,7 @@ port=7700
 for seed in $seeds; do
   for task in $tasks; do
     for algo in $algos; do
-      while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
-      run_one "$task" "$algo" "$seed" "$port" &
+      slot_start "$jobs" run_one "$task" "$algo" "$seed" "$port"
       port=$((port + 1))
     done
   done

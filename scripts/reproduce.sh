@@ -45,20 +45,25 @@ if ! ip route get 239.255.76.67 > /dev/null 2>&1; then
   exit 1
 fi
 mkdir -p "$out" "$results"
+# shellcheck source=cpu_slots.sh
+source "$root/scripts/cpu_slots.sh"
 launch="$build/launcher/bdrl-launch"
 
 suffix() { if [ "$1" = bayes ]; then echo _bayes; fi; }  # variant -> run-name suffix
 url() { echo "udpm://239.255.76.67:$1?ttl=0&recv_buf_size=4194304"; }
 
-run_one() {  # task algo variant seed port
-  local task=$1 algo=$2 variant=$3 seed=$4 p=$5 bayes=off name
+run_one() {  # task algo variant seed port cpu (the run's agent and sim)
+  local task=$1 algo=$2 variant=$3 seed=$4 p=$5 cpu=$6 bayes=off name
+  # One run at a time: bdrl-launch's own placement (--cpus auto); several: one CPU each.
+  local cpus=auto
+  if [ "$jobs" -gt 1 ]; then cpus=$cpu; fi
   if [ "$variant" = bayes ]; then bayes=on; fi
   name="${task}__${algo}$(suffix "$variant")__${seed}"
   local dir="$out/$name" log="$out/$name.log"
   if [ ! -f "$dir/summary.json" ]; then
     rm -rf "$dir"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$name" \
-      --progress 60 --config "$config" --task "$task" --algo "$algo" --bayes "$bayes" \
+      --cpus "$cpus" --progress 60 --config "$config" --task "$task" --algo "$algo" --bayes "$bayes" \
       --seed "$seed" --episodes "$episodes" --set runs_dir="$out" --set record_every=0 \
       --set record_eval=false "${extra[@]}" >> "$log" 2>&1 || {
         echo "FAILED $name (see $log)"; return 0; }
@@ -68,7 +73,7 @@ run_one() {  # task algo variant seed port
   if [ ! -s "$out/$eval_name/evaluation.csv" ] || [ "$(wc -l < "$out/$eval_name/evaluation.csv")" -lt 2 ]; then
     rm -rf "${out:?}/$eval_name"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$eval_name" \
-      --progress 60 --resume "$dir" --eval "$eval_episodes" --set runs_dir="$out" \
+      --cpus "$cpus" --progress 60 --resume "$dir" --eval "$eval_episodes" --set runs_dir="$out" \
       >> "$log" 2>&1 || echo "FAILED evaluation of $name (see $log)"
   fi
 }
@@ -106,12 +111,12 @@ if [ "$report_only" = 0 ]; then
   echo "reproduce.sh: $total runs ($skipped finished already), $episodes episodes each, $jobs at once; logs in $out/<run>.log"
   last=0
   for g in "${grid[@]}"; do
-    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do
+    while [ -z "$(slot_free "$jobs")" ]; do
       sleep 2
       if [ $(( $(date +%s) - last )) -ge 30 ]; then progress; last=$(date +%s); fi
     done
     # shellcheck disable=SC2086
-    run_one $g "$port" &
+    slot_start "$jobs" run_one $g "$port"
     port=$((port + 1))
   done
   while [ "$(jobs -rp | wc -l)" -gt 0 ]; do

@@ -1,7 +1,8 @@
 // The launcher's process supervision and run plan, with real short-lived processes and no LCM:
 // a dying service is restarted within its budget and then given up on; the agent is never
 // restarted; StopAll goes in reverse start order and SIGKILLs a service that ignores SIGTERM;
-// every service of a plan gets the same run id and run folder.
+// every service of a plan gets the same run id and run folder; the agent and its sim share one
+// pinned CPU and a child really runs with the CPU affinity its spec names.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "launcher/cpu_placement.h"
 #include "launcher/run_plan.h"
 #include "launcher/supervisor.h"
 
@@ -251,6 +253,75 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   const RunPlan plain = MakeRunPlan(o, s);
   ASSERT_EQ(plain.services.size(), 2u);  // logger and one sim
   EXPECT_THROW(ParseEffectiveConfig("seed: 1\n"), std::runtime_error);
+}
+
+TEST(LauncherCpuPlacement, ParsesListsAndPlacesTheLockstepOnOneCpu) {
+  EXPECT_EQ(ParseCpuList("3"), (std::vector<int>{3}));
+  EXPECT_EQ(ParseCpuList("4,0-2,1"), (std::vector<int>{0, 1, 2, 4}));
+  EXPECT_EQ(FormatCpuList({0, 1, 2, 4, 6, 7}), "0-2,4,6-7");
+  for (const char* bad : {"", "1,", "a", "3-1", "-2", "1-x", "99999"}) {
+    try {
+      ParseCpuList(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos)
+          << e.what();
+    }
+  }
+  const std::vector<int> two{0, 1}, four{0, 1, 2, 3};
+  CpuPlacement p = PlaceCpus("auto", 1, two);
+  EXPECT_EQ(p.lockstep, (std::vector<int>{1}));
+  EXPECT_EQ(p.others, (std::vector<int>{0}));
+  p = PlaceCpus("auto", 2, four);  // parallel sims: nothing pinned
+  EXPECT_TRUE(p.lockstep.empty() && p.others.empty());
+  p = PlaceCpus("auto", 1, {5});  // one CPU: nothing to separate
+  EXPECT_TRUE(p.lockstep.empty() && p.others.empty());
+  p = PlaceCpus("off", 1, four);
+  EXPECT_TRUE(p.lockstep.empty() && p.others.empty());
+  p = PlaceCpus("2", 3, four);  // an explicit list pins every sim, as asked
+  EXPECT_EQ(p.lockstep, (std::vector<int>{2}));
+  EXPECT_EQ(p.others, (std::vector<int>{0, 1, 3}));
+  p = PlaceCpus("0-1", 1, two);  // nothing left: the others share the allowed CPUs
+  EXPECT_EQ(p.others, two);
+  EXPECT_THROW(PlaceCpus("7", 1, two), std::invalid_argument);  // not allowed here
+
+  RunSettings s;
+  s.task = "FetchReach";
+  s.algorithm = "sac";
+  s.bayes = true;
+  s.run_name = "r";
+  s.envs = 4;
+  LaunchOptions o;
+  o.build_dir = "/b";
+  o.allowed_cpus = two;
+  const RunPlan plan = MakeRunPlan(o, s);
+  for (const auto& spec : plan.services) {
+    const bool lockstep = spec.name == "bdrl-sim#0";
+    EXPECT_EQ(spec.cpus, lockstep ? std::vector<int>{1} : std::vector<int>{0}) << spec.name;
+  }
+  EXPECT_EQ(plan.agent.cpus, (std::vector<int>{1}));
+  o.cpus = "bogus";
+  EXPECT_THROW(MakeRunPlan(o, s), std::invalid_argument);
+}
+
+TEST(LauncherSupervisor, ChildRunsWithTheAffinityItsSpecNames) {
+  const std::vector<int> allowed = AllowedCpus();
+  ASSERT_FALSE(allowed.empty());
+  const std::string path = ::testing::TempDir() + "bdrl_affinity_" + std::to_string(getpid());
+  Supervisor sup;
+  ServiceSpec spec = Shell("pinned", "grep Cpus_allowed_list /proc/self/status > " + path);
+  spec.cpus = {allowed.back()};
+  const size_t i = sup.Add(spec);
+  sup.Start(i);
+  PollUntil(sup, [&] { return !sup.running(i); });
+  ASSERT_FALSE(sup.running(i));
+  std::ifstream in(path);
+  std::string key, value;
+  in >> key >> value;
+  EXPECT_EQ(key, "Cpus_allowed_list:");
+  EXPECT_EQ(value, std::to_string(allowed.back()));
+  std::remove(path.c_str());
+  EXPECT_EQ(AllowedCpus(), allowed);  // the parent keeps its own affinity
 }
 
 }  // namespace

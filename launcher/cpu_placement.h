@@ -1,0 +1,38 @@
+// CPU placement of a run's processes, with no LCM in it. The agent and its sims work in
+// lockstep: the agent sends a batch of commands and waits, the sim steps and waits. Two
+// processes on two cores then pay a cross-core wake-up on every step (about 1 ms per round on
+// an idle vCPU of this VM, measured in docs/performance.md), which costs Reach a third of its
+// LCM throughput. Pinned to one core the two alternate without that cost and lose nothing,
+// since they never run at the same time. The other services (logger, uncertainty trainer,
+// renderer) get the remaining cores, so they never steal the lockstep core.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace bdrl::launcher {
+
+// The CPUs this process may run on (sched_getaffinity), ascending.
+std::vector<int> AllowedCpus();
+
+// "3", "0,2", "1-3,6" -> ascending unique CPU numbers; throws std::invalid_argument naming
+// the bad part.
+std::vector<int> ParseCpuList(const std::string& list);
+
+struct CpuPlacement {
+  std::vector<int> lockstep;  // agent and sims (empty: not pinned)
+  std::vector<int> others;    // logger, uncertainty, renderer (empty: not pinned)
+  std::string reason;         // one line for the launch log
+};
+
+// mode "off": nothing pinned. "auto": with one sim and at least two allowed CPUs, the lockstep
+// gets the last allowed CPU and the others the rest; several sims step their envs in parallel,
+// so they are left unpinned. Otherwise a CPU list: the lockstep gets it (every sim and the
+// agent, whatever the number of sims), the others the allowed CPUs outside it (all of them when
+// none is left). Throws std::invalid_argument for a bad list or a CPU outside `allowed`.
+CpuPlacement PlaceCpus(const std::string& mode, int sims, const std::vector<int>& allowed);
+
+// "0-1,3" for the log.
+std::string FormatCpuList(const std::vector<int>& cpus);
+
+}  // namespace bdrl::launcher
