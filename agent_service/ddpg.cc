@@ -51,6 +51,52 @@ void ConcatInputsActions(const float* inputs, int input_dim, const float* action
   sa->rightCols(action_dim) = nn::ConstMatrixMap(actions, n, action_dim);
 }
 
+double DeterministicActorStep(const NormalizedBatch& b, int input_dim, int action_dim,
+                              float action_l2, nn::Mlp& actor, nn::Mlp& critic, nn::Adam& adam,
+                              nn::Matrix* sa, nn::Matrix* grad_q, nn::Matrix* grad_action) {
+  const nn::ConstMatrixMap pi = actor.Forward(nn::ConstMatrixMap(b.inputs, b.size, input_dim));
+  ConcatInputsActions(b.inputs, input_dim, pi.data(), action_dim, b.size, sa);
+  const nn::ConstMatrixMap q = critic.Forward(*sa);
+  const float l2_scale = action_l2 / static_cast<float>(b.size * action_dim);
+  const double loss = -q.mean() + l2_scale * pi.squaredNorm();
+  // dL/da = -dQ/da / B through the critic (no critic weight grads) + 2 action_l2 a / (B k).
+  grad_q->setConstant(b.size, 1, -1.0f / static_cast<float>(b.size));
+  critic.Backward(*grad_q, {false, false, true, input_dim});
+  *grad_action = critic.input_grad() + 2.0f * l2_scale * pi;
+  actor.Backward(*grad_action);
+  adam.Step();
+  return loss;
+}
+
+CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, nn::Mlp& critic1,
+                               nn::Mlp& critic2, nn::Adam& adam, nn::Matrix* grad_q) {
+  grad_q->resize(sa.rows(), 1);
+  CriticStepStats stats;
+  for (nn::Mlp* critic : {&critic1, &critic2}) {
+    const nn::ConstMatrixMap q = critic->Forward(sa);
+    stats.loss += nn::MseLoss(q, targets, *grad_q) / 2.0;
+    stats.mean_q += q.mean() / 2.0;
+    critic->Backward(*grad_q);
+  }
+  adam.Step();
+  return stats;
+}
+
+std::vector<nn::NamedTensor> ActorCriticState(
+    int64_t num_updates, nn::Matrix* updates, std::vector<nn::NamedTensor> extra,
+    const std::vector<const std::vector<nn::Parameter>*>& params,
+    const std::vector<std::pair<nn::Adam*, std::string>>& optimisers) {
+  (*updates)(0, 0) = static_cast<float>(num_updates);
+  std::vector<nn::NamedTensor> state = {{"updates", updates}};
+  auto append = [&state](std::vector<nn::NamedTensor> more) {
+    state.insert(state.end(), more.begin(), more.end());
+  };
+  append(std::move(extra));
+  for (const auto* p : params) append(nn::ValuesOf(*p));
+  for (const auto& [adam, prefix] : optimisers) append(adam->state(prefix));
+  return state;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Ddpg
 
@@ -121,33 +167,15 @@ void Ddpg::UpdateCritic(const NormalizedBatch& b) {
 }
 
 void Ddpg::UpdateActor(const NormalizedBatch& b) {
-  const nn::ConstMatrixMap pi = actor_.Forward(nn::ConstMatrixMap(b.inputs, b.size, input_dim_));
-  ConcatInputsActions(b.inputs, input_dim_, pi.data(), action_dim_, b.size, &sa_);
-  const nn::ConstMatrixMap q = critic_.Forward(sa_);
-  const float inv_b = 1.0f / static_cast<float>(b.size);
-  const float l2_scale = config_.action_l2 / static_cast<float>(b.size * action_dim_);
-  stats_.actor_loss = -q.mean() + l2_scale * pi.squaredNorm();
-  // dL/da = -dQ/da / B through the critic (no critic weight grads) + 2 action_l2 a / (B k).
-  grad_q_.setConstant(b.size, 1, -inv_b);
-  critic_.Backward(grad_q_, {false, false, true, input_dim_});
-  grad_action_ = critic_.input_grad() + 2.0f * l2_scale * pi;
-  actor_.Backward(grad_action_);
-  actor_adam_->Step();
+  stats_.actor_loss = DeterministicActorStep(b, input_dim_, action_dim_, config_.action_l2, actor_,
+                                             critic_, *actor_adam_, &sa_, &grad_q_, &grad_action_);
 }
 
 std::vector<nn::NamedTensor> Ddpg::State() {
-  updates_(0, 0) = static_cast<float>(stats_.updates);
-  std::vector<nn::NamedTensor> state = {{"updates", &updates_}};
-  auto append = [&state](std::vector<nn::NamedTensor> more) {
-    state.insert(state.end(), more.begin(), more.end());
-  };
-  for (const auto* params :
-       {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_}) {
-    append(nn::ValuesOf(*params));
-  }
-  append(actor_adam_->state("actor_adam."));
-  append(critic_adam_->state("critic_adam."));
-  return state;
+  return ActorCriticState(
+      stats_.updates, &updates_, {},
+      {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_},
+      {{actor_adam_.get(), "actor_adam."}, {critic_adam_.get(), "critic_adam."}});
 }
 
 void Ddpg::LoadedState() {

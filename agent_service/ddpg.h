@@ -87,4 +87,27 @@ void BellmanTargets(const float* rewards, const float* next_q, int n, float gamm
 void ConcatInputsActions(const float* inputs, int input_dim, const float* actions, int action_dim,
                          int n, nn::Matrix* sa);
 
+// Deterministic policy gradient step (DDPG Eq. 6, TD3 Eq. 4 with Q_1):
+//   L_pi = -mean Q(s, pi(s)) + action_l2 mean pi(s)^2,
+// backpropagated through the critic without its weight gradients, then one Adam step on the
+// actor. Returns L_pi. sa, grad_q and grad_action are the caller's batch-sized workspaces.
+double DeterministicActorStep(const NormalizedBatch& b, int input_dim, int action_dim,
+                              float action_l2, nn::Mlp& actor, nn::Mlp& critic, nn::Adam& adam,
+                              nn::Matrix* sa, nn::Matrix* grad_q, nn::Matrix* grad_action);
+
+struct CriticStepStats {
+  double loss = 0.0, mean_q = 0.0;  // averaged over the critics
+};
+// Regresses both critics of sa = [s, a] onto the same targets (TD3 Eq. 10, SAC Eq. 5) with one
+// Adam over both (SB3).
+CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, nn::Mlp& critic1,
+                               nn::Mlp& critic2, nn::Adam& adam, nn::Matrix* grad_q);
+
+// The checkpoint tensors of an actor-critic algorithm: the update count (written into
+// `updates`), then `extra`, the parameter lists and each optimiser's state under its prefix.
+std::vector<nn::NamedTensor> ActorCriticState(
+    int64_t num_updates, nn::Matrix* updates, std::vector<nn::NamedTensor> extra,
+    const std::vector<const std::vector<nn::Parameter>*>& params,
+    const std::vector<std::pair<nn::Adam*, std::string>>& optimisers);
+
 }  // namespace bdrl::agent

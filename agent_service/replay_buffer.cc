@@ -20,9 +20,22 @@ void FetchSparseReward(const float* achieved, const float* goal, int n, int goal
   }
 }
 
+namespace {
+
+// Whole episodes that fit in the capacity, after checking the dimensions (before dividing).
+int EpisodeCapacity(int64_t capacity_transitions, int num_steps, int obs_dim, int goal_dim,
+                    int action_dim) {
+  if (num_steps < 1 || obs_dim < 1 || goal_dim < 1 || action_dim < 1) {
+    throw std::invalid_argument("EpisodeReplayBuffer: dimensions must be positive");
+  }
+  return static_cast<int>(std::max<int64_t>(1, capacity_transitions / num_steps));
+}
+
+}  // namespace
+
 EpisodeReplayBuffer::EpisodeReplayBuffer(int64_t capacity_transitions, int num_steps, int obs_dim,
                                          int goal_dim, int action_dim, RewardFunction reward)
-    : capacity_(static_cast<int>(std::max<int64_t>(1, capacity_transitions / num_steps))),
+    : capacity_(EpisodeCapacity(capacity_transitions, num_steps, obs_dim, goal_dim, action_dim)),
       num_steps_(num_steps),
       obs_dim_(obs_dim),
       goal_dim_(goal_dim),
@@ -60,40 +73,42 @@ int EpisodeReplayBuffer::FutureIndex(int t, int num_steps, double u) {
   return std::min(t + 1 + static_cast<int>(std::floor(u * (num_steps - t))), num_steps);
 }
 
-void EpisodeReplayBuffer::Sample(int batch_size, double future_p, std::mt19937_64& rng,
-                                 TransitionBatch* out) const {
-  if (size_ == 0) throw std::logic_error("EpisodeReplayBuffer::Sample on an empty buffer");
-  const size_t n = static_cast<size_t>(batch_size);
-  out->size = batch_size;
-  out->obs.resize(n * static_cast<size_t>(obs_dim_));
-  out->next_obs.resize(n * static_cast<size_t>(obs_dim_));
-  out->goal.resize(n * static_cast<size_t>(goal_dim_));
-  out->action.resize(n * static_cast<size_t>(action_dim_));
-  out->reward.resize(n);
+DrawnTransition EpisodeReplayBuffer::Draw(double future_p, std::mt19937_64& rng) const {
+  // The distributions keep no state between calls (libstdc++), so building them per draw gives
+  // the same stream as building them once per batch.
   std::uniform_int_distribution<int> pick_episode(0, size_ - 1);
   std::uniform_int_distribution<int> pick_t(0, num_steps_ - 1);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  const int states = num_steps_ + 1;
-  std::vector<float>& next_ag = next_achieved_;  // ag_{t+1} of each row, for the reward
-  next_ag.resize(n * static_cast<size_t>(goal_dim_));
-  for (int i = 0; i < batch_size; ++i) {
-    const int e = Slot(pick_episode(rng));
-    const int t = pick_t(rng);
-    const float* obs = &obs_[static_cast<size_t>((e * states + t) * obs_dim_)];
-    std::memcpy(&out->obs[static_cast<size_t>(i * obs_dim_)], obs, sizeof(float) * obs_dim_);
-    std::memcpy(&out->next_obs[static_cast<size_t>(i * obs_dim_)], obs + obs_dim_,
-                sizeof(float) * obs_dim_);
-    std::memcpy(&out->action[static_cast<size_t>(i * action_dim_)],
-                &action_[static_cast<size_t>((e * num_steps_ + t) * action_dim_)],
-                sizeof(float) * action_dim_);
-    const float* ag = &achieved_[static_cast<size_t>(e * states * goal_dim_)];
-    std::memcpy(&next_ag[static_cast<size_t>(i * goal_dim_)], ag + (t + 1) * goal_dim_,
-                sizeof(float) * goal_dim_);
-    const float* goal = &goal_[static_cast<size_t>(e * goal_dim_)];
-    if (u01(rng) < future_p) goal = ag + FutureIndex(t, num_steps_, u01(rng)) * goal_dim_;
-    std::memcpy(&out->goal[static_cast<size_t>(i * goal_dim_)], goal, sizeof(float) * goal_dim_);
+  DrawnTransition d;
+  d.slot = Slot(pick_episode(rng));
+  d.t = pick_t(rng);
+  if (u01(rng) < future_p) d.goal_state = FutureIndex(d.t, num_steps_, u01(rng));
+  return d;
+}
+
+void EpisodeReplayBuffer::Sample(int batch_size, double future_p, std::mt19937_64& rng,
+                                 TransitionBatch* out) const {
+  if (size_ == 0) throw std::logic_error("EpisodeReplayBuffer::Sample on an empty buffer");
+  const size_t n = static_cast<size_t>(batch_size), od = static_cast<size_t>(obs_dim_),
+               gd = static_cast<size_t>(goal_dim_), ad = static_cast<size_t>(action_dim_);
+  out->size = batch_size;
+  out->obs.resize(n * od);
+  out->next_obs.resize(n * od);
+  out->goal.resize(n * gd);
+  out->action.resize(n * ad);
+  out->reward.resize(n);
+  next_achieved_.resize(n * gd);  // ag_{t+1} of each row, for the reward
+  for (size_t i = 0; i < n; ++i) {
+    const DrawnTransition d = Draw(future_p, rng);
+    const float* obs = obs_row(d.slot, d.t);
+    std::memcpy(&out->obs[i * od], obs, sizeof(float) * od);
+    std::memcpy(&out->next_obs[i * od], obs + obs_dim_, sizeof(float) * od);
+    std::memcpy(&out->action[i * ad], action_row(d.slot, d.t), sizeof(float) * ad);
+    std::memcpy(&next_achieved_[i * gd], achieved_rows(d.slot) + (d.t + 1) * goal_dim_,
+                sizeof(float) * gd);
+    std::memcpy(&out->goal[i * gd], goal_of(d), sizeof(float) * gd);
   }
-  reward_(next_ag.data(), out->goal.data(), batch_size, goal_dim_, out->reward.data());
+  reward_(next_achieved_.data(), out->goal.data(), batch_size, goal_dim_, out->reward.data());
 }
 
 void EpisodeReplayBuffer::RelabelledInputs(const Episode& e, double future_p, std::mt19937_64& rng,

@@ -36,6 +36,13 @@ using RewardFunction = std::function<void(const float* achieved, const float* go
 void FetchSparseReward(const float* achieved, const float* goal, int n, int goal_dim,
                        float* reward);
 
+// One transition drawn for a batch: where it is stored and which goal it is trained toward.
+struct DrawnTransition {
+  int slot = 0;         // storage slot of the episode (for the row accessors)
+  int t = 0;            // step, 0..T-1
+  int goal_state = -1;  // -1: the episode's desired goal; else the relabelled ag index, t+1..T
+};
+
 class EpisodeReplayBuffer {
  public:
   // capacity in transitions (1e6 in baselines); whole episodes are evicted oldest first.
@@ -61,6 +68,25 @@ class EpisodeReplayBuffer {
 
   // Picks the HER goal index for transition t: t + 1 + floor(u * (T - t)), in [t+1, T].
   static int FutureIndex(int t, int num_steps, double u);
+
+  // Draws one transition as Sample does, with its random draws in Sample's order (episode, t,
+  // HER coin, HER index), so a replay built on this buffer relabels exactly as the agent.
+  DrawnTransition Draw(double future_p, std::mt19937_64& rng) const;
+  // Rows of a stored episode by slot: o_t, ag_0..ag_T, the desired goal, a_t.
+  const float* obs_row(int slot, int t) const {
+    return &obs_[static_cast<size_t>((slot * (num_steps_ + 1) + t) * obs_dim_)];
+  }
+  const float* achieved_rows(int slot) const {
+    return &achieved_[static_cast<size_t>(slot * (num_steps_ + 1) * goal_dim_)];
+  }
+  const float* goal_row(int slot) const { return &goal_[static_cast<size_t>(slot * goal_dim_)]; }
+  const float* action_row(int slot, int t) const {
+    return &action_[static_cast<size_t>((slot * num_steps_ + t) * action_dim_)];
+  }
+  // The goal a drawn transition trains toward.
+  const float* goal_of(const DrawnTransition& d) const {
+    return d.goal_state < 0 ? goal_row(d.slot) : achieved_rows(d.slot) + d.goal_state * goal_dim_;
+  }
 
  private:
   int Slot(int i) const { return (head_ + capacity_ - size_ + i) % capacity_; }

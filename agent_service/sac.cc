@@ -96,17 +96,10 @@ void Sac::UpdateCritics(const NormalizedBatch& b, float alpha) {
                  target_.data());
   // Eq. 5 for both critics; one Adam over both (SB3).
   ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
-  grad_q_.resize(b.size, 1);
-  double loss = 0.0, mean_q = 0.0;
-  for (nn::Mlp* critic : {&critic1_, &critic2_}) {
-    const nn::ConstMatrixMap q = critic->Forward(sa_);
-    loss += nn::MseLoss(q, target_, grad_q_);
-    mean_q += q.mean();
-    critic->Backward(grad_q_);
-  }
-  critic_adam_->Step();
-  stats_.critic_loss = loss / 2.0;
-  stats_.mean_q = mean_q / 2.0;
+  const CriticStepStats c =
+      TwinCriticStep(sa_, target_, critic1_, critic2_, *critic_adam_, &grad_q_);
+  stats_.critic_loss = c.loss;
+  stats_.mean_q = c.mean_q;
 }
 
 void Sac::UpdateActor(const NormalizedBatch& b, float alpha) {
@@ -144,18 +137,12 @@ void Sac::UpdateAlpha() {
 }
 
 std::vector<nn::NamedTensor> Sac::State() {
-  updates_(0, 0) = static_cast<float>(stats_.updates);
-  std::vector<nn::NamedTensor> state = {{"updates", &updates_}, {"log_alpha", &log_alpha_}};
-  auto append = [&state](std::vector<nn::NamedTensor> more) {
-    state.insert(state.end(), more.begin(), more.end());
-  };
-  append(nn::ValuesOf(actor_.parameters("actor.")));
-  append(nn::ValuesOf(critic_params_));
-  append(nn::ValuesOf(critic_target_params_));
-  append(actor_adam_->state("actor_adam."));
-  append(critic_adam_->state("critic_adam."));
-  append(alpha_adam_->state("alpha_adam."));
-  return state;
+  const std::vector<nn::Parameter> actor = actor_.parameters("actor.");
+  return ActorCriticState(stats_.updates, &updates_, {{"log_alpha", &log_alpha_}},
+                          {&actor, &critic_params_, &critic_target_params_},
+                          {{actor_adam_.get(), "actor_adam."},
+                           {critic_adam_.get(), "critic_adam."},
+                           {alpha_adam_.get(), "alpha_adam."}});
 }
 
 void Sac::LoadedState() {

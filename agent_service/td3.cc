@@ -81,45 +81,23 @@ void Td3::UpdateCritics(const NormalizedBatch& b) {
   BellmanTargets(b.rewards, next_q_.data(), b.size, config_.gamma, config_.clip_target,
                  target_.data());
   ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
-  grad_q_.resize(b.size, 1);
-  double loss = 0.0, mean_q = 0.0;
-  for (nn::Mlp* critic : {&critic1_, &critic2_}) {
-    const nn::ConstMatrixMap q = critic->Forward(sa_);
-    loss += nn::MseLoss(q, target_, grad_q_);
-    mean_q += q.mean();
-    critic->Backward(grad_q_);
-  }
-  critic_adam_->Step();
-  stats_.critic_loss = loss / 2.0;
-  stats_.mean_q = mean_q / 2.0;
+  const CriticStepStats c =
+      TwinCriticStep(sa_, target_, critic1_, critic2_, *critic_adam_, &grad_q_);
+  stats_.critic_loss = c.loss;
+  stats_.mean_q = c.mean_q;
 }
 
 void Td3::UpdateActor(const NormalizedBatch& b) {
-  const nn::ConstMatrixMap pi = actor_.Forward(nn::ConstMatrixMap(b.inputs, b.size, input_dim_));
-  ConcatInputsActions(b.inputs, input_dim_, pi.data(), action_dim_, b.size, &sa_);
-  const nn::ConstMatrixMap q = critic1_.Forward(sa_);  // actor loss uses Q_1 only
-  const float l2_scale = config_.action_l2 / static_cast<float>(b.size * action_dim_);
-  stats_.actor_loss = -q.mean() + l2_scale * pi.squaredNorm();
-  grad_q_.setConstant(b.size, 1, -1.0f / static_cast<float>(b.size));
-  critic1_.Backward(grad_q_, {false, false, true, input_dim_});
-  grad_action_ = critic1_.input_grad() + 2.0f * l2_scale * pi;
-  actor_.Backward(grad_action_);
-  actor_adam_->Step();
+  // The actor loss uses Q_1 only (Fujimoto et al. 2018, Alg. 1).
+  stats_.actor_loss = DeterministicActorStep(b, input_dim_, action_dim_, config_.action_l2, actor_,
+                                             critic1_, *actor_adam_, &sa_, &grad_q_, &grad_action_);
 }
 
 std::vector<nn::NamedTensor> Td3::State() {
-  updates_(0, 0) = static_cast<float>(stats_.updates);
-  std::vector<nn::NamedTensor> state = {{"updates", &updates_}};
-  auto append = [&state](std::vector<nn::NamedTensor> more) {
-    state.insert(state.end(), more.begin(), more.end());
-  };
-  for (const auto* params :
-       {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_}) {
-    append(nn::ValuesOf(*params));
-  }
-  append(actor_adam_->state("actor_adam."));
-  append(critic_adam_->state("critic_adam."));
-  return state;
+  return ActorCriticState(
+      stats_.updates, &updates_, {},
+      {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_},
+      {{actor_adam_.get(), "actor_adam."}, {critic_adam_.get(), "critic_adam."}});
 }
 
 void Td3::LoadedState() {

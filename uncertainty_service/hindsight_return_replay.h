@@ -1,8 +1,8 @@
-// HindsightReturnReplay: bdrl-uncertainty's own episode replay. It relabels exactly as the
-// agent's EpisodeReplayBuffer (future strategy, goals from ag_{t+1..T} via
-// EpisodeReplayBuffer::FutureIndex, the same random draws in the same order, reward recomputed
-// from ag_{t+1}), and adds what the Bayesian network trains on: the previous action a_{t-1}
-// (zeros at t = 0) and the discounted Monte-Carlo return-to-go of the relabelled transition,
+// HindsightReturnReplay: bdrl-uncertainty's own episode replay, stored in an EpisodeReplayBuffer
+// and drawn with its Draw, so it relabels exactly as the agent (future strategy, goals from
+// ag_{t+1..T}, the same random draws in the same order, reward recomputed from ag_{t+1}). It
+// adds what the Bayesian network trains on: the previous action a_{t-1} (zeros at t = 0) and
+// the discounted Monte-Carlo return-to-go of the relabelled transition,
 //   G_t = sum_{j=t}^{T-1} gamma^{j-t} r(ag_{j+1}, g').
 #pragma once
 
@@ -39,21 +39,18 @@ class HindsightReturnReplay {
   void RelabelledInputs(const agent::Episode& episode, double future_p, std::mt19937_64& rng,
                         std::vector<float>* obs, std::vector<float>* goal) const;
 
-  int num_episodes() const { return size_; }
-  int num_steps() const { return num_steps_; }
-  int obs_dim() const { return obs_dim_; }
-  int goal_dim() const { return goal_dim_; }
-  int action_dim() const { return action_dim_; }
+  int num_episodes() const { return episodes_.num_episodes(); }
+  int num_steps() const { return episodes_.num_steps(); }
+  int obs_dim() const { return episodes_.obs_dim(); }
+  int goal_dim() const { return episodes_.goal_dim(); }
+  int action_dim() const { return episodes_.action_dim(); }
 
  private:
-  int Slot(int i) const { return (head_ + capacity_ - size_ + i) % capacity_; }
   float ReturnToGo(const float* achieved, const float* goal, int t) const;
 
-  int capacity_, num_steps_, obs_dim_, goal_dim_, action_dim_;
+  agent::EpisodeReplayBuffer episodes_;
   float gamma_;
   agent::RewardFunction reward_;
-  int head_ = 0, size_ = 0;
-  std::vector<float> obs_, achieved_, goal_, action_;
   mutable std::vector<float> next_achieved_, goal_rows_, rewards_;  // Sample() scratch
 };
 

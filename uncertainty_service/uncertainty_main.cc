@@ -5,6 +5,9 @@
 // update budget, so a reply never waits for an update (the server swaps in the new weights
 // between requests).
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -33,6 +36,10 @@ struct ShellOptions {
   int stats_every = 5;              // episodes between BAYES_TRAIN messages
   int checkpoint_every = 100;       // episodes between checkpoints
   double updates_per_episode = 50;  // update budget per episode seen; 0 = unlimited
+  // Nice of the training thread. 0 by default: at nice 10 on a busy machine (two learning runs
+  // on the two cores) it got 816 updates over the 120 episodes of bayes_netns_test against
+  // 5600 at 0, so replies would gain latency at the price of a network that hardly trains.
+  int train_nice = 0;
 };
 
 void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
@@ -73,6 +80,13 @@ class EpisodeQueue {
 // (on its own LCM handle) and save checkpoints.
 void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOptions& shell,
                const std::atomic<bool>& stop) {
+  // A request that arrives while this thread holds the CPU waits for the scheduler; at a lower
+  // priority the serving thread preempts it on wake-up (Linux: nice is per thread).
+  if (shell.train_nice != 0 &&
+      setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), shell.train_nice) != 0) {
+    spdlog::warn("bdrl-uncertainty: could not set the training thread's nice to {}",
+                 shell.train_nice);
+  }
   bdrl::LcmBus bus(shell.url);
   std::deque<bdrl::episode_data_t> pending;
   int64_t last_stats_episode = 0, last_checkpoint_episode = 0;
@@ -202,6 +216,10 @@ int main(int argc, char** argv) {
   app.add_option("--batch-size", config.trainer.batch_size)->check(CLI::Range(1, 65536));
   app.add_option("--updates-per-episode", shell.updates_per_episode, "update budget; 0 unlimited")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--train-nice", shell.train_nice,
+                 "nice of the training thread, so replies preempt updates (0: same as serving)")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   app.add_option("--stats-every", shell.stats_every, "episodes between BAYES_TRAIN messages")
       ->check(CLI::PositiveNumber);
   app.add_option("--checkpoint", shell.checkpoint, "network weights file (loaded if present)");

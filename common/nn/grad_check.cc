@@ -34,6 +34,12 @@ double MaxScaledError(const ConstMatrixRef& a, const ConstMatrixRef& b, double a
   return worst;
 }
 
+Matrix RandomMatrix(Index rows, Index cols, Rng& rng, float scale) {
+  Matrix m(rows, cols);
+  for (Index i = 0; i < m.size(); ++i) m.data()[i] = Uniform(rng, -scale, scale);
+  return m;
+}
+
 double Contract(const ConstMatrixRef& c, const ConstMatrixRef& y) {
   return (c.cast<double>().array() * y.cast<double>().array()).sum();
 }

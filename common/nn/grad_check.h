@@ -4,6 +4,7 @@
 
 #include <functional>
 
+#include "common/nn/rng.h"
 #include "common/nn/tensor.h"
 
 namespace bdrl::nn {
@@ -14,6 +15,9 @@ Matrix NumericalGradient(const std::function<double()>& f, MatrixRef x, float st
 
 /// Largest |a - b| / (atol + rtol |b|) over all entries; <= 1 means "close".
 double MaxScaledError(const ConstMatrixRef& a, const ConstMatrixRef& b, double atol, double rtol);
+
+/// A rows x cols test input with entries uniform in [-scale, scale).
+Matrix RandomMatrix(Index rows, Index cols, Rng& rng, float scale = 1.0f);
 
 /// sum_ij c_ij y_ij in double: a linear test loss whose gradient wrt y is c.
 double Contract(const ConstMatrixRef& c, const ConstMatrixRef& y);

@@ -11,12 +11,6 @@
 namespace bdrl::nn {
 namespace {
 
-Matrix RandomMatrix(Index rows, Index cols, Rng& rng, float scale = 1.0f) {
-  Matrix m(rows, cols);
-  for (Index i = 0; i < m.size(); ++i) m.data()[i] = Uniform(rng, -scale, scale);
-  return m;
-}
-
 // Tolerances: float32 forward, double loss; step 1e-2 on smooth functions (error ~h^2).
 constexpr float kStep = 1e-2f;
 constexpr double kAtol = 2e-3;

@@ -11,12 +11,6 @@
 namespace bdrl::nn {
 namespace {
 
-Matrix RandomMatrix(Index rows, Index cols, Rng& rng, float scale = 1.0f) {
-  Matrix m(rows, cols);
-  for (Index i = 0; i < m.size(); ++i) m.data()[i] = Uniform(rng, -scale, scale);
-  return m;
-}
-
 constexpr float kStep = 1e-2f;
 constexpr double kAtol = 1e-4;
 constexpr double kRtol = 2e-3;

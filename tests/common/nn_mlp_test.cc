@@ -11,12 +11,6 @@
 namespace bdrl::nn {
 namespace {
 
-Matrix RandomMatrix(Index rows, Index cols, Rng& rng, float scale = 1.0f) {
-  Matrix m(rows, cols);
-  for (Index i = 0; i < m.size(); ++i) m.data()[i] = Uniform(rng, -scale, scale);
-  return m;
-}
-
 std::vector<Matrix> RandomMasks(const Mlp& mlp, Index rows, float p, Rng& rng) {
   std::vector<Matrix> masks;
   for (int l = 0; l < mlp.num_layers(); ++l) {

@@ -11,12 +11,6 @@
 namespace bdrl::nn {
 namespace {
 
-Matrix RandomMatrix(Index rows, Index cols, Rng& rng, float scale = 1.0f) {
-  Matrix m(rows, cols);
-  for (Index i = 0; i < m.size(); ++i) m.data()[i] = Uniform(rng, -scale, scale);
-  return m;
-}
-
 TEST(NnTanhGaussianTest, LogProbMatchesNaiveFormulaForModerateValues) {
   Rng rng(31);
   const Matrix mu = RandomMatrix(5, 4, rng);

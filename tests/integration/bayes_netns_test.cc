@@ -1,9 +1,8 @@
 // The whole Bayesian loop over LCM in a private network namespace: bdrl-sim, bdrl-uncertainty
 // and bdrl-agent --bayes on as real processes, SAC + HER on FetchReach. Every published
 // uncertainty is finite and non-negative, the Bayesian network's actions are executed after
-// warm-up, and the service trains on the agent's episodes. U_model is printed along the
-// episodes and on the service's reference states (BAYES_TRAIN); that it falls is shown on
-// fixed data by uncertainty_server_test, not here (see the note below).
+// warm-up, the service trains on the agent's episodes, and U_model falls as it trains: along
+// the episodes the agent publishes and on the service's fixed reference states (BAYES_TRAIN).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -68,10 +67,12 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   for (size_t i = 0; i < episodes.size(); i += 10) {
     std::printf("episodes %zu-%zu: mean U_model %.4f\n", i, i + 9, mean_u(i, i + 10));
   }
-  // Not asserted: over these 120 episodes the learned dropout rates fall (0.10 -> 0.02-0.04)
-  // but U_model stays near 0.035-0.045, because the network is still learning larger actions
-  // (about 1800 updates here on a loaded machine); issue 4.
+  // The concrete-dropout rates fall as data accumulates (regulariser weight 2/N), and U_model
+  // with them. Measured with two learning runs beside it (about 5600 updates, at the service's
+  // budget of 50 per episode): episodes 10-29 0.068, 100-119 0.019; reference states 0.070 at
+  // episodes 6-30, 0.017 at 100-120. Asserted with a margin of two.
   EXPECT_GT(mean_u(20, 120), 0.0);
+  EXPECT_LT(mean_u(100, 120), 0.6 * mean_u(10, 30)) << "U_model did not fall along the episodes";
   const auto reference = [&](int64_t from, int64_t to) {
     double sum = 0.0;
     int n = 0;
@@ -86,6 +87,8 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   }
   EXPECT_GT(reference(20, 40), 0.0);
   EXPECT_TRUE(std::isfinite(reference(100, 121)));
+  EXPECT_LT(reference(100, 121), 0.6 * reference(6, 31))
+      << "U_model on the reference states did not fall (" << bayes_stats.updates << " updates)";
   EXPECT_GT(bayes_stats.updates, 0);
   EXPECT_LT(agent_stats.degraded_steps, 120 * 50 / 10) << "too many steps without a reply";
 }

@@ -19,6 +19,7 @@
 #include "sim_service/sim_client.h"
 #include "sim_service/sim_server.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 #include "support/sim_commands.h"
 
 namespace bdrl::sim {
@@ -45,12 +46,7 @@ class SimNetnsTest : public ::testing::Test {
 
   template <typename Predicate>
   bool WaitFor(Predicate done, double timeout_s) {
-    const double deadline = MonotonicSeconds() + timeout_s;
-    while (!done()) {
-      if (MonotonicSeconds() > deadline) return false;
-      bus_->Handle(20);
-    }
-    return true;
+    return testing::HandleUntil(*bus_, done, timeout_s);
   }
 
   int64_t CounterOf(pid_t pid, const std::string& name) {

@@ -16,6 +16,7 @@
 #include "logger/event_log.h"
 #include "logger/run_filter.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 #include "tests/logger/messages.h"
 #include "tests/logger/temp_dir.h"
 
@@ -41,12 +42,7 @@ class LoggerNetnsTest : public ::testing::Test {
 
   template <typename Predicate>
   bool WaitFor(Predicate done, double timeout_s) {
-    const double deadline = MonotonicSeconds() + timeout_s;
-    while (!done()) {
-      if (MonotonicSeconds() > deadline) return false;
-      bus_->Handle(20);
-    }
-    return true;
+    return bdrl::testing::HandleUntil(*bus_, done, timeout_s);
   }
 
   std::unique_ptr<LcmBus> bus_;

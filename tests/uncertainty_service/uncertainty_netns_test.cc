@@ -13,6 +13,7 @@
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 #include "uncertainty_service/synthetic_episodes.h"
 
 namespace bdrl::uncertainty {
@@ -43,12 +44,7 @@ class UncertaintyNetnsTest : public ::testing::Test {
 
   template <typename Predicate>
   bool WaitFor(Predicate done, double timeout_s) {
-    const double deadline = MonotonicSeconds() + timeout_s;
-    while (!done()) {
-      if (MonotonicSeconds() > deadline) return false;
-      bus_->Handle(20);
-    }
-    return true;
+    return testing::HandleUntil(*bus_, done, timeout_s);
   }
 
   // Sends the request until a reply with its seq arrives (UDP may drop either).
