@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "common/nn/rng.h"
 #include "common/nn/tensor.h"
 
 namespace bdrl::agent {
@@ -44,6 +45,8 @@ class OffPolicyAlgorithm {
   // called after they were filled from a file.
   virtual std::vector<nn::NamedTensor> State() = 0;
   virtual void LoadedState() = 0;
+  // The exploration and sampling stream, checkpointed so a resumed run continues exactly.
+  virtual nn::Rng& rng() = 0;
 };
 
 // One PPO rollout: T steps of N envs, row t * N + i.
@@ -73,6 +76,7 @@ class OnPolicyAlgorithm {
   virtual TrainStats stats() const = 0;
   virtual std::vector<nn::NamedTensor> State() = 0;
   virtual void LoadedState() = 0;
+  virtual nn::Rng& rng() = 0;  // as OffPolicyAlgorithm::rng
 };
 
 }  // namespace bdrl::agent

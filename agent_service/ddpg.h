@@ -48,6 +48,7 @@ class Ddpg : public OffPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
+  nn::Rng& rng() override { return rng_; }
   const DdpgConfig& config() const { return config_; }
 
  private:

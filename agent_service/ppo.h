@@ -70,6 +70,7 @@ class Ppo : public OnPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
+  nn::Rng& rng() override { return rng_; }
   const PpoConfig& config() const { return config_; }
 
  private:

@@ -65,6 +65,9 @@ class EpisodeReplayBuffer {
   int action_dim() const { return action_dim_; }
   // Stored episode i (0 = oldest kept), for checkpoints and tests.
   Episode GetEpisode(int i) const;
+  // Forgets every episode (the storage stays allocated). Storing the episodes of GetEpisode(0..)
+  // in order afterwards gives a buffer that samples exactly as the original.
+  void Clear() { head_ = size_ = 0; }
 
   // Picks the HER goal index for transition t: t + 1 + floor(u * (T - t)), in [t+1, T].
   static int FutureIndex(int t, int num_steps, double u);

@@ -56,6 +56,7 @@ class Sac : public OffPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
+  nn::Rng& rng() override { return rng_; }
   const SacConfig& config() const { return config_; }
   float alpha() const;
 

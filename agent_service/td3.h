@@ -47,6 +47,7 @@ class Td3 : public OffPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
+  nn::Rng& rng() override { return rng_; }
   const Td3Config& config() const { return config_; }
 
  private:

@@ -73,10 +73,14 @@ class Trainer {
   // HER's relabelling probability, 1 - 1/(1 + k); 0 with HER off.
   double future_p() const { return config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0; }
 
-  // Checkpoint: network and optimiser tensors plus normalisers and counters (the replay buffer
-  // is not saved: a resumed run refills it). Written atomically.
+  // Checkpoint: network and optimiser tensors, normalisers, counters, the random streams (the
+  // trainer's and the algorithm's), the returns so far and the replay buffer, all exact, so a
+  // run resumed at an episode boundary continues bit for bit as if it had not stopped (with
+  // the Bayesian selector off: bdrl-uncertainty keeps its own state). Written atomically.
   void SaveCheckpoint(const std::string& path);
-  void LoadCheckpoint(const std::string& path);  // throws std::runtime_error naming the file
+  // Throws std::runtime_error naming the file. Checkpoints from before the exact format (no
+  // replay, no random streams) still load: the replay then starts empty and the streams anew.
+  void LoadCheckpoint(const std::string& path);
 
   int64_t episodes_done() const { return episodes_done_; }
   int64_t env_steps() const { return env_steps_; }
@@ -99,6 +103,7 @@ class Trainer {
   void TrainPpo(const Batch& batch);
   void Publish(const Batch& batch, bool evaluation);
   void PublishStats();
+  void LoadLegacyCheckpoint(const std::string& path);
 
   TrainerConfig config_;
   VectorEnv& env_;

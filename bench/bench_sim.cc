@@ -237,7 +237,7 @@ BENCHMARK(BM_LcmEnvStep)
     ->Apply(LcmEnvStepArgs)
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime()
-    ->MinTime(2.0);
+    ->MinTime(1.0);
 
 }  // namespace
 

@@ -5,8 +5,10 @@
 
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace bdrl::nn {
@@ -101,6 +103,12 @@ std::string ReadFile(const std::string& path) {
   return bytes;
 }
 
+std::size_t PayloadBytes(const std::vector<std::pair<std::uint32_t, std::uint32_t>>& shapes) {
+  std::size_t n = 0;
+  for (const auto& [rows, cols] : shapes) n += static_cast<std::size_t>(rows) * cols * 4;
+  return n;
+}
+
 std::string Shape(std::uint64_t rows, std::uint64_t cols) {
   return std::to_string(rows) + "x" + std::to_string(cols);
 }
@@ -166,8 +174,20 @@ void SaveTensors(const std::string& path, const std::vector<NamedTensor>& tensor
   SyncDirectory(path);
 }
 
-void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensors) {
-  const std::string bytes = ReadFile(path);
+namespace {
+
+// A validated file: magic, version, header, payload size and checksum all checked; `reader`
+// stands at the first payload float.
+struct ParsedFile {
+  std::string bytes;
+  std::vector<std::string> names;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> shapes;
+};
+
+ParsedFile ParseFile(const std::string& path) {
+  ParsedFile f;
+  f.bytes = ReadFile(path);
+  const std::string& bytes = f.bytes;
   if (bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
     throw std::runtime_error(path + ": bad magic (not a BDRLNN01 tensor file)");
   }
@@ -180,17 +200,14 @@ void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensor
   const std::uint32_t version = reader.U32("version");
   if (version != kVersion) reader.Fail("unsupported version " + std::to_string(version));
   const std::uint32_t count = reader.U32("tensor count");
-  // Header: names and shapes.
-  std::vector<std::string> names;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> shapes;
   std::uint64_t payload_floats = 0;
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::uint32_t name_len = reader.U32("tensor header");
     if (name_len > reader.remaining()) reader.Fail("truncated or corrupt file (tensor header)");
-    names.push_back(reader.Bytes(name_len, "tensor name"));
+    f.names.push_back(reader.Bytes(name_len, "tensor name"));
     const std::uint32_t rows = reader.U32("tensor shape");
     const std::uint32_t cols = reader.U32("tensor shape");
-    shapes.emplace_back(rows, cols);
+    f.shapes.emplace_back(rows, cols);
     payload_floats += static_cast<std::uint64_t>(rows) * cols;
   }
   if (payload_floats * 4 != reader.remaining()) {
@@ -204,6 +221,27 @@ void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensor
                   << (8 * i);
   }
   if (Crc32(bytes.data(), crc_pos) != stored_crc) reader.Fail("checksum mismatch (corrupt file)");
+  return f;
+}
+
+}  // namespace
+
+std::vector<TensorInfo> ReadTensorInfo(const std::string& path) {
+  const ParsedFile f = ParseFile(path);
+  std::vector<TensorInfo> info;
+  for (std::size_t i = 0; i < f.names.size(); ++i) {
+    info.push_back({f.names[i], f.shapes[i].first, f.shapes[i].second});
+  }
+  return info;
+}
+
+void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensors) {
+  const ParsedFile f = ParseFile(path);
+  const std::vector<std::string>& names = f.names;
+  const auto& shapes = f.shapes;
+  const std::uint32_t count = static_cast<std::uint32_t>(names.size());
+  Reader reader(path, f.bytes, f.bytes.size() - 4);
+  reader.Bytes(f.bytes.size() - 4 - PayloadBytes(shapes), "header");
   // Match against the destinations before decoding any value.
   if (count != tensors.size()) {
     reader.Fail("file holds " + std::to_string(count) + " tensors, expected " +
@@ -230,6 +268,79 @@ void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensor
     staged.push_back(std::move(m));
   }
   for (std::size_t i = 0; i < tensors.size(); ++i) *tensors[i].tensor = staged[i];
+}
+
+Matrix PackWords(const std::vector<std::uint64_t>& words) {
+  Matrix m(1, static_cast<Index>(4 * words.size()));
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    for (int k = 0; k < 4; ++k) {
+      m(0, static_cast<Index>(4 * i + k)) = static_cast<float>((words[i] >> (16 * k)) & 0xffffu);
+    }
+  }
+  return m;
+}
+
+std::vector<std::uint64_t> UnpackWords(const Matrix& packed) {
+  if (packed.rows() != 1 || packed.cols() % 4 != 0) {
+    throw std::runtime_error("packed words: shape " +
+                             Shape(static_cast<std::uint64_t>(packed.rows()),
+                                   static_cast<std::uint64_t>(packed.cols())) +
+                             " is not 1 x 4n");
+  }
+  std::vector<std::uint64_t> words(static_cast<std::size_t>(packed.cols() / 4));
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    for (int k = 0; k < 4; ++k) {
+      const float piece = packed(0, static_cast<Index>(4 * i + k));
+      if (!(piece >= 0.0f && piece <= 65535.0f) || piece != std::floor(piece)) {
+        throw std::runtime_error("packed words: entry " + std::to_string(4 * i + k) +
+                                 " is not a 16-bit piece");
+      }
+      words[i] |= static_cast<std::uint64_t>(piece) << (16 * k);
+    }
+  }
+  return words;
+}
+
+Matrix PackDoubles(const std::vector<double>& values) {
+  std::vector<std::uint64_t> words(values.size());
+  std::memcpy(words.data(), values.data(), sizeof(double) * values.size());
+  return PackWords(words);
+}
+
+std::vector<double> UnpackDoubles(const Matrix& packed) {
+  const std::vector<std::uint64_t> words = UnpackWords(packed);
+  std::vector<double> values(words.size());
+  std::memcpy(values.data(), words.data(), sizeof(double) * words.size());
+  return values;
+}
+
+Matrix PackRng(const Rng& rng) {
+  std::ostringstream out;
+  out << rng;  // the standard's textual state: 312 words, then the position
+  std::istringstream in(out.str());
+  std::vector<std::uint64_t> words;
+  std::uint64_t w = 0;
+  while (in >> w) words.push_back(w);
+  if (words.size() != static_cast<std::size_t>(kRngStateWords)) {
+    throw std::logic_error("PackRng: unexpected mt19937_64 state of " +
+                           std::to_string(words.size()) + " words");
+  }
+  return PackWords(words);
+}
+
+void UnpackRng(const Matrix& packed, Rng* rng) {
+  const std::vector<std::uint64_t> words = UnpackWords(packed);
+  if (words.size() != static_cast<std::size_t>(kRngStateWords)) {
+    throw std::runtime_error("RNG state of " + std::to_string(words.size()) + " words, expected " +
+                             std::to_string(kRngStateWords));
+  }
+  std::ostringstream text;
+  for (std::uint64_t w : words) text << w << ' ';
+  std::istringstream in(text.str());
+  Rng restored;
+  in >> restored;
+  if (in.fail()) throw std::runtime_error("RNG state does not parse");
+  *rng = restored;
 }
 
 }  // namespace bdrl::nn

@@ -11,6 +11,7 @@
 #include "agent_service/config_schema.h"
 #include "agent_service/point_mass_env.h"
 #include "agent_service/sac.h"
+#include "common/nn/serialize.h"
 
 namespace bdrl::agent {
 namespace {
@@ -103,6 +104,56 @@ TEST(TrainerTest, CheckpointRoundTripRestoresPolicyAndCounters) {
   const auto rb = b->Evaluate(6);
   EXPECT_EQ(ra.mean_return, rb.mean_return);  // same deterministic policy, same eval seeds
   EXPECT_EQ(ra.success_rate, rb.success_rate);
+}
+
+TEST(TrainerTest, ResumedRunContinuesBitForBit) {
+  const std::string path = ::testing::TempDir() + "/trainer_resume.bnn";
+  PointMassEnv env_a({}), env_b({});
+  auto a = MakeTrainer(env_a, nullptr);
+  a->Train(4);  // past learning_starts: the replay and the update stream are in use
+  a->SaveCheckpoint(path);
+  a->Train(4);
+  auto b = MakeTrainer(env_b, nullptr);
+  b->LoadCheckpoint(path);
+  b->Train(4);
+  ASSERT_EQ(a->returns().size(), 16u);
+  EXPECT_EQ(b->returns(), a->returns());  // the first 8 restored, the next 8 recomputed
+  EXPECT_EQ(b->successes(), a->successes());
+  EXPECT_EQ(b->env_steps(), a->env_steps());
+  const auto ra = a->Evaluate(6);
+  const auto rb = b->Evaluate(6);
+  EXPECT_EQ(ra.mean_return, rb.mean_return);
+}
+
+TEST(TrainerTest, CheckpointFromBeforeTheExactFormatStillLoads) {
+  // The session-2 layout: algorithm tensors plus three (hi, lo)-packed trainer tensors.
+  const std::string path = ::testing::TempDir() + "/trainer_legacy.bnn";
+  PointMassEnv env_a({}), env_b({});
+  const int in = env_a.spec().obs_dim + env_a.spec().goal_dim;
+  Sac sac(in, env_a.spec().action_dim, SmallSac(), 3);
+  std::vector<nn::NamedTensor> tensors = sac.State();
+  nn::Matrix obs = nn::Matrix::Zero(1, 2 * 9), goal = nn::Matrix::Zero(1, 2 * 5);
+  nn::Matrix counters(1, 8);
+  counters << 12.0f, 0.0f, 600.0f, 0.0f, 30.0f, 0.0f, 6.0f, 0.0f;
+  tensors.push_back({"trainer.obs_normalizer", &obs});
+  tensors.push_back({"trainer.goal_normalizer", &goal});
+  tensors.push_back({"trainer.counters", &counters});
+  auto b = MakeTrainer(env_b, nullptr);
+  {  // normaliser states of the right length for this env, from a current checkpoint
+    PointMassEnv env_c({});
+    auto c = MakeTrainer(env_c, nullptr);
+    c->SaveCheckpoint(path);
+    for (const auto& t : nn::ReadTensorInfo(path)) {
+      if (t.name == "trainer.obs_normalizer_exact") obs = nn::Matrix::Zero(1, t.cols / 2);
+      if (t.name == "trainer.goal_normalizer_exact") goal = nn::Matrix::Zero(1, t.cols / 2);
+    }
+  }
+  nn::SaveTensors(path, tensors);
+  b->LoadCheckpoint(path);
+  EXPECT_EQ(b->episodes_done(), 12);
+  EXPECT_EQ(b->env_steps(), 600);
+  b->Train(1);  // trains on with an empty replay
+  EXPECT_EQ(b->episodes_done(), 14);
 }
 
 TEST(TrainerTest, CorruptCheckpointThrowsAndLeavesTrainerUnchanged) {

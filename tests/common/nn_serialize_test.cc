@@ -175,5 +175,42 @@ TEST(NnCrc32Test, KnownValue) {
   EXPECT_EQ(Crc32("123456789", 9), 0xCBF43926u);  // the standard CRC-32 check value
 }
 
+TEST_F(NnSerializeTest, ReadTensorInfoListsNamesAndShapesAndRejectsCorruption) {
+  const std::vector<TensorInfo> info = ReadTensorInfo(path_);
+  const std::vector<Parameter> params = net_.parameters();
+  ASSERT_EQ(info.size(), params.size());
+  for (std::size_t i = 0; i < info.size(); ++i) {
+    EXPECT_EQ(info[i].name, params[i].name);
+    EXPECT_EQ(info[i].rows, static_cast<std::uint32_t>(params[i].value->rows()));
+    EXPECT_EQ(info[i].cols, static_cast<std::uint32_t>(params[i].value->cols()));
+  }
+  std::string bytes = ReadBytes();
+  bytes[bytes.size() - 9] ^= 0x10;
+  WriteBytes(bytes);
+  EXPECT_THROW(ReadTensorInfo(path_), std::runtime_error);
+}
+
+TEST(NnExactPacking, WordsDoublesAndRngRoundTripBitForBit) {
+  const std::vector<std::uint64_t> words = {0, 1, 0xFFFFFFFFFFFFFFFFull, 0x0123456789ABCDEFull};
+  EXPECT_EQ(UnpackWords(PackWords(words)), words);
+  const std::vector<double> doubles = {0.1, -1e300, 5e-324, std::nan(""), 1.0 / 3.0};
+  const std::vector<double> back = UnpackDoubles(PackDoubles(doubles));
+  ASSERT_EQ(back.size(), doubles.size());
+  EXPECT_EQ(std::memcmp(back.data(), doubles.data(), sizeof(double) * doubles.size()), 0);
+
+  Rng rng(42);
+  for (int i = 0; i < 1000; ++i) rng();  // mid-stream, not at a block boundary
+  const Matrix packed = PackRng(rng);
+  EXPECT_EQ(packed.cols(), 4 * kRngStateWords);
+  Rng restored(7);
+  UnpackRng(packed, &restored);
+  for (int i = 0; i < 2000; ++i) ASSERT_EQ(restored(), rng()) << "draw " << i;
+
+  Matrix bad = packed;
+  bad(0, 3) = 0.5f;  // not a whole 16-bit piece
+  EXPECT_THROW(UnpackWords(bad), std::runtime_error);
+  EXPECT_THROW(UnpackRng(PackWords({1, 2, 3}), &restored), std::runtime_error);
+}
+
 }  // namespace
 }  // namespace bdrl::nn
