@@ -155,7 +155,7 @@ def main():
             gp = f"""set terminal pngcairo size 800,500
 set output '{png}'
 set title '{t}: {x.upper()} vs {x.upper()} + Bayes (mean ± std over seeds, {WINDOW}-episode average)'
-set xlabel 'episode'; set ylabel 'return'; set yrange [-52:2]; set key bottom right
+set xlabel 'episode'; set ylabel 'return'; set yrange [-52:2]; set key below horizontal
 set style fill transparent solid 0.25 noborder
 plot '{dat}' using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d62728' notitle, \\
      '' using 1:2 with lines lw 2 lc rgb '#d62728' title '{x.upper()}', \\
