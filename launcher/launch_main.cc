@@ -23,6 +23,7 @@
 #include "launcher/cpu_placement.h"
 #include "launcher/run_plan.h"
 #include "launcher/supervisor.h"
+#include "sim_service/sim_protocol.h"
 
 namespace {
 
@@ -133,7 +134,7 @@ int Launch(Cli& cli) {
       nullptr, 200);
   int64_t recorded = 0;  // recorded episodes finished by the sims, for the render drain
   bus.Subscribe<bdrl::sim_state_t>(
-      "SIM_STATE",
+      bdrl::sim::kSimStateChannel,
       [&](const std::string&, const bdrl::sim_state_t& st) {
         if (st.last && st.run_id == plan.run_name) ++recorded;
       },

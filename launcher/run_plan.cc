@@ -69,9 +69,15 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
   plan.logs_dir = plan.run_dir + "/logs";
   std::vector<std::pair<std::string, std::string>> env;
   if (!o.lcm_url.empty()) env.emplace_back("LCM_DEFAULT_URL", o.lcm_url);
+  const std::string& id = s.run_name;
+  const int sims = std::max(1, std::min(o.sims, s.envs));
+  const CpuPlacement cpus = PlaceCpus(o.cpus, sims, o.allowed_cpus);
+  plan.cpu_placement = cpus.reason;
+  // Every service off the lockstep gets cpus.others; the sims and the agent cpus.lockstep.
   auto service = [&](const std::string& name, const std::string& hb,
                      std::vector<std::string> argv) {
     ServiceSpec spec;
+    spec.cpus = cpus.others;
     spec.name = name;
     spec.heartbeat_service = hb;
     spec.argv = std::move(argv);
@@ -82,10 +88,6 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     spec.hang_timeout_s = hb.empty() ? 0.0 : o.hang_timeout_s;
     return spec;
   };
-  const std::string& id = s.run_name;
-  const int sims = std::max(1, std::min(o.sims, s.envs));
-  const CpuPlacement cpus = PlaceCpus(o.cpus, sims, o.allowed_cpus);
-  plan.cpu_placement = cpus.reason;
   plan.services.push_back(
       service("bdrl-logger", "bdrl-logger",
               {Bin(o, "logger/bdrl-logger"), "--run-id", id, "--run-dir", plan.run_dir}));
@@ -96,6 +98,7 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
         service("bdrl-sim#" + std::to_string(k), "bdrl-sim",
                 {Bin(o, "sim_service/bdrl-sim"), "--task", s.task, "--envs", std::to_string(count),
                  "--id-offset", std::to_string(first), "--run-id", id}));
+    plan.services.back().cpus = cpus.lockstep;
   }
   if (s.bayes) {
     plan.services.push_back(
@@ -113,9 +116,6 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
   for (const auto& a : o.agent_args) plan.agent.argv.push_back(a);
   plan.agent.argv.insert(plan.agent.argv.end(), {"--set", "run_name=" + id});
   plan.agent.restart = false;
-  for (auto& spec : plan.services) {
-    spec.cpus = spec.name.rfind("bdrl-sim#", 0) == 0 ? cpus.lockstep : cpus.others;
-  }
   plan.agent.cpus = cpus.lockstep;
   plan.agent.stop_timeout_s = 60.0;  // it saves a checkpoint on the way out
   if (o.dashboard) {
@@ -126,7 +126,6 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     plan.dashboard.own_process_group = false;
     plan.dashboard.restart = false;
     plan.dashboard.stop_timeout_s = 5.0;
-    plan.dashboard.cpus = cpus.others;
   }
   return plan;
 }

@@ -38,13 +38,14 @@
 #include "common/signals.h"
 #include "sim_service/episode_collector.h"
 #include "sim_service/episode_renderer.h"
+#include "sim_service/sim_protocol.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using bdrl::sim::kSimStateChannel;
 using bdrl::sim::RecordedEpisode;
 
-constexpr const char* kSimStateChannel = "SIM_STATE";
 constexpr const char* kRenderVideoChannel = "RENDER_VIDEO";
 
 struct Options {

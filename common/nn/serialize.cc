@@ -53,8 +53,8 @@ std::string Encode(const std::vector<NamedTensor>& tensors) {
 
 class Reader {
  public:
-  Reader(const std::string& path, const std::string& bytes, std::size_t end)
-      : path_(path), bytes_(bytes), end_(end) {}
+  Reader(const std::string& path, const std::string& bytes, std::size_t end, std::size_t start = 0)
+      : path_(path), bytes_(bytes), end_(end), pos_(start) {}
 
   std::uint32_t U32(const char* what) {
     Need(4, what);
@@ -78,6 +78,7 @@ class Reader {
     return s;
   }
   std::size_t remaining() const { return end_ - pos_; }
+  std::size_t pos() const { return pos_; }
   [[noreturn]] void Fail(const std::string& msg) const {
     throw std::runtime_error(path_ + ": " + msg);
   }
@@ -89,7 +90,7 @@ class Reader {
   const std::string& path_;
   const std::string& bytes_;
   std::size_t end_;
-  std::size_t pos_ = 0;
+  std::size_t pos_;
 };
 
 std::string ReadFile(const std::string& path) {
@@ -101,12 +102,6 @@ std::string ReadFile(const std::string& path) {
     throw std::runtime_error(path + ": read failed");
   }
   return bytes;
-}
-
-std::size_t PayloadBytes(const std::vector<std::pair<std::uint32_t, std::uint32_t>>& shapes) {
-  std::size_t n = 0;
-  for (const auto& [rows, cols] : shapes) n += static_cast<std::size_t>(rows) * cols * 4;
-  return n;
 }
 
 std::string Shape(std::uint64_t rows, std::uint64_t cols) {
@@ -176,12 +171,12 @@ void SaveTensors(const std::string& path, const std::vector<NamedTensor>& tensor
 
 namespace {
 
-// A validated file: magic, version, header, payload size and checksum all checked; `reader`
-// stands at the first payload float.
+// A validated file: magic, version, header, payload size and checksum all checked.
 struct ParsedFile {
   std::string bytes;
   std::vector<std::string> names;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> shapes;
+  std::size_t payload_pos = 0;  // offset of the first payload float
 };
 
 ParsedFile ParseFile(const std::string& path) {
@@ -214,6 +209,7 @@ ParsedFile ParseFile(const std::string& path) {
     reader.Fail("truncated or corrupt file (" + std::to_string(reader.remaining()) +
                 " payload bytes, header declares " + std::to_string(payload_floats * 4) + ")");
   }
+  f.payload_pos = reader.pos();
   const std::size_t crc_pos = bytes.size() - 4;
   std::uint32_t stored_crc = 0;
   for (int i = 0; i < 4; ++i) {
@@ -240,8 +236,7 @@ void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensor
   const std::vector<std::string>& names = f.names;
   const auto& shapes = f.shapes;
   const std::uint32_t count = static_cast<std::uint32_t>(names.size());
-  Reader reader(path, f.bytes, f.bytes.size() - 4);
-  reader.Bytes(f.bytes.size() - 4 - PayloadBytes(shapes), "header");
+  Reader reader(path, f.bytes, f.bytes.size() - 4, f.payload_pos);
   // Match against the destinations before decoding any value.
   if (count != tensors.size()) {
     reader.Fail("file holds " + std::to_string(count) + " tensors, expected " +

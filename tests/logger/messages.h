@@ -10,15 +10,11 @@
 #include "bdrl/heartbeat_t.hpp"
 #include "bdrl/training_stats_t.hpp"
 #include "bdrl/video_t.hpp"
+#include "support/lcm_encode.h"
 
 namespace bdrl::logger::testing {
 
-template <typename Msg>
-std::vector<uint8_t> Encode(const Msg& msg) {
-  std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
-  msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
-  return bytes;
-}
+using bdrl::testing::Encode;
 
 inline heartbeat_t Beat(const std::string& service, const std::string& instance,
                         const std::string& run_id, int64_t seq,

@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <vector>
 
 #include "sim_service/fetch_env.h"
 #include "support/counting_allocator.h"
@@ -26,12 +25,7 @@ TEST(FetchEnvAllocationTest, StepAndResetDoNotAllocate) {
 }
 
 TEST(FetchEnvAllocationTest, CounterSeesAllocations) {
-  const long before = bdrl::testing::Allocations();
-  std::vector<double> v;
-  v.resize(16);                           // through std::allocator, as the env's buffers would
-  void* volatile p = ::operator new(16);  // a direct call cannot be elided
-  ::operator delete(p);
-  EXPECT_GT(bdrl::testing::Allocations(), before);  // the replacement is really in use
+  EXPECT_TRUE(bdrl::testing::CountsAllocations());  // the replacement is really in use
 }
 
 }  // namespace

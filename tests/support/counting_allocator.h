@@ -10,6 +10,13 @@
 namespace bdrl::testing {
 inline std::atomic<long> g_allocations{0};
 inline long Allocations() { return g_allocations.load(std::memory_order_relaxed); }
+// True when the replacement below is the one in use (so a zero count means something).
+inline bool CountsAllocations() {
+  const long before = Allocations();
+  void* volatile p = ::operator new(16);  // a direct call cannot be elided
+  ::operator delete(p);
+  return Allocations() > before;
+}
 }  // namespace bdrl::testing
 
 // They pair malloc with free by design; GCC's inliner mistakes that for a new/free mismatch.

@@ -8,29 +8,31 @@
 
 #include "bdrl/sim_batch_command_t.hpp"
 #include "bdrl/sim_command_t.hpp"
+#include "support/lcm_encode.h"
 
 namespace bdrl::testing {
 
-inline sim_command_t ResetCommand(int env_id, int64_t seq, int64_t seed,
-                                  const std::string& run = "run") {
-  sim_command_t c;
+inline sim_command_t Command(int8_t code, int env_id, int64_t seq, const std::string& run) {
+  sim_command_t c{};
   c.run_id = run;
   c.seq = seq;
   c.env_id = env_id;
-  c.command = sim_command_t::COMMAND_RESET;
-  c.seed = seed;
+  c.command = code;
   c.record = false;
   c.action_dim = 0;
   return c;
 }
 
+inline sim_command_t ResetCommand(int env_id, int64_t seq, int64_t seed,
+                                  const std::string& run = "run") {
+  sim_command_t c = Command(sim_command_t::COMMAND_RESET, env_id, seq, run);
+  c.seed = seed;
+  return c;
+}
+
 inline sim_command_t StepCommand(int env_id, int64_t seq, std::vector<double> action,
                                  const std::string& run = "run") {
-  sim_command_t c;
-  c.run_id = run;
-  c.seq = seq;
-  c.env_id = env_id;
-  c.command = sim_command_t::COMMAND_STEP;
+  sim_command_t c = Command(sim_command_t::COMMAND_STEP, env_id, seq, run);
   c.action_dim = static_cast<int32_t>(action.size());
   c.action = std::move(action);
   return c;
@@ -43,13 +45,6 @@ inline sim_batch_command_t BatchCommand(std::vector<sim_command_t> commands,
   b.num_commands = static_cast<int32_t>(commands.size());
   b.commands = std::move(commands);
   return b;
-}
-
-template <typename Msg>
-std::vector<uint8_t> Encode(const Msg& msg) {
-  std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
-  msg.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
-  return bytes;
 }
 
 }  // namespace bdrl::testing
