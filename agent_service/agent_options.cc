@@ -31,6 +31,9 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("episodes", &t.episodes, "training episodes in total");
   s.Add("her", &t.her, "hindsight relabelling (off-policy algorithms)");
   s.Add("her_k", &t.her_k, "future goals per real goal: p = 1 - 1/(1+k)");
+  s.Add("energy_priority", &t.energy_priority.fraction,
+        "fraction of draws by trajectory energy (EBP; 0: uniform)");
+  s.Add("energy_clip", &t.energy_priority.clip, "EBP per-step energy clip");
   s.Add("batch_size", &t.batch_size, "minibatch per update");
   s.Add("buffer_size", &t.buffer_size, "replay capacity, transitions");
   s.Add("updates_per_step", &t.updates_per_step, "update-to-data ratio");
@@ -101,6 +104,9 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(o.trainer.buffer_size >= 50, "buffer_size", "must hold one episode");
   require(o.trainer.updates_per_step >= 0, "updates_per_step", "must be >= 0");
   require(o.trainer.her_k >= 0, "her_k", "must be >= 0");
+  require(o.trainer.energy_priority.fraction >= 0 && o.trainer.energy_priority.fraction <= 1,
+          "energy_priority", "must be in [0, 1]");
+  require(o.trainer.energy_priority.clip > 0, "energy_clip", "must be > 0");
   require(o.trainer.eval_episodes >= 1, "eval_episodes", "must be >= 1");
   require(o.checkpoint_every >= 0, "checkpoint_every", "must be >= 0");
   require(o.sim_timeout_ms >= 1 && o.sim_attempts >= 1, "sim_timeout_ms", "must be >= 1");

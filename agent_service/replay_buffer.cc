@@ -33,6 +33,26 @@ int EpisodeCapacity(int64_t capacity_transitions, int num_steps, int obs_dim, in
 
 }  // namespace
 
+double TrajectoryEnergy(const float* ag, int num_states, int goal_dim, double clip, double dt) {
+  constexpr double kGravity = 9.81;  // unit mass: only the ranking of episodes matters
+  double total = 0.0, previous = 0.0;
+  for (int t = 1; t < num_states; ++t) {
+    const float* now = ag + static_cast<size_t>(t * goal_dim);
+    const float* before = now - goal_dim;
+    double speed2 = 0.0;
+    for (int k = 0; k < goal_dim; ++k) {
+      const double v = (static_cast<double>(now[k]) - before[k]) / dt;
+      speed2 += v * v;
+    }
+    const double potential = goal_dim == 3 ? kGravity * (static_cast<double>(now[2]) - ag[2]) : 0.0;
+    const double energy = potential + 0.5 * speed2;
+    // Only increases count: work done on the object (a falling object gains nothing).
+    total += std::clamp(energy - previous, 0.0, clip);
+    previous = energy;
+  }
+  return total;
+}
+
 EpisodeReplayBuffer::EpisodeReplayBuffer(int64_t capacity_transitions, int num_steps, int obs_dim,
                                          int goal_dim, int action_dim, RewardFunction reward)
     : capacity_(EpisodeCapacity(capacity_transitions, num_steps, obs_dim, goal_dim, action_dim)),
@@ -47,6 +67,46 @@ EpisodeReplayBuffer::EpisodeReplayBuffer(int64_t capacity_transitions, int num_s
   achieved_.resize(c * states * static_cast<size_t>(goal_dim));
   goal_.resize(c * static_cast<size_t>(goal_dim));
   action_.resize(c * static_cast<size_t>(num_steps * action_dim));
+  energy_.assign(c, 0.0);
+  energy_tree_.assign(c + 1, 0.0);
+}
+
+void EpisodeReplayBuffer::set_energy_priority(const EnergyPriority& p) {
+  if (!(p.fraction >= 0.0 && p.fraction <= 1.0) || !(p.clip > 0.0) || !(p.dt > 0.0)) {
+    throw std::invalid_argument(
+        "EpisodeReplayBuffer: energy priority needs fraction in [0, 1], "
+        "clip > 0 and dt > 0");
+  }
+  priority_ = p;
+}
+
+void EpisodeReplayBuffer::Clear() {
+  head_ = size_ = 0;
+  std::fill(energy_.begin(), energy_.end(), 0.0);
+  std::fill(energy_tree_.begin(), energy_tree_.end(), 0.0);
+  energy_total_ = 0.0;
+}
+
+void EpisodeReplayBuffer::SetEnergy(int slot, double energy) {
+  const double delta = energy - energy_[static_cast<size_t>(slot)];
+  energy_[static_cast<size_t>(slot)] = energy;
+  for (int i = slot + 1; i <= capacity_; i += i & -i) energy_tree_[static_cast<size_t>(i)] += delta;
+  energy_total_ += delta;
+}
+
+int EpisodeReplayBuffer::DrawByEnergy(double u) const {
+  // Descend the Fenwick tree to the first slot whose prefix sum exceeds u.
+  int pos = 0;
+  int step = 1;
+  while (step * 2 <= capacity_) step *= 2;
+  for (; step > 0; step /= 2) {
+    const int next = pos + step;
+    if (next <= capacity_ && energy_tree_[static_cast<size_t>(next)] <= u) {
+      pos = next;
+      u -= energy_tree_[static_cast<size_t>(next)];
+    }
+  }
+  return std::min(pos, capacity_ - 1);  // 0-based slot
 }
 
 void EpisodeReplayBuffer::Store(const Episode& e) {
@@ -65,6 +125,8 @@ void EpisodeReplayBuffer::Store(const Episode& e) {
   std::copy(e.goal.begin(), e.goal.end(), goal_.begin() + static_cast<long>(s * e.goal.size()));
   std::copy(e.action.begin(), e.action.end(),
             action_.begin() + static_cast<long>(s * e.action.size()));
+  SetEnergy(head_, TrajectoryEnergy(e.achieved.data(), num_steps_ + 1, goal_dim_, priority_.clip,
+                                    priority_.dt));
   head_ = (head_ + 1) % capacity_;
   size_ = std::min(size_ + 1, capacity_);
 }
@@ -80,7 +142,13 @@ DrawnTransition EpisodeReplayBuffer::Draw(double future_p, std::mt19937_64& rng)
   std::uniform_int_distribution<int> pick_t(0, num_steps_ - 1);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   DrawnTransition d;
-  d.slot = Slot(pick_episode(rng));
+  d.slot = -1;
+  if (priority_.fraction > 0.0 && u01(rng) < priority_.fraction && energy_total_ > 0.0) {
+    d.slot = DrawByEnergy(u01(rng) * energy_total_);
+    // Rounding can land on an empty or zero-energy slot at the very end: draw uniformly then.
+    if (energy_[static_cast<size_t>(d.slot)] <= 0.0) d.slot = -1;
+  }
+  if (d.slot < 0) d.slot = Slot(pick_episode(rng));
   d.t = pick_t(rng);
   if (u01(rng) < future_p) d.goal_state = FutureIndex(d.t, num_steps_, u01(rng));
   return d;

@@ -3,6 +3,10 @@
 // ag_{t+1}..ag_T, the achieved goals *after* the action (pitfall 1), chosen with probability
 // future_p = 1 - 1/(1+k) (0.8 for k = 4, pitfall 2); the reward is recomputed from ag_{t+1}.
 // The 50-step limit is never a terminal (pitfall 4): batches carry no done flags.
+// Optionally a fraction of the episodes is drawn in proportion to their trajectory energy
+// (Zhao & Tresp 2018, "Energy-Based Hindsight Experience Prioritization"): episodes in which the
+// achieved goal (the object) was set in motion or lifted, the rare informative ones on Push,
+// PickAndPlace and Slide, are replayed more often; relabelling is unchanged.
 #pragma once
 
 #include <cstdint>
@@ -43,6 +47,20 @@ struct DrawnTransition {
   int goal_state = -1;  // -1: the episode's desired goal; else the relabelled ag index, t+1..T
 };
 
+// Energy-based episode prioritisation (EBP). fraction = 0 is uniform replay (baselines) and
+// draws no extra random numbers, so results stay bit-identical to a buffer without it.
+struct EnergyPriority {
+  double fraction = 0.0;  // probability that a draw picks its episode by trajectory energy
+  double clip = 0.5;      // per-step clip of the energy increase (EBP's clip_energy for Fetch)
+  double dt = 0.04;       // seconds per env step (20 x 2 ms), for the velocity
+};
+
+// EBP trajectory energy of T+1 achieved goals (3-d positions), Eq. 1-4 of Zhao & Tresp: per
+// step E_t = g (z_t - z_0) + |ag_t - ag_{t-1}|^2 / (2 dt^2) (unit mass), and the trajectory
+// energy is sum_t clip(E_t - E_{t-1}, 0, clip). Goals of other dimensions use the kinetic term.
+double TrajectoryEnergy(const float* achieved, int num_states, int goal_dim, double clip,
+                        double dt);
+
 class EpisodeReplayBuffer {
  public:
   // capacity in transitions (1e6 in baselines); whole episodes are evicted oldest first.
@@ -50,6 +68,10 @@ class EpisodeReplayBuffer {
                       int action_dim, RewardFunction reward = FetchSparseReward);
 
   void Store(const Episode& episode);  // throws std::invalid_argument on wrong sizes
+  // Switches energy prioritisation on for all draws that follow (stored episodes included).
+  void set_energy_priority(const EnergyPriority& p);
+  const EnergyPriority& energy_priority() const { return priority_; }
+  double episode_energy(int i) const { return energy_[static_cast<size_t>(Slot(i))]; }
   // future_p = 0 turns HER off. Allocation-free once `out` has held a batch this large.
   void Sample(int batch_size, double future_p, std::mt19937_64& rng, TransitionBatch* out) const;
   // T relabelled (obs, goal) rows of one episode, for the normalisers (baselines updates its
@@ -67,13 +89,14 @@ class EpisodeReplayBuffer {
   Episode GetEpisode(int i) const;
   // Forgets every episode (the storage stays allocated). Storing the episodes of GetEpisode(0..)
   // in order afterwards gives a buffer that samples exactly as the original.
-  void Clear() { head_ = size_ = 0; }
+  void Clear();
 
   // Picks the HER goal index for transition t: t + 1 + floor(u * (T - t)), in [t+1, T].
   static int FutureIndex(int t, int num_steps, double u);
 
-  // Draws one transition as Sample does, with its random draws in Sample's order (episode, t,
-  // HER coin, HER index), so a replay built on this buffer relabels exactly as the agent.
+  // Draws one transition as Sample does, with its random draws in Sample's order ([energy
+  // coin, when prioritised], episode, t, HER coin, HER index), so a replay built on this buffer
+  // relabels exactly as the agent.
   DrawnTransition Draw(double future_p, std::mt19937_64& rng) const;
   // Rows of a stored episode by slot: o_t, ag_0..ag_T, the desired goal, a_t.
   const float* obs_row(int slot, int t) const {
@@ -93,12 +116,18 @@ class EpisodeReplayBuffer {
 
  private:
   int Slot(int i) const { return (head_ + capacity_ - size_ + i) % capacity_; }
+  // Fenwick tree over slot energies: point update and weighted draw in O(log capacity).
+  void SetEnergy(int slot, double energy);
+  int DrawByEnergy(double u) const;  // u in [0, total energy)
 
   int capacity_, num_steps_, obs_dim_, goal_dim_, action_dim_;
   RewardFunction reward_;
   int head_ = 0, size_ = 0;
   std::vector<float> obs_, achieved_, goal_, action_;
   mutable std::vector<float> next_achieved_;  // Sample() scratch
+  EnergyPriority priority_;
+  std::vector<double> energy_, energy_tree_;  // per slot; Fenwick sums (1-based)
+  double energy_total_ = 0.0;
 };
 
 }  // namespace bdrl::agent

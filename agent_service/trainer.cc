@@ -50,6 +50,7 @@ Trainer::Trainer(TrainerConfig config, VectorEnv& env,
   if ((off_policy_ == nullptr) == (on_policy_ == nullptr)) {
     throw std::invalid_argument("Trainer needs exactly one algorithm");
   }
+  buffer_.set_energy_priority(config_.energy_priority);
 }
 
 Trainer::~Trainer() = default;

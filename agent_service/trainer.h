@@ -25,25 +25,26 @@
 namespace bdrl::agent {
 
 struct TrainerConfig {
-  std::string run_id;             // names every message and file of the run
-  std::string algorithm = "sac";  // ddpg, td3, sac, ppo (labels messages)
-  bool bayes = false;             // labels messages; the selector arrives with issue 4
-  int64_t seed = 1;               // fixes env sampling, network init and exploration
-  int episodes = 300;             // training episodes in total (all envs together)
-  bool her = true;                // hindsight relabelling (off-policy only)
-  int her_k = 4;                  // future_p = 1 - 1/(1+k) = 0.8
-  int batch_size = 256;           // minibatch of each update
-  int64_t buffer_size = 1000000;  // replay capacity in transitions
-  double updates_per_step = 1.0;  // update-to-data ratio: updates per env step collected
-  int random_episodes = 0;        // first episodes act uniformly at random (all envs together)
-  int learning_starts = 1;        // episodes in the buffer before the first update
-  int eval_every = 0;             // evaluate every N training episodes (0: never)
-  int eval_episodes = 10;         // deterministic episodes per evaluation
-  int record_every = 0;           // record every Nth training episode batch for video (0: none)
-  bool record_eval = false;       // record every evaluation episode for video
-  int stats_every = 1;            // publish training stats every N episode batches
-  bool eval_data = false;         // also hand evaluation episodes' data to the observer
-                                  // (diagnostics only: the uncertainty service never sees it)
+  std::string run_id;              // names every message and file of the run
+  std::string algorithm = "sac";   // ddpg, td3, sac, ppo (labels messages)
+  bool bayes = false;              // labels messages; the selector arrives with issue 4
+  int64_t seed = 1;                // fixes env sampling, network init and exploration
+  int episodes = 300;              // training episodes in total (all envs together)
+  bool her = true;                 // hindsight relabelling (off-policy only)
+  int her_k = 4;                   // future_p = 1 - 1/(1+k) = 0.8
+  EnergyPriority energy_priority;  // EBP episode prioritisation (fraction 0: uniform replay)
+  int batch_size = 256;            // minibatch of each update
+  int64_t buffer_size = 1000000;   // replay capacity in transitions
+  double updates_per_step = 1.0;   // update-to-data ratio: updates per env step collected
+  int random_episodes = 0;         // first episodes act uniformly at random (all envs together)
+  int learning_starts = 1;         // episodes in the buffer before the first update
+  int eval_every = 0;              // evaluate every N training episodes (0: never)
+  int eval_episodes = 10;          // deterministic episodes per evaluation
+  int record_every = 0;            // record every Nth training episode batch for video (0: none)
+  bool record_eval = false;        // record every evaluation episode for video
+  int stats_every = 1;             // publish training stats every N episode batches
+  bool eval_data = false;          // also hand evaluation episodes' data to the observer
+                                   // (diagnostics only: the uncertainty service never sees it)
 };
 
 // Receives what the agent publishes; the LCM shell forwards it, tests record it.

@@ -17,7 +17,7 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench_render.cc" AND TARGET bdrl_render)
 endif()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench_uncertainty.cc" AND TARGET bdrl-uncertainty)
   add_executable(bdrl-bench-uncertainty bench_uncertainty.cc)
-  target_link_libraries(bdrl-bench-uncertainty PRIVATE bdrl_transport benchmark::benchmark
+  target_link_libraries(bdrl-bench-uncertainty PRIVATE bdrl_uncertainty bdrl_transport benchmark::benchmark
                         bdrl_warnings)
   add_dependencies(bdrl-bench-uncertainty bdrl-uncertainty)
   target_compile_definitions(bdrl-bench-uncertainty PRIVATE BDRL_BINARY_DIR="${CMAKE_BINARY_DIR}")

@@ -4,6 +4,9 @@
 //                          request, no training (items = replies)
 //   BM_UncertaintyReply/1  the same, warm, training without pause between requests: a reply
 //                          may wait for one update (the worst case of the service loop)
+//   BM_UncertaintyReply/<case>/1  as bdrl-launch places a Bayes run: this process (the agent)
+//                          and the service's serving thread on the last allowed CPU, the
+//                          training thread on the others (/0: nothing pinned)
 // Counters p50_us / p99_us: round-trip latency. Target (issue 4): p99 <= 2 ms for case 0.
 // Needs a multicast route: run it through scripts/bench.sh (a private network namespace).
 #include <benchmark/benchmark.h>
@@ -22,8 +25,10 @@
 #include "bdrl/uncertainty_reply_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
 #include "common/clock.h"
+#include "common/cpu_list.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "uncertainty_service/uncertainty_server.h"
 
 namespace {
 
@@ -74,14 +79,29 @@ bdrl::episode_data_t Episode(int64_t index) {
 
 void BM_UncertaintyReply(benchmark::State& state) {
   const bool training = state.range(0) == 1;
+  const std::vector<int> allowed = bdrl::AllowedCpus();
+  const bool pinned = state.range(1) == 1 && allowed.size() >= 2;
   const std::string service = BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty";
+  std::string serve_cpus, train_cpus;
+  if (pinned) {
+    serve_cpus = std::to_string(allowed.back());
+    train_cpus = bdrl::FormatCpuList(std::vector<int>(allowed.begin(), allowed.end() - 1));
+  }
   const pid_t pid = fork();
   if (pid == 0) {
-    execl(service.c_str(), service.c_str(), "--task", "FetchPush", "--run-id", "bench",
-          "--warmup-episodes", "1", "--warmup-updates", "1", "--updates-per-episode", "0",
-          static_cast<char*>(nullptr));
+    if (pinned) {
+      execl(service.c_str(), service.c_str(), "--task", "FetchPush", "--run-id", "bench",
+            "--warmup-episodes", "1", "--warmup-updates", "1", "--updates-per-episode", "0",
+            "--serve-cpus", serve_cpus.c_str(), "--train-cpus", train_cpus.c_str(),
+            static_cast<char*>(nullptr));
+    } else {
+      execl(service.c_str(), service.c_str(), "--task", "FetchPush", "--run-id", "bench",
+            "--warmup-episodes", "1", "--warmup-updates", "1", "--updates-per-episode", "0",
+            static_cast<char*>(nullptr));
+    }
     _exit(127);
   }
+  if (pinned) bdrl::PinThisThread({allowed.back()});
   try {
     bdrl::LcmBus bus;
     bool alive = false;
@@ -132,12 +152,45 @@ void BM_UncertaintyReply(benchmark::State& state) {
   }
   kill(pid, SIGTERM);
   waitpid(pid, nullptr, 0);
-  state.SetLabel(training ? "2 envs, T=20, training between requests" : "2 envs, T=20, idle");
+  if (pinned) bdrl::PinThisThread(allowed);
+  state.SetLabel(
+      std::string(training ? "2 envs, T=20, training between requests" : "2 envs, T=20, idle") +
+      (pinned ? ", served on the caller's CPU" : ", unpinned"));
 }
 
+// The same request answered in process (no LCM): the compute part of the round trip.
+void BM_UncertaintyAnswer(benchmark::State& state) {
+  bdrl::uncertainty::UncertaintyServerConfig config;
+  config.run_id = "bench";
+  config.network.state_dim = kState;
+  config.warmup_episodes = 1;
+  config.warmup_updates = 1;
+  bdrl::uncertainty::UncertaintyServer server(config);
+  std::string error;
+  for (int i = 0; i < 2; ++i) {
+    if (!server.AddEpisode(Episode(i), &error)) {
+      state.SkipWithError(error.c_str());
+      return;
+    }
+  }
+  server.Train();
+  std::vector<bdrl::uncertainty_request_t> requests;
+  for (int i = 0; i < 64; ++i) requests.push_back(Request(i));
+  int64_t seq = 0;
+  for (auto _ : state) {
+    bdrl::uncertainty_request_t& r = requests[static_cast<size_t>(seq % 64)];
+    r.seq = ++seq;
+    const bdrl::uncertainty_reply_t* reply = nullptr;
+    server.HandleRequest(r, &reply);
+    benchmark::DoNotOptimize(reply);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel("2 envs, T=20, in process");
+}
+BENCHMARK(BM_UncertaintyAnswer)->Unit(benchmark::kMicrosecond);
+
 BENCHMARK(BM_UncertaintyReply)
-    ->Arg(0)
-    ->Arg(1)
+    ->ArgsProduct({{0, 1}, {0, 1}})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime()
     ->MinTime(3.0);

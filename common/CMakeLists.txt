@@ -1,6 +1,6 @@
 # bdrl_common: plain helpers with no LCM (clock, counters, heartbeat model, signals, logging).
 # bdrl_transport: the one LCM wrapper; the only code that includes lcm.h.
-add_library(bdrl_common clock.cc counters.cc heartbeat.cc signals.cc)
+add_library(bdrl_common clock.cc counters.cc cpu_list.cc heartbeat.cc signals.cc)
 target_include_directories(bdrl_common PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_common PUBLIC bdrl_lcmtypes spdlog::spdlog PRIVATE bdrl_warnings)
 

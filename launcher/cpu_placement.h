@@ -10,14 +10,13 @@
 #include <string>
 #include <vector>
 
+#include "common/cpu_list.h"
+
 namespace bdrl::launcher {
 
-// The CPUs this process may run on (sched_getaffinity), ascending.
-std::vector<int> AllowedCpus();
-
-// "3", "0,2", "1-3,6" -> ascending unique CPU numbers; throws std::invalid_argument naming
-// the bad part.
-std::vector<int> ParseCpuList(const std::string& list);
+using bdrl::AllowedCpus;
+using bdrl::FormatCpuList;
+using bdrl::ParseCpuList;
 
 struct CpuPlacement {
   std::vector<int> lockstep;  // agent and sims (empty: not pinned)
@@ -31,8 +30,5 @@ struct CpuPlacement {
 // agent, whatever the number of sims), the others the allowed CPUs outside it (all of them when
 // none is left). Throws std::invalid_argument for a bad list or a CPU outside `allowed`.
 CpuPlacement PlaceCpus(const std::string& mode, int sims, const std::vector<int>& allowed);
-
-// "0-1,3" for the log.
-std::string FormatCpuList(const std::vector<int>& cpus);
 
 }  // namespace bdrl::launcher

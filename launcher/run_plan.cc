@@ -106,6 +106,15 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
                 {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id,
                  "--seed", std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0),
                  "--checkpoint", plan.run_dir + "/bayes.bnn"}));
+    // Replies on the agent's CPU (it waits for them: no idle core to wake), updates elsewhere.
+    if (!cpus.lockstep.empty() && !cpus.others.empty()) {
+      ServiceSpec& u = plan.services.back();
+      u.argv.insert(u.argv.end(), {"--serve-cpus", FormatCpuList(cpus.lockstep), "--train-cpus",
+                                   FormatCpuList(cpus.others)});
+      u.cpus = cpus.others;
+      u.cpus.insert(u.cpus.end(), cpus.lockstep.begin(), cpus.lockstep.end());
+      std::sort(u.cpus.begin(), u.cpus.end());
+    }
   }
   if (o.render) {
     plan.services.push_back(service("bdrl-render", "bdrl-render",

@@ -5,8 +5,6 @@
 // update budget, so a reply never waits for an update (the server swaps in the new weights
 // between requests).
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
-#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +18,7 @@
 
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
+#include "common/cpu_list.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
 #include "common/nn/serialize.h"
@@ -36,10 +35,12 @@ struct ShellOptions {
   int stats_every = 5;              // episodes between BAYES_TRAIN messages
   int checkpoint_every = 100;       // episodes between checkpoints
   double updates_per_episode = 50;  // update budget per episode seen; 0 = unlimited
-  // Nice of the training thread. 0 by default: at nice 10 on a busy machine (two learning runs
-  // on the two cores) it got 816 updates over the 120 episodes of bayes_netns_test against
-  // 5600 at 0, so replies would gain latency at the price of a network that hardly trains.
-  int train_nice = 0;
+  // CPUs of the serving (main) thread and of the training thread; empty: not pinned. bdrl-launch
+  // serves on the agent's CPU: the agent waits for the reply, so the request is answered at
+  // once on a core that is awake, instead of waking an idle vCPU (about 1 ms on this VM), and
+  // the updates run on the other cores. (A training thread at nice 10, tried before, got 816
+  // updates in bayes_netns_test's 120 episodes on a busy machine against 5600 at nice 0.)
+  std::vector<int> serve_cpus, train_cpus;
 };
 
 void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
@@ -80,12 +81,9 @@ class EpisodeQueue {
 // (on its own LCM handle) and save checkpoints.
 void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOptions& shell,
                const std::atomic<bool>& stop) {
-  // A request that arrives while this thread holds the CPU waits for the scheduler; at a lower
-  // priority the serving thread preempts it on wake-up (Linux: nice is per thread).
-  if (shell.train_nice != 0 &&
-      setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), shell.train_nice) != 0) {
-    spdlog::warn("bdrl-uncertainty: could not set the training thread's nice to {}",
-                 shell.train_nice);
+  if (!bdrl::PinThisThread(shell.train_cpus)) {
+    spdlog::warn("bdrl-uncertainty: could not pin the training thread to CPUs {}",
+                 bdrl::FormatCpuList(shell.train_cpus));
   }
   bdrl::LcmBus bus(shell.url);
   std::deque<bdrl::episode_data_t> pending;
@@ -151,7 +149,13 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
                config.network.state_dim, config.estimator.mc_samples, config.network.dropout,
                config.network.concrete_dropout ? "learned" : "fixed", bus.url());
   std::atomic<bool> stop{false};
+  // The training thread is started before the main thread pins itself, so it does not inherit
+  // the serving CPUs; it pins itself to --train-cpus.
   std::thread training([&] { TrainLoop(server, queue, shell, stop); });
+  if (!bdrl::PinThisThread(shell.serve_cpus)) {
+    spdlog::warn("bdrl-uncertainty: could not pin the serving thread to CPUs {}",
+                 bdrl::FormatCpuList(shell.serve_cpus));
+  }
   int64_t replies_at_beat = 0;
   double beat_time = bdrl::MonotonicSeconds();
   while (!bdrl::StopRequested()) {
@@ -216,15 +220,21 @@ int main(int argc, char** argv) {
   app.add_option("--batch-size", config.trainer.batch_size)->check(CLI::Range(1, 65536));
   app.add_option("--updates-per-episode", shell.updates_per_episode, "update budget; 0 unlimited")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--train-nice", shell.train_nice,
-                 "nice of the training thread, so replies preempt updates (0: same as serving)")
-      ->check(CLI::Range(0, 19))
-      ->capture_default_str();
+  std::string serve_cpus, train_cpus;
+  app.add_option("--serve-cpus", serve_cpus, "CPU list of the serving thread (e.g. the agent's)");
+  app.add_option("--train-cpus", train_cpus, "CPU list of the training thread");
   app.add_option("--stats-every", shell.stats_every, "episodes between BAYES_TRAIN messages")
       ->check(CLI::PositiveNumber);
   app.add_option("--checkpoint", shell.checkpoint, "network weights file (loaded if present)");
   CLI11_PARSE(app, argc, argv);
   config.network.concrete_dropout = !fixed_dropout;
+  try {
+    if (!serve_cpus.empty()) shell.serve_cpus = bdrl::ParseCpuList(serve_cpus);
+    if (!train_cpus.empty()) shell.train_cpus = bdrl::ParseCpuList(train_cpus);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("--serve-cpus/--train-cpus: {}", e.what());
+    return 2;
+  }
 
   if (state_dim == 0) {
     if (task.empty() || task == "FetchReach") {

@@ -105,14 +105,17 @@ void SampleConcreteMask(float p, float temperature, Rng& rng, MatrixRef mask) {
     throw std::invalid_argument("SampleConcreteMask: p must be in (0, 1) and t > 0");
   }
   const float logit_p = std::log(p) - std::log1p(-p), keep_scale = 1.0f / (1.0f - p);
+  // The uniform draws in row order (the stream), then the relaxation on the whole matrix with
+  // Eigen's vectorised log and logistic: scalar libm calls made this most of a request's time.
   for (Index r = 0; r < mask.rows(); ++r) {
     for (Index c = 0; c < mask.cols(); ++c) {
-      const float u = std::clamp(UniformFloat(rng), 1e-7f, 1.0f - 1e-7f);
-      const float z =
-          1.0f / (1.0f + std::exp(-(logit_p + std::log(u) - std::log1p(-u)) / temperature));
-      mask(r, c) = (1.0f - z) * keep_scale;
+      mask(r, c) = std::clamp(UniformFloat(rng), 1e-7f, 1.0f - 1e-7f);
     }
   }
+  // z = sigmoid((logit p + log u - log(1 - u)) / t) and the kept fraction (1 - z) / (1 - p),
+  // with 1 - sigmoid(x) = sigmoid(-x).
+  auto u = mask.array();
+  u = keep_scale * (-(logit_p + u.log() - (1.0f - u).log()) / temperature).logistic();
 }
 
 void ApplyDropout(const ConstMatrixRef& mask, const ConstMatrixRef& x, MatrixRef y) {

@@ -110,6 +110,90 @@ TEST(ReplayBufferTest, SameSeedSameBatch) {
   EXPECT_EQ(x.reward, y.reward);
 }
 
+// An episode whose object rests (ag constant) or, from step `lift`, rises 1 cm per step.
+Episode ObjectEpisode(int id, int lift) {
+  Episode e = LineEpisode(id);
+  e.achieved.clear();
+  for (int t = 0; t <= kT; ++t) {
+    const float z = t > lift ? 0.01f * static_cast<float>(t - lift) : 0.0f;
+    e.achieved.insert(e.achieved.end(), {0.5f, 0.5f, z});
+  }
+  return e;
+}
+
+TEST(ReplayBufferTest, TrajectoryEnergyCountsWorkDoneOnTheObject) {
+  const Episode rest = ObjectEpisode(0, kT);
+  EXPECT_EQ(TrajectoryEnergy(rest.achieved.data(), kT + 1, 3, 0.5, 0.04), 0.0);
+  // Lift from step 2: steps 3..5 each rise 1 cm at 0.25 m/s. The first moving step gains
+  // g 0.01 + 0.25^2 / 2, the next two g 0.01 each (speed constant): the sum of the increases.
+  const Episode lifted = ObjectEpisode(0, 2);
+  const double expected = 3 * 9.81 * 0.01 + 0.5 * 0.25 * 0.25;
+  EXPECT_NEAR(TrajectoryEnergy(lifted.achieved.data(), kT + 1, 3, 0.5, 0.04), expected, 1e-5);
+  // Per-step clip: the first step's gain (0.13) is cut to 0.05, the others (0.098) too.
+  EXPECT_NEAR(TrajectoryEnergy(lifted.achieved.data(), kT + 1, 3, 0.05, 0.04), 0.15, 1e-6);
+  // Falling gains nothing: reverse the lift.
+  std::vector<float> fall(lifted.achieved.rbegin(), lifted.achieved.rend());
+  for (size_t i = 0; i + 2 < fall.size(); i += 3) std::swap(fall[i], fall[i + 2]);  // xyz order
+  EXPECT_EQ(TrajectoryEnergy(fall.data(), kT + 1, 3, 0.5, 0.04), 0.0);
+}
+
+TEST(ReplayBufferTest, EnergyPriorityDrawsEpisodesInProportionToTheirEnergy) {
+  EpisodeReplayBuffer buffer(1000, kT, 2, 3, 4);
+  buffer.set_energy_priority({1.0, 10.0, 0.04});
+  buffer.Store(ObjectEpisode(0, kT));  // resting: energy 0, never drawn by energy
+  buffer.Store(ObjectEpisode(1, 4));   // one step of lift
+  buffer.Store(ObjectEpisode(2, 2));   // three steps
+  const double e1 = buffer.episode_energy(1), e2 = buffer.episode_energy(2);
+  ASSERT_GT(e1, 0.0);
+  ASSERT_GT(e2, e1);
+  std::mt19937_64 rng(5);
+  TransitionBatch batch;
+  const int n = 30000;
+  buffer.Sample(n, 0.8, rng, &batch);
+  int counts[3] = {0, 0, 0};
+  for (int i = 0; i < n; ++i) ++counts[static_cast<int>(batch.obs[2 * i + 1]) - 100];
+  EXPECT_EQ(counts[0], 0);
+  EXPECT_NEAR(counts[2] / static_cast<double>(n), e2 / (e1 + e2), 0.01);
+
+  // Half the draws by energy, half uniform: the resting episode gets a third of the uniform half.
+  buffer.set_energy_priority({0.5, 10.0, 0.04});
+  buffer.Sample(n, 0.8, rng, &batch);
+  int rest = 0;
+  for (int i = 0; i < n; ++i) rest += batch.obs[2 * i + 1] == 100.0f;
+  EXPECT_NEAR(rest / static_cast<double>(n), 0.5 / 3.0, 0.01);
+
+  // Evicting and clearing forget the energies.
+  EpisodeReplayBuffer small(2 * kT, kT, 2, 3, 4);
+  small.set_energy_priority({1.0, 10.0, 0.04});
+  small.Store(ObjectEpisode(0, 2));
+  small.Store(ObjectEpisode(1, kT));
+  small.Store(ObjectEpisode(2, kT));    // evicts the only episode with energy
+  small.Sample(200, 0.8, rng, &batch);  // falls back to uniform draws
+  for (int i = 0; i < 200; ++i) EXPECT_NE(batch.obs[2 * i + 1], 100.0f);
+  small.Clear();
+  small.Store(ObjectEpisode(3, kT));
+  small.Sample(50, 0.8, rng, &batch);
+  for (int i = 0; i < 50; ++i) EXPECT_EQ(batch.obs[2 * i + 1], 103.0f);
+}
+
+TEST(ReplayBufferTest, EnergyPriorityOffKeepsTheUniformStream) {
+  EpisodeReplayBuffer plain(1000, kT, 2, 3, 4), off(1000, kT, 2, 3, 4);
+  off.set_energy_priority({0.0, 0.5, 0.04});
+  for (int id = 0; id < 4; ++id) {
+    plain.Store(ObjectEpisode(id, id));
+    off.Store(ObjectEpisode(id, id));
+  }
+  std::mt19937_64 a(11), b(11);
+  TransitionBatch x, y;
+  plain.Sample(256, 0.8, a, &x);
+  off.Sample(256, 0.8, b, &y);
+  EXPECT_EQ(x.obs, y.obs);
+  EXPECT_EQ(x.goal, y.goal);
+  EXPECT_EQ(a(), b());  // no extra random numbers drawn
+  EXPECT_THROW(off.set_energy_priority({1.5, 0.5, 0.04}), std::invalid_argument);
+  EXPECT_THROW(off.set_energy_priority({0.5, 0.0, 0.04}), std::invalid_argument);
+}
+
 TEST(NormalizerTest, MatchesMeanStdWithFloorAndClips) {
   ObservationNormalizer norm(2, 0.01, 5.0, 200.0);
   const std::vector<float> rows = {1, 7, 3, 7, 5, 7};

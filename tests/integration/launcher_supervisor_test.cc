@@ -297,6 +297,13 @@ TEST(LauncherCpuPlacement, ParsesListsAndPlacesTheLockstepOnOneCpu) {
   const RunPlan plan = MakeRunPlan(o, s);
   for (const auto& spec : plan.services) {
     const bool lockstep = spec.name == "bdrl-sim#0";
+    if (spec.name == "bdrl-uncertainty") {
+      // Serves on the agent's CPU, trains on the other one; the process may use both.
+      EXPECT_EQ(spec.cpus, two);
+      const std::vector<std::string> tail(spec.argv.end() - 4, spec.argv.end());
+      EXPECT_EQ(tail, (std::vector<std::string>{"--serve-cpus", "1", "--train-cpus", "0"}));
+      continue;
+    }
     EXPECT_EQ(spec.cpus, lockstep ? std::vector<int>{1} : std::vector<int>{0}) << spec.name;
   }
   EXPECT_EQ(plan.agent.cpus, (std::vector<int>{1}));
