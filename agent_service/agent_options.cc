@@ -73,6 +73,7 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("sac.target_entropy", &o->sac.target_entropy, "0: -action_dim");
   s.Add("sac.log_std_min", &o->sac.log_std_min, "");
   s.Add("sac.log_std_max", &o->sac.log_std_max, "");
+  s.Add("sac.random_eps", &o->sac.random_eps, "probability of a uniform random action");
   s.Add("sac.clip_target", &o->sac.clip_target, "clip targets to [-1/(1-gamma), 0]");
 
   AddNetwork(s, "ppo", &o->ppo.hidden, &o->ppo.gamma, nullptr);

@@ -39,6 +39,7 @@ struct SacConfig {
   float target_entropy = 0.0f;  // 0 means -action_dim (SB3 / paper heuristic, pitfall 7)
   float log_std_min = -20.0f;   // log_std clamp (SB3)
   float log_std_max = 2.0f;
+  float random_eps = 0.0f;  // exploration: w.p. this a uniform random action (DDPG+HER's 0.3)
   bool clip_target = true;  // clip y to [-1/(1-gamma), 0]; the entropy bonus alpha * H
                             // can push the soft value slightly above 0, which is clipped
 };

@@ -86,7 +86,7 @@ total=${#grid[@]}
 started=$(date +%s)
 
 progress() {  # prints done/total, the running runs' latest episode, an estimate of the time left
-  local done=0 line="" g t a v s n dir eps
+  local done=0 line="" g t a v s n dir eps running=0
   for g in "${grid[@]}"; do
     read -r t a v s <<< "$g"
     n="${t}__${a}$(suffix "$v")__${s}"
@@ -95,10 +95,15 @@ progress() {  # prints done/total, the running runs' latest episode, an estimate
     elif [ -f "$dir/episodes.csv" ]; then
       eps=$(awk -F, 'NR > 1 && $9 == 0 { e = $7 } END { print e + 1 }' "$dir/episodes.csv")
       line+=" $n:${eps}/$episodes"
+      running=$((running + eps))
     fi
   done
+  # Time left from the episodes trained since start (finished runs of this sitting and the
+  # running runs' episodes) against the episodes still to train; evaluations not counted.
   local el=$(( $(date +%s) - started )) eta="?"
-  if [ "$done" -gt "$skipped" ]; then eta="$(( el * (total - done) / (done - skipped) / 60 )) min"; fi
+  local trained=$(( (done - skipped) * episodes + running ))
+  local todo=$(( (total - skipped) * episodes - trained ))
+  if [ "$trained" -gt 0 ] && [ "$el" -gt 0 ]; then eta="$(( el * todo / trained / 60 )) min"; fi
   echo "[$(date +%H:%M:%S)] $done of $total runs done, ETA $eta;${line:- starting}"
 }
 

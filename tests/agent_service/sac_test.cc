@@ -108,5 +108,36 @@ TEST(SacTest, FixedTemperatureStays) {
   EXPECT_FLOAT_EQ(static_cast<float>(sac.stats().alpha), 0.05f);
 }
 
+TEST(SacTest, RandomEpsReplacesThatFractionOfExploringActions) {
+  // A near-deterministic policy at tanh(0.5): any action far from it is a uniform replacement.
+  SacConfig config;
+  config.random_eps = 0.3f;
+  Sac sac(kIn, 1, config, 13);
+  SetConstantPolicy(sac, 0.5f, -15.0f);
+  constexpr int kRows = 20000;
+  const std::vector<float> inputs(kRows * kIn, 0.3f);
+  std::vector<float> actions(kRows);
+  sac.Act(inputs.data(), kRows, true, actions.data());
+  int replaced = 0;
+  for (float a : actions) {
+    ASSERT_GE(a, -1.0f);
+    ASSERT_LE(a, 1.0f);
+    replaced += std::fabs(a - std::tanh(0.5f)) > 1e-3f;
+  }
+  EXPECT_NEAR(replaced / static_cast<double>(kRows), 0.3, 0.015);
+  sac.Act(inputs.data(), kRows, false, actions.data());  // evaluation: never replaced
+  for (float a : actions) EXPECT_NEAR(a, std::tanh(0.5f), 1e-6f);
+
+  // random_eps 0 (the default) draws nothing extra: exploring actions are exactly the policy's
+  // samples, twice in a row (the random stream stays aligned).
+  Sac a(kIn, 1, SacConfig{}, 17), b(kIn, 1, SacConfig{}, 17);
+  std::vector<float> x(64), y(64), log_probs(64);
+  for (int rep = 0; rep < 2; ++rep) {
+    a.Act(inputs.data(), 64, true, x.data());
+    b.Sample(inputs.data(), 64, y.data(), log_probs.data());
+    EXPECT_EQ(x, y);
+  }
+}
+
 }  // namespace
 }  // namespace bdrl::agent
