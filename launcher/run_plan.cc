@@ -47,6 +47,8 @@ RunSettings ParseEffectiveConfig(const std::string& yaml) {
   s.envs = Get<int>(root, "envs", 1);
   s.env_id_offset = Get<int>(root, "env_id_offset", 0);
   s.her_k = Get<int>(root, "her_k", 0);
+  s.energy_priority = Get<double>(root, "energy_priority", 0.0);
+  s.energy_clip = Get<double>(root, "energy_clip", 0.5);
   s.record = Get<int>(root, "record_every", 0) > 0 || Get<bool>(root, "record_eval", false);
   if (s.runs_dir.empty()) s.runs_dir = ".";
   return s;
@@ -106,6 +108,11 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
                 {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id,
                  "--seed", std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0),
                  "--checkpoint", plan.run_dir + "/bayes.bnn"}));
+    if (s.her && s.energy_priority > 0.0) {
+      plan.services.back().argv.insert(plan.services.back().argv.end(),
+                                       {"--energy-priority", std::to_string(s.energy_priority),
+                                        "--energy-clip", std::to_string(s.energy_clip)});
+    }
     // Replies on the agent's CPU (it waits for them: no idle core to wake), updates elsewhere.
     if (!cpus.lockstep.empty() && !cpus.others.empty()) {
       ServiceSpec& u = plan.services.back();

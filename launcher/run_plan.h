@@ -18,6 +18,7 @@ struct RunSettings {
   bool bayes = false, her = false, record = false;
   long long seed = 1, episodes = 0;
   int envs = 1, env_id_offset = 0, her_k = 0;
+  double energy_priority = 0.0, energy_clip = 0.5;  // the agent's EBP, for bdrl-uncertainty
 };
 
 // Parses the YAML printed by bdrl-agent --print-config; throws std::runtime_error.

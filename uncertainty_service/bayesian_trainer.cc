@@ -27,6 +27,7 @@ BayesianTrainer::BayesianTrainer(BayesianNetwork& net, int obs_dim, int goal_dim
   if (obs_dim + goal_dim != net.config().state_dim) {
     throw std::invalid_argument("BayesianTrainer: obs_dim + goal_dim != state_dim");
   }
+  replay_.set_energy_priority(config.energy_priority);
   if (config.batch_size < 1) throw std::invalid_argument("BayesianTrainer: batch_size < 1");
 }
 

@@ -20,14 +20,15 @@
 namespace bdrl::uncertainty {
 
 struct BayesianTrainerConfig {
-  int batch_size = 256;                  // transitions per update
-  float lr = 1e-3f;                      // Adam step size
-  float weight_decay = 1e-4f;            // lambda: KL to the Gaussian weight prior
-  float beta = 1.0f;                     // advantage temperature of the action weights
-  float w_max = 20.0f;                   // action weight cap
-  int her_k = 4;                         // future_p = 1 - 1/(1+k); 0 turns HER off
-  int64_t buffer_transitions = 1000000;  // replay capacity (the agent's default)
-  int max_steps = 50;                    // T of every episode
+  int batch_size = 256;                   // transitions per update
+  float lr = 1e-3f;                       // Adam step size
+  float weight_decay = 1e-4f;             // lambda: KL to the Gaussian weight prior
+  float beta = 1.0f;                      // advantage temperature of the action weights
+  float w_max = 20.0f;                    // action weight cap
+  int her_k = 4;                          // future_p = 1 - 1/(1+k); 0 turns HER off
+  agent::EnergyPriority energy_priority;  // as the agent's replay (fraction 0: uniform)
+  int64_t buffer_transitions = 1000000;   // replay capacity (the agent's default)
+  int max_steps = 50;                     // T of every episode
 };
 
 struct TrainStats {

@@ -32,6 +32,8 @@ class HindsightReturnReplay {
 
   /// @throws std::invalid_argument on wrong sizes.
   void Store(const agent::Episode& episode);
+  /// The agent's energy prioritisation (EBP), so the network trains on the agent's distribution.
+  void set_energy_priority(const agent::EnergyPriority& p) { episodes_.set_energy_priority(p); }
   /// Rows (obs, goal, action, reward) equal EpisodeReplayBuffer::Sample's for the same episodes
   /// and rng state. Allocation-free once `out` has held a batch this large.
   void Sample(int batch_size, double future_p, std::mt19937_64& rng, ReturnBatch* out) const;

@@ -215,6 +215,11 @@ int main(int argc, char** argv) {
   app.add_option("--hidden", config.network.hidden, "trunk hidden sizes")->expected(1, 8);
   app.add_option("--return-hidden", config.network.return_hidden, "return head hidden units")
       ->check(CLI::Range(1, 4096));
+  app.add_option("--energy-priority", config.trainer.energy_priority.fraction,
+                 "EBP fraction of draws by trajectory energy, as the agent (0: uniform)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--energy-clip", config.trainer.energy_priority.clip, "EBP per-step clip")
+      ->check(CLI::PositiveNumber);
   app.add_option("--her-k", config.trainer.her_k, "HER future k (0: off), as the agent")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--batch-size", config.trainer.batch_size)->check(CLI::Range(1, 65536));

@@ -4,9 +4,11 @@
 // every service of a plan gets the same run id and run folder; the agent and its sim share one
 // pinned CPU and a child really runs with the CPU affinity its spec names.
 #include <gtest/gtest.h>
+
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <sstream>
@@ -204,7 +206,8 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   const std::string yaml =
       "algorithm: \"sac\"  # ddpg, td3, sac or ppo\nbayes: true\nenvs: 4\nenv_id_offset: 2\n"
       "episodes: 200\nher: true\nher_k: 4\nrecord_every: 10\nrun_name: \"\"\n"
-      "runs_dir: \"/tmp/r\"\nseed: 7\ntask: \"FetchPush\"\nsac.tau: 0.05\n";
+      "runs_dir: \"/tmp/r\"\nseed: 7\ntask: \"FetchPush\"\nsac.tau: 0.05\n"
+      "energy_priority: 0.8\n";
   RunSettings s = ParseEffectiveConfig(yaml);
   EXPECT_EQ(s.task, "FetchPush");
   EXPECT_TRUE(s.bayes && s.her && s.record);
@@ -243,6 +246,14 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   EXPECT_EQ(plan.services[2].argv,
             (std::vector<std::string>{"/b/sim_service/bdrl-sim", "--task", "FetchPush", "--envs",
                                       "2", "--id-offset", "4", "--run-id", s.run_name}));
+  // bdrl-uncertainty replays as the agent does: HER's k and the energy prioritisation.
+  const std::vector<std::string>& u = plan.services[3].argv;
+  const auto after = [&](const std::string& flag) {
+    const auto it = std::find(u.begin(), u.end(), flag);
+    return it == u.end() || it + 1 == u.end() ? std::string() : *(it + 1);
+  };
+  EXPECT_EQ(after("--her-k"), "4");
+  EXPECT_EQ(after("--energy-priority"), "0.800000");
   EXPECT_EQ(plan.agent.argv.back(), "run_name=" + s.run_name);
   EXPECT_FALSE(plan.agent.restart);
   EXPECT_TRUE(plan.dashboard.argv.empty());

@@ -50,6 +50,28 @@ TEST_F(HindsightReturnReplayTest, SampleEqualsTheAgentsRelabellingBitForBit) {
   EXPECT_EQ(goal_a, goal_s);
 }
 
+TEST_F(HindsightReturnReplayTest, EnergyPrioritisedDrawsEqualTheAgentsToo) {
+  agent::EpisodeReplayBuffer agent{10000, kSteps, kObs, kGoal, kAct};
+  HindsightReturnReplay service{10000, kSteps, kObs, kGoal, kAct, kGamma};
+  const agent::EnergyPriority ebp{0.7, 0.5, 0.04};
+  agent.set_energy_priority(ebp);
+  service.set_energy_priority(ebp);
+  for (const auto& e : episodes_) {
+    agent.Store(e);
+    service.Store(e);
+  }
+  std::mt19937_64 rng_a(321), rng_s(321), rng_u(321);
+  agent::TransitionBatch a, uniform;
+  ReturnBatch s;
+  agent.Sample(512, 0.8, rng_a, &a);
+  service.Sample(512, 0.8, rng_s, &s);
+  EXPECT_EQ(a.obs, s.obs);
+  EXPECT_EQ(a.goal, s.goal);
+  EXPECT_EQ(a.reward, s.reward);
+  agent_.Sample(512, 0.8, rng_u, &uniform);  // the fixture's buffer draws uniformly
+  EXPECT_NE(a.obs, uniform.obs);
+}
+
 TEST_F(HindsightReturnReplayTest, GoalsComeFromFutureAchievedGoalsAndReturnsMatch) {
   std::mt19937_64 rng(5);
   ReturnBatch s;
