@@ -63,6 +63,20 @@ TEST(TrainerTest, SameSeedSameReturns) {
   EXPECT_EQ(a->returns(), b->returns());
 }
 
+TEST(TrainerTest, EnergyPriorityIsDeterministicAndChangesTraining) {
+  TrainerConfig ebp = SmallConfig();
+  ebp.energy_priority.fraction = 0.8;
+  PointMassEnv env_a({}), env_b({}), env_u({});
+  auto a = MakeTrainer(env_a, nullptr, ebp);
+  auto b = MakeTrainer(env_b, nullptr, ebp);
+  auto uniform = MakeTrainer(env_u, nullptr);
+  a->Train(6);
+  b->Train(6);
+  uniform->Train(6);
+  EXPECT_EQ(a->returns(), b->returns());
+  EXPECT_NE(a->returns(), uniform->returns());  // the prioritised draws reach the updates
+}
+
 TEST(TrainerTest, PublishesConsistentEpisodesAndStats) {
   PointMassEnv env({});
   Recorder rec;
