@@ -5,12 +5,13 @@
 # own LCM port, so parallel runs never see each other's traffic.
 #   scripts/learning_runs.sh [--seeds "1 2"] [--episodes 3000] [--jobs 2]
 #                            [--tasks "FetchPush FetchPickAndPlace"] [--algos "sac ddpg"]
-#                            [--set key=value ...] [--out runs/learning]
+#                            [--config configs/learning_her.yaml] [--set key=value ...]
+#                            [--out runs/learning]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BDRL_BUILD_DIR:-$root/build}"
 seeds="1"; episodes=3000; jobs=$(nproc); tasks="FetchPush FetchPickAndPlace"; algos="sac ddpg"
-out="$root/runs/learning"; extra=()
+out="$root/runs/learning"; extra=(); config="$root/configs/learning_her.yaml"
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds="$2"; shift 2 ;;
@@ -19,6 +20,7 @@ while [ $# -gt 0 ]; do
     --tasks) tasks="$2"; shift 2 ;;
     --algos) algos="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
     --set) extra+=(--set "$2"); shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
@@ -37,7 +39,7 @@ run_one() {  # task algo seed port cpu (agent and sim share it)
   taskset -c "$cpu" "$build/sim_service/bdrl-sim" --task "$task" --envs 2 > "$dir/sim.log" 2>&1 &
   local sim=$!
   echo "start $name (port $port, CPU $cpu)"
-  if taskset -c "$cpu" "$build/agent_service/bdrl-agent" --config "$root/configs/learning_her.yaml" \
+  if taskset -c "$cpu" "$build/agent_service/bdrl-agent" --config "$config" \
       --task "$task" --algo "$algo" --seed "$seed" --episodes "$episodes" \
       --set runs_dir="$out" --set run_name="$name" "${extra[@]}" > "$dir/agent.log" 2>&1 &&
       [ -f "$dir/summary.json" ]; then

@@ -9,14 +9,14 @@
 #   scripts/reproduce.sh [--algos "ddpg td3 sac ppo"] [--variants "plain bayes"]
 #     [--tasks "FetchReach FetchPush FetchPickAndPlace FetchSlide"] [--seeds "1 2 3"]
 #     [--episodes 3000] [--eval-episodes 300] [--eval-algos sac] [--jobs N]
-#     [--config configs/learning_her.yaml] [--out runs/reproduce] [--results results]
+#     [--config configs/learning_ebp.yaml] [--out runs/reproduce] [--results results]
 #     [--set key=value ...] [--no-build] [--report-only]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BDRL_BUILD_DIR:-$root/build}"
 algos="ddpg td3 sac ppo"; variants="plain bayes"; seeds="1 2 3"; episodes=3000
 tasks="FetchReach FetchPush FetchPickAndPlace FetchSlide"; eval_episodes=300; eval_algos="sac"
-jobs=$(nproc); config="$root/configs/learning_her.yaml"; out="$root/runs/reproduce"
+jobs=$(nproc); config="$root/configs/learning_ebp.yaml"; out="$root/runs/reproduce"
 results="$root/results"; extra=(); do_build=1; report_only=0; port=${BDRL_PORT_BASE:-7800}
 while [ $# -gt 0 ]; do
   case "$1" in
