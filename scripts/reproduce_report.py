@@ -180,14 +180,22 @@ plot '{dat}' using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d62728' notitle,
             for r in bars:
                 f.write(" ".join(r) + "\n")
         png = os.path.join(a.results, "fig5_success.png")
+        # Only the variants that have test results: gnuplot rejects an all-NaN histogram column.
+        clauses = []
+        for col, colour, title in ((2, "#d62728", "SAC"), (4, "#1f77b4", "SAC + Bayes")):
+            if any(r[col - 1] != "NaN" for r in bars):
+                src = f"'{dat}'" if not clauses else "''"
+                xtic = ":xtic(1)" if not clauses else ""
+                clauses.append(f"{src} using {col}:{col + 1}{xtic} lc rgb '{colour}' "
+                               f"title '{title}'")
+        plots = ", \\\n     ".join(clauses)
         gp = f"""set terminal pngcairo size 800,500
 set output '{png}'
 set title 'Deterministic success, {a.eval_episodes} test episodes: SAC vs SAC + Bayes'
 set ylabel 'success rate (%)'; set yrange [0:105]; set key top right
 set style data histograms; set style histogram errorbars gap 1 lw 1
 set style fill solid 0.8 border -1
-plot '{dat}' using 2:3:xtic(1) lc rgb '#d62728' title 'SAC', \\
-     '' using 4:5 lc rgb '#1f77b4' title 'SAC + Bayes'
+plot {plots}
 """
         subprocess.run(["gnuplot"], input=gp, text=True, check=True)
         pngs.append(png)
