@@ -44,6 +44,11 @@ void BellmanTargets(const float* rewards, const float* next_q, int n, float gamm
   }
 }
 
+void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim) {
+  if (eps <= 0.0f || nn::UniformFloat(rng) >= eps) return;
+  for (int k = 0; k < action_dim; ++k) row[k] = nn::Uniform(rng, -1.0f, 1.0f);
+}
+
 void ConcatInputsActions(const float* inputs, int input_dim, const float* actions, int action_dim,
                          int n, nn::Matrix* sa) {
   sa->resize(n, input_dim + action_dim);
@@ -133,9 +138,7 @@ void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
       const auto noise = static_cast<float>(nn::StandardNormal(rng_));
       a(i, k) = std::clamp(a(i, k) + config_.noise_eps * noise, -1.0f, 1.0f);
     }
-    if (nn::UniformFloat(rng_) < config_.random_eps) {
-      for (int k = 0; k < action_dim_; ++k) a(i, k) = nn::Uniform(rng_, -1.0f, 1.0f);
-    }
+    MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_);
   }
 }
 

@@ -104,6 +104,11 @@ struct CriticStepStats {
 CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, nn::Mlp& critic1,
                                nn::Mlp& critic2, nn::Adam& adam, nn::Matrix* grad_q);
 
+// baselines' random_eps exploration (pitfall 11), shared by DDPG, TD3 and SAC: with probability
+// eps the action row (action_dim floats) becomes a uniform action in [-1, 1]^k. Draws nothing
+// when eps = 0, so a config without it keeps the random stream of one that never had it.
+void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim);
+
 // The checkpoint tensors of an actor-critic algorithm: the update count (written into
 // `updates`), then `extra`, the parameter lists and each optimiser's state under its prefix.
 std::vector<nn::NamedTensor> ActorCriticState(

@@ -78,20 +78,28 @@ void EpisodeReplayBuffer::set_energy_priority(const EnergyPriority& p) {
         "clip > 0 and dt > 0");
   }
   priority_ = p;
+  for (int i = 0; i < size_; ++i) {
+    SetEnergy(Slot(i),
+              TrajectoryEnergy(achieved_rows(Slot(i)), num_steps_ + 1, goal_dim_, p.clip, p.dt));
+  }
 }
 
 void EpisodeReplayBuffer::Clear() {
   head_ = size_ = 0;
   std::fill(energy_.begin(), energy_.end(), 0.0);
   std::fill(energy_tree_.begin(), energy_tree_.end(), 0.0);
-  energy_total_ = 0.0;
 }
 
 void EpisodeReplayBuffer::SetEnergy(int slot, double energy) {
   const double delta = energy - energy_[static_cast<size_t>(slot)];
   energy_[static_cast<size_t>(slot)] = energy;
   for (int i = slot + 1; i <= capacity_; i += i & -i) energy_tree_[static_cast<size_t>(i)] += delta;
-  energy_total_ += delta;
+}
+
+double EpisodeReplayBuffer::EnergyTotal() const {
+  double total = 0.0;
+  for (int i = capacity_; i > 0; i -= i & -i) total += energy_tree_[static_cast<size_t>(i)];
+  return total;
 }
 
 int EpisodeReplayBuffer::DrawByEnergy(double u) const {
@@ -143,10 +151,11 @@ DrawnTransition EpisodeReplayBuffer::Draw(double future_p, std::mt19937_64& rng)
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   DrawnTransition d;
   d.slot = -1;
-  if (priority_.fraction > 0.0 && u01(rng) < priority_.fraction && energy_total_ > 0.0) {
-    d.slot = DrawByEnergy(u01(rng) * energy_total_);
-    // Rounding can land on an empty or zero-energy slot at the very end: draw uniformly then.
-    if (energy_[static_cast<size_t>(d.slot)] <= 0.0) d.slot = -1;
+  if (priority_.fraction > 0.0 && u01(rng) < priority_.fraction) {
+    const double total = EnergyTotal();
+    if (total > 0.0) d.slot = DrawByEnergy(u01(rng) * total);
+    // No energy stored, or rounding landed on an empty or zero-energy slot: draw uniformly.
+    if (d.slot >= 0 && energy_[static_cast<size_t>(d.slot)] <= 0.0) d.slot = -1;
   }
   if (d.slot < 0) d.slot = Slot(pick_episode(rng));
   d.t = pick_t(rng);

@@ -68,9 +68,9 @@ class EpisodeReplayBuffer {
                       int action_dim, RewardFunction reward = FetchSparseReward);
 
   void Store(const Episode& episode);  // throws std::invalid_argument on wrong sizes
-  // Switches energy prioritisation on for all draws that follow (stored episodes included).
+  // Switches energy prioritisation on for all draws that follow; the stored episodes' energies
+  // are recomputed with the new clip and dt.
   void set_energy_priority(const EnergyPriority& p);
-  const EnergyPriority& energy_priority() const { return priority_; }
   double episode_energy(int i) const { return energy_[static_cast<size_t>(Slot(i))]; }
   // future_p = 0 turns HER off. Allocation-free once `out` has held a batch this large.
   void Sample(int batch_size, double future_p, std::mt19937_64& rng, TransitionBatch* out) const;
@@ -118,7 +118,8 @@ class EpisodeReplayBuffer {
   int Slot(int i) const { return (head_ + capacity_ - size_ + i) % capacity_; }
   // Fenwick tree over slot energies: point update and weighted draw in O(log capacity).
   void SetEnergy(int slot, double energy);
-  int DrawByEnergy(double u) const;  // u in [0, total energy)
+  double EnergyTotal() const;        // the tree's sum over all slots
+  int DrawByEnergy(double u) const;  // u in [0, EnergyTotal())
 
   int capacity_, num_steps_, obs_dim_, goal_dim_, action_dim_;
   RewardFunction reward_;
@@ -127,7 +128,6 @@ class EpisodeReplayBuffer {
   mutable std::vector<float> next_achieved_;  // Sample() scratch
   EnergyPriority priority_;
   std::vector<double> energy_, energy_tree_;  // per slot; Fenwick sums (1-based)
-  double energy_total_ = 0.0;
 };
 
 }  // namespace bdrl::agent

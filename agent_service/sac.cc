@@ -62,13 +62,7 @@ void Sac::Act(const float* inputs, int n, bool explore, float* actions) {
   if (explore) {
     SamplePolicy(inputs, n, &policy_);
     a = policy_.action();
-    // As DDPG+HER's exploration (baselines): w.p. random_eps a uniform action. 0 draws nothing.
-    if (config_.random_eps > 0.0f) {
-      for (int i = 0; i < n; ++i) {
-        if (nn::UniformFloat(rng_) >= config_.random_eps) continue;
-        for (int k = 0; k < action_dim_; ++k) a(i, k) = nn::Uniform(rng_, -1.0f, 1.0f);
-      }
-    }
+    for (int i = 0; i < n; ++i) MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_);
   } else {
     const nn::ConstMatrixMap out = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
     nn::TanhGaussian::MeanAction(out.leftCols(action_dim_), a);

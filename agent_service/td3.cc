@@ -54,9 +54,7 @@ void Td3::Act(const float* inputs, int n, bool explore, float* actions) {
       const auto noise = static_cast<float>(nn::StandardNormal(rng_));
       a(i, k) = std::clamp(a(i, k) + config_.exploration_noise * noise, -1.0f, 1.0f);
     }
-    if (config_.random_eps > 0.0f && nn::UniformFloat(rng_) < config_.random_eps) {
-      for (int k = 0; k < action_dim_; ++k) a(i, k) = nn::Uniform(rng_, -1.0f, 1.0f);
-    }
+    MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_);
   }
 }
 

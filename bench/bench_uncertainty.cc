@@ -82,23 +82,22 @@ void BM_UncertaintyReply(benchmark::State& state) {
   const std::vector<int> allowed = bdrl::AllowedCpus();
   const bool pinned = state.range(1) == 1 && allowed.size() >= 2;
   const std::string service = BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty";
-  std::string serve_cpus, train_cpus;
+  std::vector<std::string> argv = {service,     "--task",
+                                   "FetchPush", "--run-id",
+                                   "bench",     "--warmup-episodes",
+                                   "1",         "--warmup-updates",
+                                   "1",         "--updates-per-episode",
+                                   "0"};
   if (pinned) {
-    serve_cpus = std::to_string(allowed.back());
-    train_cpus = bdrl::FormatCpuList(std::vector<int>(allowed.begin(), allowed.end() - 1));
+    argv.insert(argv.end(), {"--serve-cpus", std::to_string(allowed.back()), "--train-cpus",
+                             bdrl::FormatCpuList({allowed.begin(), allowed.end() - 1})});
   }
+  std::vector<char*> args;  // built before fork: the child only execs
+  for (auto& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
-    if (pinned) {
-      execl(service.c_str(), service.c_str(), "--task", "FetchPush", "--run-id", "bench",
-            "--warmup-episodes", "1", "--warmup-updates", "1", "--updates-per-episode", "0",
-            "--serve-cpus", serve_cpus.c_str(), "--train-cpus", train_cpus.c_str(),
-            static_cast<char*>(nullptr));
-    } else {
-      execl(service.c_str(), service.c_str(), "--task", "FetchPush", "--run-id", "bench",
-            "--warmup-episodes", "1", "--warmup-updates", "1", "--updates-per-episode", "0",
-            static_cast<char*>(nullptr));
-    }
+    execv(args[0], args.data());
     _exit(127);
   }
   if (pinned) bdrl::PinThisThread({allowed.back()});

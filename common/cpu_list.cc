@@ -72,13 +72,18 @@ std::string FormatCpuList(const std::vector<int>& cpus) {
   return out;
 }
 
-bool PinThisThread(const std::vector<int>& cpus) {
-  if (cpus.empty()) return true;
+cpu_set_t ToCpuSet(const std::vector<int>& cpus) {
   cpu_set_t set;
   CPU_ZERO(&set);
   for (int c : cpus) {
     if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &set);
   }
+  return set;
+}
+
+bool PinThisThread(const std::vector<int>& cpus) {
+  if (cpus.empty()) return true;
+  const cpu_set_t set = ToCpuSet(cpus);
   return pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
 }
 

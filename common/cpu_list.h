@@ -2,6 +2,8 @@
 // and bdrl-uncertainty (which pins its serving and training threads separately).
 #pragma once
 
+#include <sched.h>
+
 #include <string>
 #include <vector>
 
@@ -16,6 +18,9 @@ std::vector<int> ParseCpuList(const std::string& list);
 
 // "0-1,3" for the log.
 std::string FormatCpuList(const std::vector<int>& cpus);
+
+// The set of `cpus` for sched_setaffinity (numbers outside 0..CPU_SETSIZE-1 are left out).
+cpu_set_t ToCpuSet(const std::vector<int>& cpus);
 
 // Restricts the calling thread to `cpus` (empty: leaves it as it is). False if the kernel
 // refuses (a CPU outside the process's cgroup, for example).

@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "common/cpu_list.h"
+
 namespace bdrl::launcher {
 namespace {
 
@@ -61,11 +63,7 @@ void Supervisor::Start(size_t index) {
   Service& s = services_.at(index);
   if (s.pid > 0) return;
   std::vector<char*> args = CArgs(s.spec.argv);
-  cpu_set_t cpus;  // built before fork: the child only makes the system call
-  CPU_ZERO(&cpus);
-  for (int c : s.spec.cpus) {
-    if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &cpus);
-  }
+  const cpu_set_t cpus = ToCpuSet(s.spec.cpus);  // before fork: the child only makes the call
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed for " + s.spec.name);

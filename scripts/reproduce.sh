@@ -102,8 +102,8 @@ progress() {  # prints done/total, the running runs' latest episode, an estimate
   # running runs' episodes) against the episodes still to train; evaluations not counted.
   local el=$(( $(date +%s) - started )) eta="?"
   local trained=$(( (done - skipped) * episodes + running ))
-  local todo=$(( (total - skipped) * episodes - trained ))
-  if [ "$trained" -gt 0 ] && [ "$el" -gt 0 ]; then eta="$(( el * todo / trained / 60 )) min"; fi
+  local remaining=$(( (total - skipped) * episodes - trained ))
+  if [ "$trained" -gt 0 ] && [ "$el" -gt 0 ]; then eta="$(( el * remaining / trained / 60 )) min"; fi
   echo "[$(date +%H:%M:%S)] $done of $total runs done, ETA $eta;${line:- starting}"
 }
 

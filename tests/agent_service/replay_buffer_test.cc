@@ -27,6 +27,14 @@ Episode LineEpisode(int id) {
   return e;
 }
 
+void ExpectSameBatch(const TransitionBatch& x, const TransitionBatch& y) {
+  EXPECT_EQ(x.obs, y.obs);
+  EXPECT_EQ(x.next_obs, y.next_obs);
+  EXPECT_EQ(x.goal, y.goal);
+  EXPECT_EQ(x.action, y.action);
+  EXPECT_EQ(x.reward, y.reward);
+}
+
 TEST(ReplayBufferTest, FutureIndexCoversNextToLast) {
   for (int t = 0; t < kT; ++t) {
     EXPECT_EQ(EpisodeReplayBuffer::FutureIndex(t, kT, 0.0), t + 1);
@@ -105,9 +113,7 @@ TEST(ReplayBufferTest, SameSeedSameBatch) {
   TransitionBatch x, y;
   buffer.Sample(128, 0.8, a, &x);
   buffer.Sample(128, 0.8, b, &y);
-  EXPECT_EQ(x.obs, y.obs);
-  EXPECT_EQ(x.goal, y.goal);
-  EXPECT_EQ(x.reward, y.reward);
+  ExpectSameBatch(x, y);
 }
 
 // An episode whose object rests (ag constant) or, from step `lift`, rises 1 cm per step.
@@ -162,6 +168,11 @@ TEST(ReplayBufferTest, EnergyPriorityDrawsEpisodesInProportionToTheirEnergy) {
   for (int i = 0; i < n; ++i) rest += batch.obs[2 * i + 1] == 100.0f;
   EXPECT_NEAR(rest / static_cast<double>(n), 0.5 / 3.0, 0.01);
 
+  // A new clip applies to the episodes already stored: three steps of 0.098-0.13 cut to 0.05.
+  buffer.set_energy_priority({1.0, 0.05, 0.04});
+  EXPECT_NEAR(buffer.episode_energy(2), 0.15, 1e-6);
+  EXPECT_EQ(buffer.episode_energy(0), 0.0);
+
   // Evicting and clearing forget the energies.
   EpisodeReplayBuffer small(2 * kT, kT, 2, 3, 4);
   small.set_energy_priority({1.0, 10.0, 0.04});
@@ -187,8 +198,7 @@ TEST(ReplayBufferTest, EnergyPriorityOffKeepsTheUniformStream) {
   TransitionBatch x, y;
   plain.Sample(256, 0.8, a, &x);
   off.Sample(256, 0.8, b, &y);
-  EXPECT_EQ(x.obs, y.obs);
-  EXPECT_EQ(x.goal, y.goal);
+  ExpectSameBatch(x, y);
   EXPECT_EQ(a(), b());  // no extra random numbers drawn
   EXPECT_THROW(off.set_energy_priority({1.5, 0.5, 0.04}), std::invalid_argument);
   EXPECT_THROW(off.set_energy_priority({0.5, 0.0, 0.04}), std::invalid_argument);
