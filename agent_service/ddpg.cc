@@ -49,6 +49,16 @@ void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim) {
   for (int k = 0; k < action_dim; ++k) row[k] = nn::Uniform(rng, -1.0f, 1.0f);
 }
 
+void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap a) {
+  for (int i = 0; i < a.rows(); ++i) {
+    for (int k = 0; k < a.cols(); ++k) {
+      const auto noise = static_cast<float>(nn::StandardNormal(rng));
+      a(i, k) = std::clamp(a(i, k) + sigma * noise, -1.0f, 1.0f);
+    }
+    MaybeUniformAction(random_eps, rng, &a(i, 0), static_cast<int>(a.cols()));
+  }
+}
+
 void ConcatInputsActions(const float* inputs, int input_dim, const float* actions, int action_dim,
                          int n, nn::Matrix* sa) {
   sa->resize(n, input_dim + action_dim);
@@ -131,15 +141,7 @@ Ddpg::Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed)
 void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
   nn::MatrixMap a(actions, n, action_dim_);
   a = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
-  if (!explore) return;
-  // baselines _get_actions: Gaussian noise, clip, then w.p. random_eps a uniform action.
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < action_dim_; ++k) {
-      const auto noise = static_cast<float>(nn::StandardNormal(rng_));
-      a(i, k) = std::clamp(a(i, k) + config_.noise_eps * noise, -1.0f, 1.0f);
-    }
-    MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_);
-  }
+  if (explore) GaussianExploration(config_.noise_eps, config_.random_eps, rng_, a);
 }
 
 void Ddpg::Update(const NormalizedBatch& batch) {

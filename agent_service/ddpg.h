@@ -109,6 +109,10 @@ CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, 
 // when eps = 0, so a config without it keeps the random stream of one that never had it.
 void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim);
 
+// baselines _get_actions, the exploration of DDPG and TD3: per row, Gaussian noise of std
+// `sigma` on each component, clipped to [-1, 1], then MaybeUniformAction(random_eps).
+void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap actions);
+
 // The checkpoint tensors of an actor-critic algorithm: the update count (written into
 // `updates`), then `extra`, the parameter lists and each optimiser's state under its prefix.
 std::vector<nn::NamedTensor> ActorCriticState(

@@ -48,14 +48,7 @@ Td3::Td3(int input_dim, int action_dim, Td3Config config, uint64_t seed)
 void Td3::Act(const float* inputs, int n, bool explore, float* actions) {
   nn::MatrixMap a(actions, n, action_dim_);
   a = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
-  if (!explore) return;
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < action_dim_; ++k) {
-      const auto noise = static_cast<float>(nn::StandardNormal(rng_));
-      a(i, k) = std::clamp(a(i, k) + config_.exploration_noise * noise, -1.0f, 1.0f);
-    }
-    MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_);
-  }
+  if (explore) GaussianExploration(config_.exploration_noise, config_.random_eps, rng_, a);
 }
 
 void Td3::Update(const NormalizedBatch& batch) {
