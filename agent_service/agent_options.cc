@@ -46,6 +46,7 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("stats_every", &t.stats_every, "episode batches between training stats");
 
   AddNetwork(s, "ddpg", &o->ddpg.hidden, &o->ddpg.gamma, &o->ddpg.tau);
+  s.Add("ddpg.target_every", &o->ddpg.target_every, "updates between target moves (baselines: 40)");
   s.Add("ddpg.actor_lr", &o->ddpg.actor_lr, "");
   s.Add("ddpg.critic_lr", &o->ddpg.critic_lr, "");
   s.Add("ddpg.action_l2", &o->ddpg.action_l2, "actor penalty on mean(pi^2)");
@@ -65,6 +66,7 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("td3.clip_target", &o->td3.clip_target, "clip targets to [-1/(1-gamma), 0]");
 
   AddNetwork(s, "sac", &o->sac.hidden, &o->sac.gamma, &o->sac.tau);
+  s.Add("sac.target_every", &o->sac.target_every, "updates between target moves");
   s.Add("sac.actor_lr", &o->sac.actor_lr, "");
   s.Add("sac.critic_lr", &o->sac.critic_lr, "");
   s.Add("sac.alpha_lr", &o->sac.alpha_lr, "");

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 namespace bdrl::agent {
@@ -109,14 +110,57 @@ struct Printer {
 
 }  // namespace
 
-FlatConfig LoadConfigFile(const std::string& path) {
-  FlatConfig out;
-  try {
-    Flatten(YAML::LoadFile(path), "", &out);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError("config file " + path + ": " + e.what());
+namespace {
+
+// `chain` holds the files being loaded above this one, to name an include cycle.
+FlatConfig LoadWithIncludes(const std::filesystem::path& path,
+                            std::vector<std::filesystem::path>* chain) {
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(path);
+  for (const auto& above : *chain) {
+    if (above == canonical) {
+      throw ConfigError("config file " + chain->front().string() + ": include cycle through " +
+                        path.string());
+    }
   }
+  YAML::Node root;
+  std::vector<std::string> includes;
+  try {
+    root = YAML::LoadFile(path.string());
+    if (root.IsMap() && root["include"]) {
+      const YAML::Node inc = root["include"];
+      if (inc.IsScalar()) {
+        includes.push_back(inc.as<std::string>());
+      } else if (inc.IsSequence()) {
+        for (const auto& item : inc) includes.push_back(item.as<std::string>());
+      } else {
+        throw ConfigError("config file " + path.string() + ": 'include' is not a path or a list");
+      }
+      root.remove("include");
+    }
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("config file " + path.string() + ": " + e.what());
+  }
+  FlatConfig out;
+  chain->push_back(canonical);
+  for (const std::string& inc : includes) {
+    const std::filesystem::path base = path.parent_path() / inc;
+    if (!std::filesystem::exists(base)) {
+      throw ConfigError("config file " + path.string() + ": include '" + inc + "' not found");
+    }
+    for (auto& [k, v] : LoadWithIncludes(base, chain)) out[k] = v;
+  }
+  chain->pop_back();
+  FlatConfig own;
+  Flatten(root, "", &own);
+  for (auto& [k, v] : own) out[k] = v;
   return out;
+}
+
+}  // namespace
+
+FlatConfig LoadConfigFile(const std::string& path) {
+  std::vector<std::filesystem::path> chain;
+  return LoadWithIncludes(path, &chain);
 }
 
 void ApplyOverride(const std::string& assignment, FlatConfig* config) {

@@ -20,8 +20,9 @@ class ConfigError : public std::runtime_error {
 // Ordered "a.b.c" -> raw text.
 using FlatConfig = std::map<std::string, std::string>;
 
-// Flattens a YAML file's nested maps; sequences become "[1, 2]". Throws ConfigError naming the
-// file on a parse error.
+// Flattens a YAML file's nested maps; sequences become "[1, 2]". A top-level `include: base.yaml`
+// (or a list; paths relative to the file) loads those first, and this file's keys replace
+// theirs. Throws ConfigError naming the file on a parse error, a missing include or a cycle.
 FlatConfig LoadConfigFile(const std::string& path);
 // Parses "key=value" into `config` (replacing). Throws ConfigError on a missing '='.
 void ApplyOverride(const std::string& assignment, FlatConfig* config);

@@ -125,6 +125,7 @@ Ddpg::Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed)
       actor_target_(DeterministicActorConfig(input_dim, action_dim, config_.hidden)),
       critic_target_(CriticConfig(input_dim, action_dim, config_.hidden)) {
   if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Ddpg: empty input or action");
+  if (config_.target_every < 1) throw std::invalid_argument("Ddpg: target_every must be >= 1");
   // baselines initialises with Xavier (tf.contrib.layers.xavier_initializer).
   nn::InitXavierUniform(actor_, 1.0f, rng_);
   nn::InitXavierUniform(critic_, 1.0f, rng_);
@@ -147,9 +148,10 @@ void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
 void Ddpg::Update(const NormalizedBatch& batch) {
   UpdateCritic(batch);
   UpdateActor(batch);
+  ++stats_.updates;
+  if (stats_.updates % config_.target_every != 0) return;
   nn::SoftUpdate(actor_target_params_, actor_params_, config_.tau);
   nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
-  ++stats_.updates;
 }
 
 void Ddpg::UpdateCritic(const NormalizedBatch& b) {

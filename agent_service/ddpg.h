@@ -5,7 +5,7 @@
 //   critic   y = clip(r + gamma Q'(s', pi'(s')), -1/(1-gamma), 0)      (Alg. 1; pitfall 5)
 //            L_Q = mean (Q(s, a) - y)^2
 //   actor    L_pi = -mean Q(s, pi(s)) + action_l2 mean pi(s)^2        (Eq. 6; baselines)
-//   targets  theta' <- (1 - tau) theta' + tau theta                    (Alg. 1)
+//   targets  theta' <- (1 - tau) theta' + tau theta  every target_every updates (Alg. 1)
 // Inputs are normalised [o, g] rows; the critic sees [o, g, a]. No done flags (pitfall 4).
 #pragma once
 
@@ -32,6 +32,9 @@ struct DdpgConfig {
   // update would match its time constant); SB3 uses 0.005. On the point-mass tests 0.05
   // reached 95 % success in a median 1.6k env steps, 0.005 in 2k.
   float tau = 0.05f;
+  // Updates between target moves. 1: after every update (above); 40 with tau 0.05 is
+  // baselines' once-per-cycle polyak update (rl-references section 2).
+  int target_every = 1;
   float action_l2 = 1.0f;   // actor loss += action_l2 * mean(pi^2)
   float noise_eps = 0.2f;   // exploration: a + N(0, noise_eps^2), clipped to [-1, 1]
   float random_eps = 0.3f;  // then with this probability a uniform random action (per row)

@@ -34,6 +34,7 @@ Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
       next_policy_(config_.log_std_min, config_.log_std_max) {
   if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Sac: empty input or action");
   if (!(config_.initial_alpha > 0.0f)) throw std::invalid_argument("Sac: initial_alpha <= 0");
+  if (config_.target_every < 1) throw std::invalid_argument("Sac: target_every must be >= 1");
   nn::InitPyTorchDefault(actor_, rng_);
   nn::InitPyTorchDefault(critic1_, rng_);
   nn::InitPyTorchDefault(critic2_, rng_);
@@ -80,9 +81,11 @@ void Sac::Update(const NormalizedBatch& batch) {
   UpdateCritics(batch, alpha);
   UpdateActor(batch, alpha);
   if (config_.learn_alpha) UpdateAlpha();
-  nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
   stats_.alpha = alpha;
   ++stats_.updates;
+  if (stats_.updates % config_.target_every == 0) {
+    nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
+  }
 }
 
 void Sac::UpdateCritics(const NormalizedBatch& b, float alpha) {

@@ -7,7 +7,7 @@
 //   L_Q  = sum_j mean (Q_j(s, a) - y)^2                                       (Eq. 5)
 //   L_pi = mean (alpha log pi(a~|s) - min_j Q_j(s, a~)),  a~ reparameterised  (Eq. 7, 11)
 //   L_alpha = -mean log_alpha (log pi(a~|s) + target_entropy)               (Eq. 18; SB3)
-//   targets  theta'_j <- (1 - tau) theta'_j + tau theta_j after every update
+//   targets  theta'_j <- (1 - tau) theta'_j + tau theta_j every target_every updates
 // The actor step backpropagates through the critics to the action only (no critic weight
 // grads). Alpha used in an update is the value before that update's temperature step (SB3).
 #pragma once
@@ -34,6 +34,7 @@ struct SacConfig {
   // Polyak rate per update. SB3 0.005; zoo-style TQC+HER settings use 0.05, which also trains
   // faster on the sparse point-mass tests (median 2.4k vs 2.8k env steps to 95 %).
   float tau = 0.05f;
+  int target_every = 1;         // updates between target moves (baselines' cycle: 40)
   bool learn_alpha = true;      // false: alpha stays initial_alpha (pitfall 9: 0.05 on Push)
   float initial_alpha = 1.0f;   // SB3 "auto" starts at 1.0
   float target_entropy = 0.0f;  // 0 means -action_dim (SB3 / paper heuristic, pitfall 7)

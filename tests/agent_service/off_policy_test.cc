@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -133,6 +134,43 @@ TEST(OffPolicyTest, CheckpointRestoresTheAgent) {
     for (size_t i = 0; i < sa.size(); ++i) EXPECT_EQ(*sa[i].tensor, *sb[i].tensor) << sa[i].name;
   }
   std::remove(path.c_str());
+}
+
+// Whether any tensor whose name contains "target" changed across one update.
+bool TargetsMoved(OffPolicyAlgorithm& algo, const NormalizedBatch& batch) {
+  std::vector<nn::Matrix> before;
+  for (const nn::NamedTensor& t : algo.State()) before.push_back(*t.tensor);
+  algo.Update(batch);
+  const auto after = algo.State();
+  for (size_t i = 0; i < after.size(); ++i) {
+    if (after[i].name.find("_target.") != std::string::npos && *after[i].tensor != before[i]) {
+      return true;
+    }
+  }
+  return false;
+}
+
+TEST(OffPolicyTest, TargetsMoveEveryTargetEveryUpdates) {
+  // baselines' cycle: the polyak step follows every 40th update; here every 3rd.
+  DdpgConfig dc;
+  dc.hidden = {16};
+  dc.target_every = 3;
+  SacConfig sc;
+  sc.hidden = {16};
+  sc.target_every = 3;
+  std::vector<std::unique_ptr<OffPolicyAlgorithm>> algos;
+  algos.push_back(std::make_unique<Ddpg>(kIn, kAct, dc, 1));
+  algos.push_back(std::make_unique<Sac>(kIn, kAct, sc, 1));
+  const Batch batch(16, -1.0f);
+  for (auto& algo : algos) {
+    for (int update = 1; update <= 6; ++update) {
+      EXPECT_EQ(TargetsMoved(*algo, batch.view()), update % 3 == 0) << algo->name() << update;
+    }
+  }
+  dc.target_every = 0;
+  EXPECT_THROW(Ddpg(kIn, kAct, dc, 1), std::invalid_argument);
+  sc.target_every = 0;
+  EXPECT_THROW(Sac(kIn, kAct, sc, 1), std::invalid_argument);
 }
 
 TEST(OffPolicyTest, ExplorationStaysInTheActionBox) {

@@ -3,9 +3,11 @@
 #include "agent_service/trainer.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "agent_service/agent_options.h"
 #include "agent_service/config_schema.h"
@@ -295,6 +297,34 @@ TEST(AgentOptionsTest, EffectiveConfigRoundTripsThroughYaml) {
   EXPECT_EQ(back.task, "FetchPush");
   EXPECT_FLOAT_EQ(back.sac.tau, 0.125f);
   EXPECT_EQ(back_schema.ToYaml(), schema.ToYaml());
+}
+
+TEST(AgentOptionsTest, IncludeLoadsTheBaseFirstAndNamesCyclesAndMissingFiles) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / ("include_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "sub");
+  std::ofstream(dir / "base.yaml") << "episodes: 10\nbatch_size: 64\nsac:\n  tau: 0.5\n";
+  std::ofstream(dir / "sub" / "mid.yaml") << "include: ../base.yaml\nbatch_size: 128\n";
+  std::ofstream(dir / "top.yaml") << "include: [sub/mid.yaml]\nsac:\n  tau: 0.25\n";
+  const FlatConfig flat = LoadConfigFile((dir / "top.yaml").string());
+  EXPECT_EQ(flat.at("episodes"), "10");     // from base, two levels down
+  EXPECT_EQ(flat.at("batch_size"), "128");  // mid replaces base
+  EXPECT_EQ(flat.at("sac.tau"), "0.25");    // top replaces both
+  EXPECT_EQ(flat.count("include"), 0u);
+  const auto message = [](const std::filesystem::path& path) {
+    try {
+      LoadConfigFile(path.string());
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  std::ofstream(dir / "a.yaml") << "include: b.yaml\n";
+  std::ofstream(dir / "b.yaml") << "include: a.yaml\n";
+  EXPECT_NE(message(dir / "a.yaml").find("include cycle"), std::string::npos);
+  std::ofstream(dir / "lost.yaml") << "include: nowhere.yaml\n";
+  EXPECT_NE(message(dir / "lost.yaml").find("'nowhere.yaml' not found"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(AgentOptionsTest, ShippedConfigsParse) {
