@@ -69,26 +69,28 @@ def test_success(runs, name):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", required=True)
+    ap.add_argument("--runs", required=True, nargs="+",
+                    help="run folders (several: e.g. Reach at 300 episodes beside the rest)")
     ap.add_argument("--results", required=True)
     ap.add_argument("--eval-episodes", type=int, default=300)
     a = ap.parse_args()
     os.makedirs(a.results, exist_ok=True)
     runs = {}  # (task, algo, bayes) -> list of dicts
-    for name in sorted(os.listdir(a.runs)):
-        key = parse_name(name)
-        summary = os.path.join(a.runs, name, "summary.json")
-        if not key or not os.path.exists(summary):
-            continue
-        task, algo, bayes, seed = key
-        r = json.load(open(summary))
-        r["seed"], r["name"] = seed, name
-        csv_path = os.path.join(a.runs, name, "episodes.csv")
-        r["curve"] = returns_of(csv_path) if os.path.exists(csv_path) else []
-        r["test"] = test_success(a.runs, name)
-        runs.setdefault((task, algo, bayes), []).append(r)
+    for root in a.runs:
+        for name in sorted(os.listdir(root)):
+            key = parse_name(name)
+            summary = os.path.join(root, name, "summary.json")
+            if not key or not os.path.exists(summary):
+                continue
+            task, algo, bayes, seed = key
+            r = json.load(open(summary))
+            r["seed"], r["name"] = seed, name
+            csv_path = os.path.join(root, name, "episodes.csv")
+            r["curve"] = returns_of(csv_path) if os.path.exists(csv_path) else []
+            r["test"] = test_success(root, name)
+            runs.setdefault((task, algo, bayes), []).append(r)
     if not runs:
-        print("reproduce_report.py: no finished runs in " + a.runs, file=sys.stderr)
+        print("reproduce_report.py: no finished runs in " + " ".join(a.runs), file=sys.stderr)
         return 1
     tasks = [t for t in TASKS if any(k[0] == t for k in runs)]
     algos = [x for x in ALGOS if any(k[1] == x for k in runs)]
