@@ -4,6 +4,8 @@
 # replayed episodes (Zhao & Tresp 2018: 80 % of draws pick an episode in proportion to the work
 # done on the object), gamma 0.95 (rl-references pitfall 9), and for SAC DDPG+HER's 30 % of
 # uniform random actions while exploring (its learned temperature alone explores too little).
+# TD3 explores as DDPG+HER too (N(0, 0.2) then 30 % uniform actions): with the paper's N(0, 0.1)
+# alone it learned Push to 20 % (seed 1, 0.4 updates per step), where DDPG reached 88 %.
 include: learning_her.yaml
 energy_priority: 0.8
 energy_clip: 0.5
@@ -15,3 +17,5 @@ ddpg:
 td3:
   tau: 0.05
   gamma: 0.95
+  exploration_noise: 0.2
+  random_eps: 0.3
