@@ -66,7 +66,9 @@ void WriteSummary(const std::filesystem::path& path, const Trainer& t,
     tail_success += s[i];
   }
   std::ofstream out(path);
-  out << "{\"episodes\": " << n << ", \"env_steps\": " << t.env_steps()
+  // Training returns are those of standard starts; grasped starts (grasp_start) are counted.
+  out << "{\"episodes\": " << t.episodes_done() << ", \"env_steps\": " << t.env_steps()
+      << ", \"grasped_episodes\": " << t.grasped_episodes()
       << ", \"mean_return_all\": " << (n ? all / n : 0.0)
       << ", \"mean_return_last100\": " << (last ? tail / last : 0.0)
       << ", \"success_last100\": " << (last ? tail_success / last : 0.0)

@@ -1,5 +1,7 @@
 #include "agent_service/agent_options.h"
 
+#include <cctype>
+
 namespace bdrl::agent {
 namespace {
 
@@ -8,6 +10,15 @@ void AddNetwork(ConfigSchema& s, const std::string& p, std::vector<int>* hidden,
   s.Add(p + ".hidden", hidden, "hidden layer sizes");
   s.Add(p + ".gamma", gamma, "discount; 1 - 1/T = 0.98 for Fetch");
   if (tau != nullptr) s.Add(p + ".tau", tau, "Polyak rate per target update");
+}
+
+// The spellings sim::ParseTask accepts for PickAndPlace (this library stays free of MuJoCo).
+bool IsPickAndPlace(const std::string& task) {
+  std::string key;
+  for (char c : task) {
+    if (c != '_') key += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return key == "fetchpickandplace" || key == "pickandplace";
 }
 
 }  // namespace
@@ -38,6 +49,8 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("buffer_size", &t.buffer_size, "replay capacity, transitions");
   s.Add("updates_per_step", &t.updates_per_step, "update-to-data ratio");
   s.Add("random_episodes", &t.random_episodes, "first episodes with uniform random actions");
+  s.Add("grasp_start", &t.grasp_start,
+        "share of training episodes starting with the object grasped (HER paper; PickAndPlace)");
   s.Add("learning_starts", &t.learning_starts, "episodes stored before the first update");
   s.Add("eval_every", &t.eval_every, "training episodes between evaluations (0: none)");
   s.Add("eval_episodes", &t.eval_episodes, "deterministic episodes per evaluation");
@@ -113,6 +126,10 @@ void ValidateAgentOptions(const AgentOptions& o) {
           "energy_priority", "must be in [0, 1]");
   require(o.trainer.energy_priority.clip > 0, "energy_clip", "must be > 0");
   require(o.trainer.eval_episodes >= 1, "eval_episodes", "must be >= 1");
+  require(o.trainer.grasp_start >= 0 && o.trainer.grasp_start <= 1, "grasp_start",
+          "must be in [0, 1]");
+  require(o.trainer.grasp_start == 0 || IsPickAndPlace(o.task), "grasp_start",
+          "needs the task with free fingers, FetchPickAndPlace, not '" + o.task + "'");
   require(o.sac.quantiles >= 0, "sac.quantiles", "must be >= 0");
   require(o.sac.quantiles == 0 || (o.sac.drop_per_net >= 0 && o.sac.drop_per_net < o.sac.quantiles),
           "sac.drop_per_net", "must be in [0, sac.quantiles)");

@@ -30,9 +30,10 @@ FetchVectorEnv::FetchVectorEnv(sim::TaskId task, int num_envs)
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<sim::FetchEnv>(task));
 }
 
-void FetchVectorEnv::Reset(const std::vector<int64_t>& seeds, bool, int64_t) {
+void FetchVectorEnv::Reset(const std::vector<int64_t>& seeds, bool, int64_t,
+                           const std::vector<uint8_t>& grasped) {
   for (size_t i = 0; i < envs_.size(); ++i) {
-    envs_[i]->Reset(static_cast<uint64_t>(seeds[i]));
+    envs_[i]->Reset(static_cast<uint64_t>(seeds[i]), !grasped.empty() && grasped[i] != 0);
     rewards_[i] = 0.0;
   }
 }
@@ -64,8 +65,9 @@ void LcmVectorEnv::Check() const {
   }
 }
 
-void LcmVectorEnv::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) {
-  client_.Reset(seeds, record, episode);
+void LcmVectorEnv::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+                         const std::vector<uint8_t>& grasped) {
+  client_.Reset(seeds, record, episode, grasped);
   Check();
 }
 

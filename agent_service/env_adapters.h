@@ -21,7 +21,8 @@ class FetchVectorEnv : public VectorEnv {
  public:
   FetchVectorEnv(sim::TaskId task, int num_envs);
   const VectorEnvSpec& spec() const override { return spec_; }
-  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) override;
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+             const std::vector<uint8_t>& grasped) override;
   void Step(const double* actions) override;
   const double* observation(int i) const override { return envs_[i]->observation().data(); }
   const double* achieved_goal(int i) const override { return envs_[i]->achieved_goal().data(); }
@@ -40,7 +41,8 @@ class LcmVectorEnv : public VectorEnv {
   LcmVectorEnv(LcmBus& bus, const std::string& run_id, sim::TaskId task,
                const std::vector<int>& env_ids, sim::SimClientOptions options);
   const VectorEnvSpec& spec() const override { return spec_; }
-  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) override;
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+             const std::vector<uint8_t>& grasped) override;
   void Step(const double* actions) override;
   const double* observation(int i) const override {
     return client_.observation(i).observation.data();

@@ -32,9 +32,13 @@ PointMassEnv::PointMassEnv(PointMassConfig config) : config_(config) {
   reward_.assign(static_cast<size_t>(config_.num_envs), 0.0);
 }
 
-void PointMassEnv::Reset(const std::vector<int64_t>& seeds, bool /*record*/, int64_t /*episode*/) {
+void PointMassEnv::Reset(const std::vector<int64_t>& seeds, bool /*record*/, int64_t /*episode*/,
+                         const std::vector<uint8_t>& grasped) {
   if (static_cast<int>(seeds.size()) != config_.num_envs) {
     throw std::invalid_argument("PointMassEnv::Reset: one seed per env required");
+  }
+  for (uint8_t g : grasped) {
+    if (g != 0) throw std::invalid_argument("PointMassEnv has no object to start grasped");
   }
   const auto r = static_cast<float>(config_.goal_range);
   for (int i = 0; i < config_.num_envs; ++i) {

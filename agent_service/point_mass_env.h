@@ -30,7 +30,8 @@ class PointMassEnv : public VectorEnv {
   explicit PointMassEnv(PointMassConfig config);
 
   const VectorEnvSpec& spec() const override { return spec_; }
-  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) override;
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+             const std::vector<uint8_t>& grasped) override;
   void Step(const double* actions) override;
   const double* observation(int env) const override { return &position_[Offset(env)]; }
   const double* achieved_goal(int env) const override { return &position_[Offset(env)]; }

@@ -19,6 +19,7 @@ struct Trainer::Batch {
   std::vector<float> action;     // n x T x action_dim
   std::vector<float> reward;     // n x T
   std::vector<char> success;     // n, final step
+  std::vector<uint8_t> grasped;  // n, started with the object in the gripper
   // PPO: rows t * n + i, as Rollout wants them
   std::vector<float> inputs, log_prob, value;
   std::vector<float> sampled_action;  // unclipped samples: their log-probs are what PPO stored
@@ -29,7 +30,21 @@ struct Trainer::Batch {
 
 namespace {
 constexpr int64_t kEvalSeedOffset = int64_t{1} << 40;
+
+// SplitMix64's finaliser (Steele et al. 2014): a well-mixed 64-bit hash of a counter.
+uint64_t Mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
 }  // namespace
+
+bool Trainer::StartsGrasped(int64_t episode) const {
+  if (config_.grasp_start <= 0.0) return false;
+  const uint64_t h = Mix64(static_cast<uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
+                           Mix64(static_cast<uint64_t>(episode) + 0x5851F42D4C957F2Dull));
+  return static_cast<double>(h >> 11) * 0x1.0p-53 < config_.grasp_start;
+}
 
 Trainer::Trainer(TrainerConfig config, VectorEnv& env,
                  std::unique_ptr<OffPolicyAlgorithm> off_policy,
@@ -88,8 +103,10 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
     b->sampled_action.resize(static_cast<size_t>(steps * n * ad));
   }
   std::vector<int64_t> seeds(static_cast<size_t>(n));
+  b->grasped.assign(static_cast<size_t>(n), 0);
   for (int i = 0; i < n; ++i) {
     b->episode[static_cast<size_t>(i)] = episodes_done_ + i;
+    if (!evaluation) b->grasped[static_cast<size_t>(i)] = StartsGrasped(episodes_done_ + i);
     seeds[static_cast<size_t>(i)] = config_.seed * 1000003 + episodes_done_ + i +
                                     (evaluation ? kEvalSeedOffset + batches_ * n : 0);
   }
@@ -97,7 +114,9 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
       evaluation ? config_.record_eval
                  : config_.record_every > 0 && (episodes_done_ / n) % config_.record_every == 0;
   const double env_start = MonotonicSeconds();
-  env_.Reset(seeds, record, episodes_done_);
+  const bool any_grasped =
+      std::any_of(b->grasped.begin(), b->grasped.end(), [](uint8_t g) { return g != 0; });
+  env_.Reset(seeds, record, episodes_done_, any_grasped ? b->grasped : std::vector<uint8_t>{});
   const bool random = !evaluation && episodes_done_ < config_.random_episodes;
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   inputs_.resize(static_cast<size_t>(n * in));
@@ -307,7 +326,10 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
     s.mean_u_aleatoric = ua;
     s.mean_u_reward = ur;
     s.bayes_action_fraction = bayes;
-    if (!evaluation) {
+    s.grasped_start = b.grasped[static_cast<size_t>(i)] != 0;
+    if (!evaluation && s.grasped_start) {
+      ++grasped_episodes_;
+    } else if (!evaluation) {
       returns_.push_back(ret);
       successes_.push_back(s.success ? 1 : 0);
     }

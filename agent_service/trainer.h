@@ -37,14 +37,18 @@ struct TrainerConfig {
   int64_t buffer_size = 1000000;   // replay capacity in transitions
   double updates_per_step = 1.0;   // update-to-data ratio: updates per env step collected
   int random_episodes = 0;         // first episodes act uniformly at random (all envs together)
-  int learning_starts = 1;         // episodes in the buffer before the first update
-  int eval_every = 0;              // evaluate every N training episodes (0: never)
-  int eval_episodes = 10;          // deterministic episodes per evaluation
-  int record_every = 0;            // record every Nth training episode batch for video (0: none)
-  bool record_eval = false;        // record every evaluation episode for video
-  int stats_every = 1;             // publish training stats every N episode batches
-  bool eval_data = false;          // also hand evaluation episodes' data to the observer
-                                   // (diagnostics only: the uncertainty service never sees it)
+  // Probability that a training episode starts with the object held in the closed gripper
+  // (HER paper Sec. 4.1: "start half of the training episodes from this state"); 0: never.
+  // Evaluation episodes always start as the task does.
+  double grasp_start = 0.0;
+  int learning_starts = 1;   // episodes in the buffer before the first update
+  int eval_every = 0;        // evaluate every N training episodes (0: never)
+  int eval_episodes = 10;    // deterministic episodes per evaluation
+  int record_every = 0;      // record every Nth training episode batch for video (0: none)
+  bool record_eval = false;  // record every evaluation episode for video
+  int stats_every = 1;       // publish training stats every N episode batches
+  bool eval_data = false;    // also hand evaluation episodes' data to the observer
+                             // (diagnostics only: the uncertainty service never sees it)
 };
 
 // Receives what the agent publishes; the LCM shell forwards it, tests record it.
@@ -85,8 +89,14 @@ class Trainer {
 
   int64_t episodes_done() const { return episodes_done_; }
   int64_t env_steps() const { return env_steps_; }
-  const std::vector<double>& returns() const { return returns_; }    // training returns in order
-  const std::vector<char>& successes() const { return successes_; }  // final-step success
+  // Returns and final-step successes of the standard-start training episodes, in order; the
+  // grasped starts (grasp_start) are only counted, since theirs are not task returns.
+  const std::vector<double>& returns() const { return returns_; }
+  const std::vector<char>& successes() const { return successes_; }
+  int64_t grasped_episodes() const { return grasped_episodes_; }
+  // Whether training episode `episode` of this run starts grasped: a hash of (seed, episode)
+  // against grasp_start, so it never draws from the trainer's random stream.
+  bool StartsGrasped(int64_t episode) const;
   double elapsed_s() const;
   const TrainerConfig& config() const { return config_; }
   int input_dim() const { return spec_.obs_dim + spec_.goal_dim; }
@@ -122,6 +132,7 @@ class Trainer {
   TransitionBatch sample_;
   std::vector<float> inputs_, next_inputs_, scratch_obs_, scratch_goal_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
+  int64_t grasped_episodes_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
   std::vector<double> returns_;
   std::vector<char> successes_;

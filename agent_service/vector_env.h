@@ -25,7 +25,10 @@ class VectorEnv {
   virtual ~VectorEnv() = default;
   virtual const VectorEnvSpec& spec() const = 0;
   // Resets every env, env i with seeds[i]; `record` asks the sim to stream the states.
-  virtual void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) = 0;
+  // grasped: empty, or one flag per env for the grasped start (FetchEnv::Reset); an env that
+  // cannot start so throws.
+  virtual void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+                     const std::vector<uint8_t>& grasped) = 0;
   // Steps every env; actions holds num_envs rows of action_dim values in [-1, 1].
   virtual void Step(const double* actions) = 0;
   // Uncertainties of the actions of the next Step (num_envs rows of U_model, U_aleatoric,

@@ -79,7 +79,8 @@ MetricsCsv::MetricsCsv(const std::string& run_dir)
     : episodes_(run_dir + "/episodes.csv",
                 {"utime", "run_id", "task", "algorithm", "bayes", "seed", "episode", "env_id",
                  "evaluation", "episode_return", "success", "length", "env_steps", "wall_time_s",
-                 "mean_u_model", "mean_u_aleatoric", "mean_u_reward", "bayes_action_fraction"}),
+                 "mean_u_model", "mean_u_aleatoric", "mean_u_reward", "bayes_action_fraction",
+                 "grasped_start"}),
       training_(run_dir + "/training.csv", {"utime",
                                             "run_id",
                                             "channel",
@@ -112,7 +113,7 @@ void MetricsCsv::Add(const episode_summary_t& e) {
                     Num(e.episode), Num(e.env_id), Bool(e.evaluation), Num(e.episode_return),
                     Bool(e.success), Num(e.length), Num(e.env_steps), Num(e.wall_time_s),
                     Num(e.mean_u_model), Num(e.mean_u_aleatoric), Num(e.mean_u_reward),
-                    Num(e.bayes_action_fraction)});
+                    Num(e.bayes_action_fraction), Bool(e.grasped_start)});
   if (e.bayes && !e.evaluation) {
     uncertainty_.AddRow({Num(e.utime), e.run_id, Num(e.episode), Num(e.env_id), Num(e.env_steps),
                          Num(e.mean_u_model), Num(e.mean_u_aleatoric), Num(e.mean_u_reward),

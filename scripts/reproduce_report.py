@@ -45,7 +45,8 @@ def returns_of(path):
     rows = []
     with open(path) as f:
         for r in csv.DictReader(f):
-            if r["evaluation"] in ("0", "false"):
+            # grasped starts (grasp_start, HER paper's aid) are not standard-task returns
+            if r["evaluation"] in ("0", "false") and r.get("grasped_start", "0") in ("0", "false"):
                 rows.append((int(r["episode"]), float(r["episode_return"])))
     rows.sort()
     out, acc = [], []

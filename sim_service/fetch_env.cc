@@ -41,6 +41,11 @@ constexpr double kRotCtrl[4] = {1.0, 0.0, 1.0, 0.0};  // added to the gripper qu
 constexpr double kAirGoalProbability = 0.5;           // spec 2.7
 constexpr double kAirGoalMaxHeight = 0.45;
 constexpr double kMinObjectGripperDistance = 0.1;  // spec 2.6
+// Grasped start: each finger's inner face is 0.0009 m from the grip axis at q = 0, so q = 0.0245
+// leaves the 0.05 m block 0.0004 m of play per side before the fingers close on it; then
+// kGraspSettleSteps env steps of a closing, motionless gripper seat the grip.
+constexpr double kGraspFingerQpos = 0.0245;
+constexpr int kGraspSettleSteps = 10;
 
 int RequireId(const mjModel* m, mjtObj type, const char* name) {
   int id = mj_name2id(m, type, name);
@@ -182,19 +187,56 @@ void FetchEnv::Setup() {
   initial_time_ = data_->time;
   initial_qpos_.assign(data_->qpos, data_->qpos + model_->nq);
   initial_qvel_.assign(data_->qvel, data_->qvel + model_->nv);
+  if (can_start_grasped()) RecordGraspedState();
+}
+
+void FetchEnv::RecordGraspedState() {
+  // The HER paper's "single state in which the box is grasped": the block's centre on the grip
+  // site, fingers just open around it, then the closing servo holds it while the arm stays put.
+  // The settled data is kept aside and put back, so a new env looks exactly as before.
+  mjData* settled = mj_copyData(nullptr, model_, data_);
+  mj_resetData(model_, data_);
+  data_->time = initial_time_;
+  std::copy(initial_qpos_.begin(), initial_qpos_.end(), data_->qpos);
+  std::copy(initial_qvel_.begin(), initial_qvel_.end(), data_->qvel);
+  const double pose[7] = {initial_gripper_xpos_[0],
+                          initial_gripper_xpos_[1],
+                          initial_gripper_xpos_[2],
+                          1.0,
+                          0.0,
+                          0.0,
+                          0.0};
+  std::copy(pose, pose + 7, data_->qpos + object_qpos_adr_);
+  data_->qpos[r_finger_qpos_] = kGraspFingerQpos;
+  data_->qpos[l_finger_qpos_] = kGraspFingerQpos;
+  mj_forward(model_, data_);
+  const double close[kActionDim] = {0.0, 0.0, 0.0, -1.0};
+  for (int i = 0; i < kGraspSettleSteps; ++i) ApplyAction(close);
+  grasped_qpos_.assign(data_->qpos, data_->qpos + model_->nq);
+  grasped_qvel_.assign(data_->qvel, data_->qvel + model_->nv);
+  mj_copyData(data_, model_, settled);
+  mj_deleteData(settled);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Reset (spec 2.5 to 2.7)
 // ---------------------------------------------------------------------------------------------
 
-void FetchEnv::Reset(uint64_t seed) {
+void FetchEnv::Reset(uint64_t seed, bool grasped) {
+  if (grasped && !can_start_grasped()) {
+    throw std::invalid_argument(std::string(params_.name) +
+                                " cannot start grasped: it needs an object and free fingers");
+  }
   rng_.seed(seed);
   mj_resetData(model_, data_);
   data_->time = initial_time_;
-  std::copy(initial_qpos_.begin(), initial_qpos_.end(), data_->qpos);
-  std::copy(initial_qvel_.begin(), initial_qvel_.end(), data_->qvel);
-  if (params_.has_object) SampleObject();
+  const std::vector<double>& qpos = grasped ? grasped_qpos_ : initial_qpos_;
+  const std::vector<double>& qvel = grasped ? grasped_qvel_ : initial_qvel_;
+  std::copy(qpos.begin(), qpos.end(), data_->qpos);
+  std::copy(qvel.begin(), qvel.end(), data_->qvel);
+  // A grasped start draws the object too, so that its goal is the standard start's goal.
+  if (params_.has_object) SampleObject(!grasped);
+  started_grasped_ = grasped;
   mj_forward(model_, data_);
   SampleGoal();
   elapsed_steps_ = 0;
@@ -202,7 +244,7 @@ void FetchEnv::Reset(uint64_t seed) {
   ComputeObservation();
 }
 
-void FetchEnv::SampleObject() {
+void FetchEnv::SampleObject(bool place) {
   std::uniform_real_distribution<double> offset(-params_.obj_range, params_.obj_range);
   const double x0 = initial_gripper_xpos_[0], y0 = initial_gripper_xpos_[1];
   double x = x0, y = y0;
@@ -210,6 +252,7 @@ void FetchEnv::SampleObject() {
     x = x0 + offset(rng_);
     y = y0 + offset(rng_);
   }
+  if (!place) return;
   data_->qpos[object_qpos_adr_] = x;
   data_->qpos[object_qpos_adr_ + 1] = y;
 }
@@ -243,15 +286,7 @@ void FetchEnv::PlaceTargetSite() {
 // Step (spec 2.2)
 // ---------------------------------------------------------------------------------------------
 
-StepResult FetchEnv::Step(const double* action) {
-  if (!has_reset_) throw std::logic_error("FetchEnv::Step called before Reset");
-  double a[kActionDim];
-  for (int i = 0; i < kActionDim; ++i) {
-    if (!std::isfinite(action[i])) {
-      throw std::invalid_argument("FetchEnv::Step: action is not finite");
-    }
-    a[i] = std::clamp(action[i], -1.0, 1.0);
-  }
+void FetchEnv::ApplyAction(const double* a) {
   // ctrl_set_action: position servos get q + a3 (PickAndPlace only has actuators).
   const double gripper_ctrl = params_.block_gripper ? 0.0 : a[3];
   for (int i = 0; i < model_->nu; ++i) {
@@ -269,6 +304,18 @@ StepResult FetchEnv::Step(const double* action) {
   }
   for (int i = 0; i < 4; ++i) mocap_quat[i] = data_->xquat[4 * gripper_body_ + i] + kRotCtrl[i];
   for (int i = 0; i < kSubsteps; ++i) mj_step(model_, data_);
+}
+
+StepResult FetchEnv::Step(const double* action) {
+  if (!has_reset_) throw std::logic_error("FetchEnv::Step called before Reset");
+  double a[kActionDim];
+  for (int i = 0; i < kActionDim; ++i) {
+    if (!std::isfinite(action[i])) {
+      throw std::invalid_argument("FetchEnv::Step: action is not finite");
+    }
+    a[i] = std::clamp(action[i], -1.0, 1.0);
+  }
+  ApplyAction(a);
   // _step_callback: blocked fingers snap back to 0 (qvel untouched).
   if (params_.block_gripper) {
     data_->qpos[r_finger_qpos_] = 0.0;

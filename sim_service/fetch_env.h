@@ -30,11 +30,11 @@ enum class TaskId { kReach = 0, kPush = 1, kPickAndPlace = 2, kSlide = 3 };
 // Per-task parameters of spec section 1.
 struct TaskParams {
   TaskId id;
-  const char* name;         // "FetchReach", ...
-  const char* model_file;   // relative to the model directory, e.g. "reach/task.xml"
+  const char* name;        // "FetchReach", ...
+  const char* model_file;  // relative to the model directory, e.g. "reach/task.xml"
   bool has_object;
   bool block_gripper;
-  bool target_in_the_air;   // PickAndPlace's 50 % air rule (Reach ignores it)
+  bool target_in_the_air;  // PickAndPlace's 50 % air rule (Reach ignores it)
   double gripper_extra_height;
   std::array<double, 3> target_offset;
   double obj_range;
@@ -78,7 +78,13 @@ class FetchEnv {
   FetchEnv& operator=(const FetchEnv&) = delete;
 
   // Restores the settled state, samples object and goal from `seed` (spec 2.5 to 2.7).
-  void Reset(uint64_t seed);
+  // grasped: start instead from the recorded state with the object held in the closed gripper
+  // (HER paper, Andrychowicz et al. 2017, Sec. 4.1: half of the PickAndPlace training episodes
+  // start so, to ease exploration); the goal is the one `seed` gives a standard start.
+  // Throws std::invalid_argument for grasped on a task without an object and free fingers.
+  void Reset(uint64_t seed, bool grasped = false);
+  bool can_start_grasped() const { return params_.has_object && !params_.block_gripper; }
+  bool started_grasped() const { return started_grasped_; }
   // One env step (spec 2.2). action must hold kActionDim finite values.
   // Throws std::invalid_argument on NaN/Inf, std::logic_error before the first Reset.
   StepResult Step(const double* action);
@@ -110,8 +116,11 @@ class FetchEnv {
 
  private:
   void Setup();
+  void RecordGraspedState();
+  // ctrl_set_action + mocap_set_action, then kSubsteps physics steps; a is clipped and finite.
+  void ApplyAction(const double* a);
   void ComputeObservation();
-  void SampleObject();
+  void SampleObject(bool place);
   void SampleGoal();
   void PlaceTargetSite();  // visual only: moves the target0 site onto desired_goal_
 
@@ -126,6 +135,7 @@ class FetchEnv {
   // settled reset state
   double initial_time_ = 0.0;
   std::vector<double> initial_qpos_, initial_qvel_;
+  std::vector<double> grasped_qpos_, grasped_qvel_;  // empty unless can_start_grasped()
   std::array<double, 3> initial_gripper_xpos_{};
   double height_offset_ = 0.0;
   // current episode
@@ -133,6 +143,7 @@ class FetchEnv {
   std::array<double, 3> achieved_goal_{}, desired_goal_{};
   int elapsed_steps_ = 0;
   bool has_reset_ = false;
+  bool started_grasped_ = false;
   // scratch for Jacobians (3 x nv each), allocated once
   std::vector<double> jacp_, jacr_;
 };

@@ -125,11 +125,16 @@ void SimClient::SendAndWait(bool batched) {
   }
 }
 
-void SimClient::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode) {
+void SimClient::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+                      const std::vector<uint8_t>& grasped) {
   if (seeds.size() != env_ids_.size()) throw std::invalid_argument("Reset: one seed per env");
+  if (!grasped.empty() && grasped.size() != env_ids_.size()) {
+    throw std::invalid_argument("Reset: one grasped flag per env");
+  }
   for (size_t i = 0; i < commands_.size(); ++i) {
     commands_[i].command = sim_command_t::COMMAND_RESET;
     commands_[i].seed = seeds[i];
+    commands_[i].grasped = !grasped.empty() && grasped[i] != 0;
     commands_[i].record = record;
     commands_[i].episode = episode;
     commands_[i].action_dim = 0;

@@ -48,7 +48,9 @@ class SimClient {
   const std::string& run_id() const { return run_id_; }
 
   // Resets every env, env i with seeds[i]. `record` streams the episodes on SIM_STATE.
-  void Reset(const std::vector<int64_t>& seeds, bool record = false, int64_t episode = 0);
+  // grasped: empty, or one flag per env asking for the grasped start (PickAndPlace only).
+  void Reset(const std::vector<int64_t>& seeds, bool record = false, int64_t episode = 0,
+             const std::vector<uint8_t>& grasped = {});
   // Steps every env; `actions` holds num_envs rows of 4 values. `uncertainty` (optional,
   // num_envs rows of U_model, U_aleatoric, U_reward) travels with the command to SIM_STATE.
   void Step(const double* actions, const float* uncertainty = nullptr);

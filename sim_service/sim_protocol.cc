@@ -54,11 +54,11 @@ class WireReader {
 // the type changes its fingerprint (tests/lcmtypes) and must be added here too: the encoded
 // batches of tests/sim_service/sim_protocol_test.cc then fail the exact-length check.
 void SkipCommand(WireReader& in) {
-  in.Skip(8);                      // utime
-  in.SkipString();                 // run_id
-  in.Skip(8 + 4 + 1 + 8 + 1 + 8);  // seq, env_id, command, seed, record, episode
-  in.Skip(8 * in.Read(4));         // action[action_dim]; a negative action_dim fails here
-  in.Skip(3 * 4);                  // u_model, u_aleatoric, u_reward
+  in.Skip(8);                          // utime
+  in.SkipString();                     // run_id
+  in.Skip(8 + 4 + 1 + 8 + 1 + 8 + 1);  // seq, env_id, command, seed, record, episode, grasped
+  in.Skip(8 * in.Read(4));             // action[action_dim]; a negative action_dim fails here
+  in.Skip(3 * 4);                      // u_model, u_aleatoric, u_reward
 }
 
 }  // namespace

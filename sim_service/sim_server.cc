@@ -69,8 +69,14 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
     return true;  // not cached: the newest reply stays the one to repeat
   }
 
-  if (command.command == sim_command_t::COMMAND_RESET) {
-    slot.env->Reset(static_cast<uint64_t>(command.seed));
+  if (command.command == sim_command_t::COMMAND_RESET && command.grasped &&
+      !slot.env->can_start_grasped()) {
+    Fail(reply, sim_observation_t::STATUS_BAD_COMMAND,
+         std::string(slot.env->params().name) + " (env " + std::to_string(command.env_id) +
+             ") cannot start grasped: it needs an object and free fingers",
+         bad_command_);
+  } else if (command.command == sim_command_t::COMMAND_RESET) {
+    slot.env->Reset(static_cast<uint64_t>(command.seed), command.grasped);
     slot.run_id = command.run_id;
     slot.recording = command.record;
     slot.episode = command.episode;

@@ -23,8 +23,8 @@ TEST(PointMassEnvTest, SameSeedsSameEpisodes) {
   PointMassConfig config;
   config.dim = 3;
   PointMassEnv a(config), b(config);
-  a.Reset({7, 8}, false, 0);
-  b.Reset({7, 8}, false, 0);
+  a.Reset({7, 8}, false, 0, {});
+  b.Reset({7, 8}, false, 0, {});
   EXPECT_EQ(a.spec().obs_dim, 3);
   EXPECT_EQ(a.spec().action_dim, 3);
   for (int i = 0; i < 2; ++i) {
@@ -41,7 +41,7 @@ TEST(PointMassEnvTest, ActionsAreClippedDisplacements) {
   PointMassConfig config;
   config.num_envs = 1;
   PointMassEnv env(config);
-  env.Reset({3}, false, 0);
+  env.Reset({3}, false, 0, {});
   const double x0 = env.observation(0)[0], y0 = env.observation(0)[1];
   const std::vector<double> action = {5.0, -0.5};
   env.Step(action.data());
@@ -57,7 +57,7 @@ TEST(PointMassEnvTest, RewardFunctionMatchesStep) {
     config.dense = dense;
     PointMassEnv env(config);
     const RewardFunction reward = env.reward_function();
-    env.Reset({1, 2, 3, 4}, false, 0);
+    env.Reset({1, 2, 3, 4}, false, 0, {});
     int successes = 0;
     for (int t = 0; t < config.max_steps; ++t) {
       std::vector<double> actions;

@@ -190,6 +190,60 @@ TEST(TrainerTest, CorruptCheckpointThrowsAndLeavesTrainerUnchanged) {
   EXPECT_EQ(fresh->episodes_done(), 0);
 }
 
+// Records the grasped flags each Reset receives; the point mass itself starts as always.
+class GraspRecordingEnv : public PointMassEnv {
+ public:
+  GraspRecordingEnv() : PointMassEnv({}) {}
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+             const std::vector<uint8_t>& grasped) override {
+    resets.push_back(grasped);
+    PointMassEnv::Reset(seeds, record, episode, {});
+  }
+  std::vector<std::vector<uint8_t>> resets;
+};
+
+TEST(TrainerTest, GraspStartFlagsTrainingEpisodesOnlyAndKeepsTheirReturnsApart) {
+  TrainerConfig config = SmallConfig();
+  config.episodes = 60;
+  config.grasp_start = 0.5;
+  GraspRecordingEnv env;
+  Recorder rec;
+  auto trainer = MakeTrainer(env, &rec, config);
+  trainer->Train();
+  const size_t training_resets = env.resets.size();
+  trainer->Evaluate(6);
+  int grasped = 0;
+  for (const auto& s : rec.summaries) {
+    if (s.evaluation) {
+      EXPECT_FALSE(s.grasped_start);
+      continue;
+    }
+    EXPECT_EQ(s.grasped_start, trainer->StartsGrasped(s.episode)) << s.episode;
+    grasped += s.grasped_start ? 1 : 0;
+  }
+  // About half, and the flags the env received are the summaries' flags.
+  EXPECT_GT(grasped, 15);
+  EXPECT_LT(grasped, 45);
+  EXPECT_EQ(trainer->grasped_episodes(), grasped);
+  EXPECT_EQ(static_cast<int64_t>(trainer->returns().size()) + grasped, trainer->episodes_done());
+  int flagged = 0;
+  for (size_t r = 0; r < env.resets.size(); ++r) {
+    for (uint8_t g : env.resets[r]) flagged += g;
+    if (r >= training_resets) {  // evaluation resets ask for standard starts only
+      for (uint8_t g : env.resets[r]) EXPECT_EQ(g, 0);
+    }
+  }
+  EXPECT_EQ(flagged, grasped);
+  // Deterministic in (seed, episode); grasp_start 0 never asks for it.
+  auto again = MakeTrainer(env, nullptr, config);
+  config.grasp_start = 0.0;
+  auto never = MakeTrainer(env, nullptr, config);
+  for (int64_t e = 0; e < 60; ++e) {
+    EXPECT_EQ(again->StartsGrasped(e), trainer->StartsGrasped(e));
+    EXPECT_FALSE(never->StartsGrasped(e));
+  }
+}
+
 TEST(TrainerTest, SacHerLearnsThePointMassTask) {
   PointMassEnv env({});
   Recorder rec;
@@ -282,6 +336,30 @@ TEST(AgentOptionsTest, UnknownKeysAndBadValuesAreNamed) {
   EXPECT_NE(message("sac.hidden=[0]").find("'sac.hidden'"), std::string::npos);
   EXPECT_NE(message("algorithm=a2c").find("'algorithm'"), std::string::npos);
   EXPECT_THROW(ApplyOverride("novalue", &flat), ConfigError);
+}
+
+TEST(AgentOptionsTest, GraspStartNeedsPickAndPlaceAndAShare) {
+  const auto message = [](const std::vector<std::string>& assignments) {
+    AgentOptions options;
+    FlatConfig f;
+    for (const std::string& a : assignments) ApplyOverride(a, &f);
+    try {
+      MakeAgentSchema(&options).Apply(f);
+      ValidateAgentOptions(options);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message({"task=FetchPickAndPlace", "grasp_start=0.5"}), "");
+  EXPECT_EQ(message({"task=pick_and_place", "grasp_start=1"}), "");
+  EXPECT_EQ(message({"task=FetchPush", "grasp_start=0"}), "");
+  EXPECT_NE(message({"task=FetchPush", "grasp_start=0.5"}).find("'grasp_start'"),
+            std::string::npos);
+  EXPECT_NE(message({"task=FetchPickAndPlace", "grasp_start=1.5"}).find("'grasp_start'"),
+            std::string::npos);
+  EXPECT_NE(message({"task=FetchPickAndPlace", "grasp_start=-0.1"}).find("'grasp_start'"),
+            std::string::npos);
 }
 
 TEST(AgentOptionsTest, TqcKeysAreValidated) {

@@ -136,7 +136,7 @@ class OffPolicyLoop {
   void Rollout(const std::vector<int64_t>& seeds, bool explore, std::vector<Episode>* episodes,
                EvalResult* result) {
     const int n = spec_.num_envs, T = spec_.max_steps, k = spec_.action_dim;
-    env_.Reset(seeds, false, 0);
+    env_.Reset(seeds, false, 0, {});
     std::vector<float> obs, goal, achieved, inputs(static_cast<size_t>(n * norm_.input_dim()));
     std::vector<float> actions(static_cast<size_t>(n * k));
     std::vector<double> env_actions(actions.size());
@@ -242,7 +242,7 @@ class OnPolicyLoop {
   void Run(const std::vector<int64_t>& seeds, bool explore, EvalResult* result) {
     const int n = spec_.num_envs, T = spec_.max_steps, k = spec_.action_dim;
     const int in = norm_.input_dim();
-    env_.Reset(seeds, false, 0);
+    env_.Reset(seeds, false, 0, {});
     std::vector<float> obs, goal, achieved, visited_obs, visited_goal;
     std::vector<float> inputs(static_cast<size_t>(n * in)), actions(static_cast<size_t>(n * k));
     std::vector<float> log_probs(static_cast<size_t>(n)), values(static_cast<size_t>(n));

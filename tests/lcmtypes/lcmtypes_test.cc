@@ -51,7 +51,7 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["episode_data_t"] = {0x612cbf6a6933ffa8ULL,
                              static_cast<uint64_t>(bdrl::episode_data_t::getHash()),
                              EncodedFingerprint<bdrl::episode_data_t>()};
-  types["episode_summary_t"] = {0xad7c1159a3611b46ULL,
+  types["episode_summary_t"] = {0xca85c3a9867fcc6eULL,
                                 static_cast<uint64_t>(bdrl::episode_summary_t::getHash()),
                                 EncodedFingerprint<bdrl::episode_summary_t>()};
   types["evaluation_result_t"] = {0x7b8a5a21d9c37043ULL,
@@ -60,13 +60,13 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["heartbeat_t"] = {0x90169126a1b118faULL,
                           static_cast<uint64_t>(bdrl::heartbeat_t::getHash()),
                           EncodedFingerprint<bdrl::heartbeat_t>()};
-  types["sim_batch_command_t"] = {0xe8acac1a5b5a8d92ULL,
+  types["sim_batch_command_t"] = {0x2fb692afb6a12bdbULL,
                                   static_cast<uint64_t>(bdrl::sim_batch_command_t::getHash()),
                                   EncodedFingerprint<bdrl::sim_batch_command_t>()};
   types["sim_batch_observation_t"] = {
       0x0219f802b8049ccbULL, static_cast<uint64_t>(bdrl::sim_batch_observation_t::getHash()),
       EncodedFingerprint<bdrl::sim_batch_observation_t>()};
-  types["sim_command_t"] = {0x3e166b88c87fe1f0ULL,
+  types["sim_command_t"] = {0x619b5ed376233114ULL,
                             static_cast<uint64_t>(bdrl::sim_command_t::getHash()),
                             EncodedFingerprint<bdrl::sim_command_t>()};
   types["sim_observation_t"] = {0xaffac630a863a586ULL,

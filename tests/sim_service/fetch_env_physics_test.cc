@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <stdexcept>
+#include <vector>
 
 #include "sim_service/fetch_env.h"
 
@@ -199,6 +201,61 @@ TEST(FetchEnvPhysicsTest, ObjectsStayStillWhenUntouched) {
     EXPECT_LT(Norm(end[0] - start[0], end[1] - start[1], end[2] - start[2]), 0.005)
         << env.params().name;
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Grasped start (HER paper Sec. 4.1's exploration aid for PickAndPlace)
+// ---------------------------------------------------------------------------------------------
+
+TEST(FetchEnvPhysicsTest, GraspedStartHoldsTheBlockInTheClosedFingers) {
+  FetchEnv env(TaskId::kPickAndPlace);
+  env.Reset(11, /*grasped=*/true);
+  EXPECT_TRUE(env.started_grasped());
+  const std::vector<double>& o = env.observation();
+  const Vec3 rel = Slice3(o, 6);  // object_rel_pos
+  std::cout << "grasped start: object_rel_pos (" << rel[0] << ", " << rel[1] << ", " << rel[2]
+            << "), fingers " << o[9] << " " << o[10] << "\n";
+  EXPECT_LT(Norm(rel[0], rel[1], rel[2]), 0.02);  // the block sits on the grip site
+  EXPECT_GT(o[5], env.height_offset() + 0.08);    // held in the air, well above the table
+  for (int k = 9; k <= 10; ++k) EXPECT_NEAR(o[k], 0.024, 0.002);  // closed on the 5 cm block
+  // Lifting with closed fingers carries the block; opening them drops it.
+  const Action up_closed = {0.0, 0.0, 1.0, -1.0};
+  const double z0 = o[5];
+  for (int t = 0; t < 3; ++t) env.Step(up_closed.data());
+  EXPECT_GT(env.observation()[5], z0 + 0.05);
+  const Vec3 held = Slice3(env.observation(), 6);
+  EXPECT_LT(Norm(held[0], held[1], held[2]), 0.02);
+  const Action open = {0.0, 0.0, 0.0, 1.0};
+  for (int t = 0; t < 15; ++t) env.Step(open.data());
+  EXPECT_NEAR(env.observation()[5], env.height_offset(), 0.01);  // back on the table
+}
+
+TEST(FetchEnvPhysicsTest, GraspedStartKeepsTheStandardGoalAndIsDeterministic) {
+  FetchEnv env(TaskId::kPickAndPlace);
+  for (uint64_t seed : {3u, 4u, 5u}) {
+    env.Reset(seed);
+    const Vec3 goal = env.desired_goal();
+    const Vec3 object = Slice3(env.observation(), 3);
+    env.Reset(seed, true);
+    const std::vector<double> first = env.observation();
+    EXPECT_EQ(env.desired_goal(), goal) << "seed " << seed;
+    EXPECT_GT(Norm(first[3] - object[0], first[4] - object[1], first[5] - object[2]), 0.05);
+    env.Reset(seed + 100, true);
+    env.Reset(seed, true);
+    EXPECT_EQ(env.observation(), first);  // one recorded state, bit for bit
+    env.Reset(seed);
+    EXPECT_FALSE(env.started_grasped());
+    EXPECT_EQ(Slice3(env.observation(), 3), object);
+  }
+}
+
+TEST(FetchEnvPhysicsTest, GraspedStartNeedsAnObjectAndFreeFingers) {
+  for (TaskId task : {TaskId::kReach, TaskId::kPush, TaskId::kSlide}) {
+    FetchEnv env(task);
+    EXPECT_FALSE(env.can_start_grasped());
+    EXPECT_THROW(env.Reset(1, true), std::invalid_argument) << env.params().name;
+  }
+  EXPECT_TRUE(FetchEnv(TaskId::kPickAndPlace).can_start_grasped());
 }
 
 }  // namespace

@@ -147,6 +147,36 @@ TEST_F(SimServerTest, UnknownCommandIsRejected) {
   EXPECT_EQ(server_.counters().Get("bad_command"), 1);
 }
 
+TEST_F(SimServerTest, GraspedResetOfATaskWithBlockedFingersIsRejected) {
+  sim_command_t c = ResetCommand(10, 0, 1);
+  c.grasped = true;
+  const auto reply = Send(c);
+  EXPECT_EQ(reply.status, sim_observation_t::STATUS_BAD_COMMAND);
+  EXPECT_NE(reply.error.find("FetchPush (env 10) cannot start grasped"), std::string::npos)
+      << reply.error;
+  EXPECT_EQ(server_.counters().Get("bad_command"), 1);
+  // No episode began: a step is refused until a valid reset.
+  EXPECT_EQ(Send(StepCommand(10, 1, {0, 0, 0, 0})).status, sim_observation_t::STATUS_NOT_RESET);
+}
+
+TEST(SimServerGraspTest, GraspedResetMatchesTheEnvLibraryBitForBit) {
+  SimServerOptions options;
+  options.task = TaskId::kPickAndPlace;
+  options.num_envs = 1;
+  SimServer server(options);
+  FetchEnv env(TaskId::kPickAndPlace);
+  env.Reset(9, true);
+  sim_command_t c = ResetCommand(0, 0, 9);
+  c.grasped = true;
+  sim_observation_t reply;
+  sim_state_t state;
+  bool has_state = false;
+  server.Handle(c, &reply, &state, &has_state);
+  ASSERT_EQ(reply.status, sim_observation_t::STATUS_OK) << reply.error;
+  EXPECT_EQ(reply.observation, env.observation());
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(reply.desired_goal[i], env.desired_goal()[i]);
+}
+
 TEST_F(SimServerTest, RecordedEpisodeStreamsEveryState) {
   sim_command_t reset = ResetCommand(11, 0, 3);
   reset.record = true;
