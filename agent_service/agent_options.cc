@@ -57,6 +57,8 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("record_every", &t.record_every, "record every Nth episode batch for video (0: none)");
   s.Add("record_eval", &t.record_eval, "record every evaluation episode for video");
   s.Add("stats_every", &t.stats_every, "episode batches between training stats");
+  s.Add("critic_gate", &t.critic_gate,
+        "execute a Bayesian action only if the critic rates it >= the policy's: off, eval, all");
 
   AddNetwork(s, "ddpg", &o->ddpg.hidden, &o->ddpg.gamma, &o->ddpg.tau);
   s.Add("ddpg.target_every", &o->ddpg.target_every, "updates between target moves (baselines: 40)");
@@ -126,6 +128,10 @@ void ValidateAgentOptions(const AgentOptions& o) {
           "energy_priority", "must be in [0, 1]");
   require(o.trainer.energy_priority.clip > 0, "energy_clip", "must be > 0");
   require(o.trainer.eval_episodes >= 1, "eval_episodes", "must be >= 1");
+  const std::string& gate = o.trainer.critic_gate;
+  require(gate == "off" || gate == "eval" || gate == "all", "critic_gate",
+          "'" + gate + "' is not off, eval or all");
+  require(gate == "off" || a != "ppo", "critic_gate", "PPO has no action-value critic");
   require(o.trainer.grasp_start >= 0 && o.trainer.grasp_start <= 1, "grasp_start",
           "must be in [0, 1]");
   require(o.trainer.grasp_start == 0 || IsPickAndPlace(o.task), "grasp_start",

@@ -40,6 +40,9 @@ class OffPolicyAlgorithm {
   virtual void Act(const float* inputs, int n, bool explore, float* actions) = 0;
   // One gradient update (critics, and the actor / temperature when due).
   virtual void Update(const NormalizedBatch& batch) = 0;
+  // q[i] = Q(s_i, a_i) for n rows, as the actor's objective reads the critics (DDPG: Q; TD3 and
+  // SAC: the twin minimum; TQC: the mean of all quantiles). Draws nothing.
+  virtual void QValues(const float* inputs, const float* actions, int n, float* q) = 0;
   virtual TrainStats stats() const = 0;
   // Every tensor a checkpoint needs (networks, targets, optimiser state); LoadedState() is
   // called after they were filled from a file.

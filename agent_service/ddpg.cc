@@ -145,6 +145,11 @@ void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
   if (explore) GaussianExploration(config_.noise_eps, config_.random_eps, rng_, a);
 }
 
+void Ddpg::QValues(const float* inputs, const float* actions, int n, float* q) {
+  ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
+  nn::MatrixMap(q, n, 1) = critic_.Forward(q_sa_);
+}
+
 void Ddpg::Update(const NormalizedBatch& batch) {
   UpdateCritic(batch);
   UpdateActor(batch);

@@ -48,6 +48,7 @@ class Ddpg : public OffPolicyAlgorithm {
   std::string name() const override { return "ddpg"; }
   void Act(const float* inputs, int n, bool explore, float* actions) override;
   void Update(const NormalizedBatch& batch) override;
+  void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
@@ -70,6 +71,7 @@ class Ddpg : public OffPolicyAlgorithm {
   nn::Matrix updates_ = nn::Matrix::Zero(1, 1);  // checkpointed update count
   // Workspaces sized by the batch: no allocation after the first Update of a given batch size.
   nn::Matrix sa_, target_, grad_q_, grad_action_;
+  nn::Matrix q_sa_;  // QValues' own workspace, so it never resizes the update's
 };
 
 // Helpers shared with TD3 and SAC.

@@ -128,6 +128,18 @@ void Sac::Sample(const float* inputs, int n, float* actions, float* log_probs) {
   nn::MatrixMap(log_probs, n, 1) = policy_.log_prob();
 }
 
+void Sac::QValues(const float* inputs, const float* actions, int n, float* q) {
+  ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
+  nn::MatrixMap out(q, n, 1);
+  if (config_.quantiles > 0) {  // TQC's actor objective: the mean of the 2M quantiles
+    q_out_ = critic1_.Forward(q_sa_).rowwise().mean();
+    out = 0.5f * (q_out_ + critic2_.Forward(q_sa_).rowwise().mean());
+  } else {
+    q_out_ = critic1_.Forward(q_sa_);
+    out = q_out_.cwiseMin(critic2_.Forward(q_sa_));
+  }
+}
+
 void Sac::Update(const NormalizedBatch& batch) {
   const float alpha = this->alpha();
   if (config_.quantiles > 0) {

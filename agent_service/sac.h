@@ -83,6 +83,7 @@ class Sac : public OffPolicyAlgorithm {
   // Samples a ~ pi(.|s) with log pi(a|s) (n values), for tests and diagnostics.
   void Sample(const float* inputs, int n, float* actions, float* log_probs);
   void Update(const NormalizedBatch& batch) override;
+  void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
@@ -115,6 +116,7 @@ class Sac : public OffPolicyAlgorithm {
   nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
   // Batch-sized workspaces: no allocation after the first Update of a given batch size.
   nn::Matrix sa_, next_q_, target_, grad_q_, grad_action_, grad_log_prob_, grad_out_, q_min_, q1_;
+  nn::Matrix q_sa_, q_out_;  // QValues' own workspaces
 };
 
 }  // namespace bdrl::agent

@@ -51,6 +51,13 @@ void Td3::Act(const float* inputs, int n, bool explore, float* actions) {
   if (explore) GaussianExploration(config_.exploration_noise, config_.random_eps, rng_, a);
 }
 
+void Td3::QValues(const float* inputs, const float* actions, int n, float* q) {
+  ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
+  nn::MatrixMap out(q, n, 1);
+  out = critic1_.Forward(q_sa_);
+  out = out.cwiseMin(critic2_.Forward(q_sa_));
+}
+
 void Td3::Update(const NormalizedBatch& batch) {
   UpdateCritics(batch);
   ++stats_.updates;

@@ -44,6 +44,7 @@ class Td3 : public OffPolicyAlgorithm {
   std::string name() const override { return "td3"; }
   void Act(const float* inputs, int n, bool explore, float* actions) override;
   void Update(const NormalizedBatch& batch) override;
+  void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   void LoadedState() override;
@@ -65,6 +66,7 @@ class Td3 : public OffPolicyAlgorithm {
   TrainStats stats_;
   nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
   nn::Matrix sa_, next_a_, next_q_, target_, grad_q_, grad_action_;  // batch-sized workspaces
+  nn::Matrix q_sa_;                                                  // QValues' own workspace
 };
 
 // Target policy smoothing in place on n x action_dim target actions (Eq. 14-15):

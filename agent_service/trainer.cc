@@ -172,6 +172,9 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
   for (size_t j = 0; j < proposal.size(); ++j) proposal[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
   selector_->Select(inputs_.data(), prev_action->data(), proposal.data(), n, in, ad, evaluation,
                     episodes_done_, &selection_);
+  if (off_policy_ &&
+      (config_.critic_gate == "all" || (evaluation && config_.critic_gate == "eval")))
+    GateByCritic(proposal.data(), n);
   bool any_bayes = false;
   for (int i = 0; i < n; ++i) {
     const size_t cell = static_cast<size_t>(i * b->steps + t), e = static_cast<size_t>(i);
@@ -201,6 +204,29 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
     u[3 * i + 2] = selection_.u_reward[i];
   }
   env_.SetStepUncertainty(u.data());
+}
+
+void Trainer::GateByCritic(const float* policy_action, int n) {
+  const int ad = spec_.action_dim, in = input_dim();
+  const size_t rows = static_cast<size_t>(2 * n);
+  // One critic pass over 2n rows: [s_i, a_pi_i] for i < n, then [s_i, executed_i].
+  gate_inputs_.resize(rows * static_cast<size_t>(in));
+  gate_actions_.resize(rows * static_cast<size_t>(ad));
+  gate_q_.resize(rows);
+  const size_t half_in = static_cast<size_t>(n * in), half_a = static_cast<size_t>(n * ad);
+  std::copy_n(inputs_.begin(), half_in, gate_inputs_.begin());
+  std::copy_n(inputs_.begin(), half_in, gate_inputs_.begin() + static_cast<long>(half_in));
+  std::copy_n(policy_action, half_a, gate_actions_.begin());
+  std::copy_n(selection_.action.begin(), half_a, gate_actions_.begin() + static_cast<long>(half_a));
+  off_policy_->QValues(gate_inputs_.data(), gate_actions_.data(), 2 * n, gate_q_.data());
+  for (int i = 0; i < n; ++i) {
+    const size_t e = static_cast<size_t>(i);
+    if (selection_.source[e] != kSourceBayes || gate_q_[e + static_cast<size_t>(n)] >= gate_q_[e])
+      continue;
+    selection_.source[e] = kSourcePolicy;
+    std::copy_n(policy_action + i * ad, ad, selection_.action.begin() + static_cast<long>(i * ad));
+    ++gated_steps_;
+  }
 }
 
 void Trainer::StoreAndTrain(const Batch& b) {

@@ -41,6 +41,11 @@ struct TrainerConfig {
   // (HER paper Sec. 4.1: "start half of the training episodes from this state"); 0: never.
   // Evaluation episodes always start as the task does.
   double grasp_start = 0.0;
+  // Critic check of the Bayesian selector's choice (DDPG, TD3, SAC): where it picks the Bayesian
+  // network's action a_hat, a_hat is executed only if the agent's critic rates it at least as
+  // high as the policy's a_pi, Q(s, a_hat) >= Q(s, a_pi); else a_pi. "off", "eval" (evaluation
+  // episodes only) or "all" (training too).
+  std::string critic_gate = "off";
   int learning_starts = 1;   // episodes in the buffer before the first update
   int eval_every = 0;        // evaluate every N training episodes (0: never)
   int eval_episodes = 10;    // deterministic episodes per evaluation
@@ -94,6 +99,8 @@ class Trainer {
   const std::vector<double>& returns() const { return returns_; }
   const std::vector<char>& successes() const { return successes_; }
   int64_t grasped_episodes() const { return grasped_episodes_; }
+  // Bayesian choices the critic check (critic_gate) replaced by the policy's action.
+  int64_t gated_steps() const { return gated_steps_; }
   // Whether training episode `episode` of this run starts grasped: a hash of (seed, episode)
   // against grasp_start, so it never draws from the trainer's random stream.
   bool StartsGrasped(int64_t episode) const;
@@ -124,7 +131,11 @@ class Trainer {
   TrainerObserver* observer_;
   ActionSelector* selector_ = nullptr;
   Selection selection_;
-  std::vector<float> proposal_, step_uncertainty_;  // Select() scratch, n x 4 and n x 3
+  std::vector<float> proposal_, step_uncertainty_;          // Select() scratch, n x 4 and n x 3
+  std::vector<float> gate_inputs_, gate_actions_, gate_q_;  // GateByCritic() scratch, 2n rows
+  int64_t gated_steps_ = 0;  // Bayesian choices the critic check overruled
+  // Replaces selection_'s Bayesian actions that the critic rates below a_pi (critic_gate).
+  void GateByCritic(const float* policy_action, int n);
   EpisodeReplayBuffer buffer_;
   ObservationNormalizer obs_norm_, goal_norm_;
   std::mt19937_64 rng_;

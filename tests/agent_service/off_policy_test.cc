@@ -183,6 +183,28 @@ TEST(OffPolicyTest, TargetsMoveEveryTargetEveryUpdates) {
   EXPECT_THROW(Sac(kIn, kAct, sc, 1), std::invalid_argument);
 }
 
+TEST(OffPolicyTest, QValuesArePureAndLeaveTrainingBitIdentical) {
+  for (const Factory& make : Factories()) {
+    auto probed = make(true, 1e-3f, 5), plain = make(true, 1e-3f, 5);
+    const Batch batch(64, -1.0f);
+    std::vector<float> q(64), again(64), few(8);
+    for (int u = 0; u < 20; ++u) {
+      probed->QValues(batch.inputs.data(), batch.actions.data(), 64, q.data());
+      probed->QValues(batch.inputs.data(), batch.actions.data(), 64, again.data());
+      EXPECT_EQ(q, again) << probed->name();
+      probed->QValues(batch.inputs.data(), batch.actions.data(), 8, few.data());
+      for (int i = 0; i < 8; ++i) EXPECT_NEAR(few[i], q[i], 1e-5f) << probed->name();
+      probed->Update(batch.view());
+      plain->Update(batch.view());
+    }
+    std::vector<float> a(64 * kAct), b(64 * kAct);
+    probed->Act(batch.inputs.data(), 64, true, a.data());
+    plain->Act(batch.inputs.data(), 64, true, b.data());
+    EXPECT_EQ(a, b) << probed->name();  // no draw, no state change
+    EXPECT_EQ(probed->stats().critic_loss, plain->stats().critic_loss) << probed->name();
+  }
+}
+
 TEST(OffPolicyTest, ExplorationStaysInTheActionBox) {
   for (const Factory& make : Factories()) {
     auto algo = make(true, 1e-3f, 3);

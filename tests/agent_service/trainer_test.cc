@@ -275,6 +275,65 @@ struct FixedSelector : ActionSelector {
   int calls = 0;
 };
 
+// FixedSelector that also keeps what each call saw: the inputs and the policy's actions.
+struct RecordingSelector : FixedSelector {
+  bool Select(const float* inputs, const float* prev, const float* policy, int n, int in, int ad,
+              bool evaluation, int64_t episode, Selection* out) override {
+    seen_inputs.insert(seen_inputs.end(), inputs, inputs + n * in);
+    seen_policy.insert(seen_policy.end(), policy, policy + n * ad);
+    return FixedSelector::Select(inputs, prev, policy, n, in, ad, evaluation, episode, out);
+  }
+  std::vector<float> seen_inputs, seen_policy;
+};
+
+TEST(TrainerTest, CriticGateExecutesTheBayesianActionOnlyWhereTheCriticPrefersIt) {
+  PointMassEnv env({});
+  Recorder rec;
+  TrainerConfig config = SmallConfig();
+  config.updates_per_step = 0.0;  // the critic stays as initialised, so Q can be recomputed
+  config.critic_gate = "all";
+  const int in = env.spec().obs_dim + env.spec().goal_dim, ad = env.spec().action_dim;
+  auto sac = std::make_unique<Sac>(in, ad, SmallSac(), 3);
+  Sac* critic = sac.get();
+  Trainer trainer(config, env, std::move(sac), nullptr, &rec);
+  RecordingSelector selector;
+  selector.replace = true;
+  trainer.set_action_selector(&selector);
+  trainer.Train(3);
+  const int n = env.spec().num_envs, steps = env.spec().max_steps;
+  ASSERT_EQ(rec.data.size(), static_cast<size_t>(3 * n));
+  const std::vector<float> bayes(static_cast<size_t>(ad), 0.25f);
+  int kept = 0, overruled = 0;
+  for (size_t e = 0; e < rec.data.size(); ++e) {
+    const auto& d = rec.data[e];
+    const size_t batch = e / static_cast<size_t>(n), i = e % static_cast<size_t>(n);
+    for (int t = 0; t < steps; ++t) {
+      const size_t row =
+          (batch * static_cast<size_t>(steps) + static_cast<size_t>(t)) * static_cast<size_t>(n) +
+          i;
+      const float* x = &selector.seen_inputs[row * static_cast<size_t>(in)];
+      const float* a_pi = &selector.seen_policy[row * static_cast<size_t>(ad)];
+      float q_pi = 0, q_bayes = 0;
+      critic->QValues(x, a_pi, 1, &q_pi);
+      critic->QValues(x, bayes.data(), 1, &q_bayes);
+      if (std::abs(q_bayes - q_pi) < 1e-4f) continue;  // too close to call across batchings
+      const auto& executed = d.action[static_cast<size_t>(t)];
+      if (q_bayes > q_pi) {
+        EXPECT_EQ(d.source[static_cast<size_t>(t)], kSourceBayes);
+        EXPECT_EQ(executed[0], 0.25f);
+        ++kept;
+      } else {
+        EXPECT_EQ(d.source[static_cast<size_t>(t)], kSourcePolicy);
+        EXPECT_EQ(executed[0], std::clamp(a_pi[0], -1.0f, 1.0f));
+        ++overruled;
+      }
+    }
+  }
+  EXPECT_GT(kept, 0);
+  EXPECT_GT(overruled, 0);
+  EXPECT_GE(trainer.gated_steps(), overruled);  // plus the near-ties skipped here
+}
+
 TEST(TrainerTest, PassThroughSelectorIsBitIdenticalToNoSelector) {
   PointMassEnv env_a({}), env_b({});
   auto plain = MakeTrainer(env_a, nullptr);
