@@ -217,6 +217,10 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
           static_cast<long long>(trainer.env_steps()), 100.0 * r.success_rate,
           o.trainer.eval_episodes, r.mean_return, run_dir.c_str());
     }
+    if (o.trainer.critic_gate != "off") {
+      spdlog::info("critic gate ({}): the critic overruled {} Bayesian actions",
+                   o.trainer.critic_gate, trainer.gated_steps());
+    }
   } catch (const sim::SimTimeoutError& e) {
     state = heartbeat_t::STATE_ERROR;
     spdlog::error("{} (the partial episode was discarded)", e.what());
