@@ -8,10 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "common/lcm_bus.h"
+#include "sim_service/fetch_env.h"
 #include "sim_service/sim_client.h"
 #include "sim_service/sim_endpoint.h"
 #include "sim_service/sim_server.h"
@@ -93,6 +95,20 @@ TEST(SimBatchTest, BatchedSteppingEqualsLoneCommandsBitForBit) {
   EXPECT_EQ(batched_sim.Count("steps"), 2 * kMaxEpisodeSteps * 4);
   EXPECT_EQ(lone_sim.Count("batches"), 0);
   EXPECT_EQ(batched.retransmits(), 0);
+}
+
+TEST(SimBatchTest, GraspedFlagsTravelPerEnvInABatch) {
+  LcmBus bus("memq://");
+  Service sim(bus, TaskId::kPickAndPlace, 3, 0);
+  SimClient client(bus, "run", {0, 1, 2});
+  client.Reset({4, 5, 6}, false, 0, {1, 0, 1});
+  client.CheckOk();
+  for (int i = 0; i < 3; ++i) {
+    FetchEnv env(TaskId::kPickAndPlace);
+    env.Reset(static_cast<uint64_t>(4 + i), i != 1);
+    EXPECT_EQ(client.observation(i).observation, env.observation()) << "env " << i;
+  }
+  EXPECT_THROW(client.Reset({4, 5, 6}, false, 0, {1, 0}), std::invalid_argument);
 }
 
 TEST(SimBatchTest, TwoServersOfDisjointIdsBothAnswerOneBatch) {
