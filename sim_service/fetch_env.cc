@@ -199,13 +199,8 @@ void FetchEnv::RecordGraspedState() {
   data_->time = initial_time_;
   std::copy(initial_qpos_.begin(), initial_qpos_.end(), data_->qpos);
   std::copy(initial_qvel_.begin(), initial_qvel_.end(), data_->qvel);
-  const double pose[7] = {initial_gripper_xpos_[0],
-                          initial_gripper_xpos_[1],
-                          initial_gripper_xpos_[2],
-                          1.0,
-                          0.0,
-                          0.0,
-                          0.0};
+  const std::array<double, 3>& g = initial_gripper_xpos_;
+  const double pose[7] = {g[0], g[1], g[2], 1.0, 0.0, 0.0, 0.0};
   std::copy(pose, pose + 7, data_->qpos + object_qpos_adr_);
   data_->qpos[r_finger_qpos_] = kGraspFingerQpos;
   data_->qpos[l_finger_qpos_] = kGraspFingerQpos;
