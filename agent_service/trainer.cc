@@ -66,6 +66,8 @@ Trainer::Trainer(TrainerConfig config, VectorEnv& env,
     throw std::invalid_argument("Trainer needs exactly one algorithm");
   }
   buffer_.set_energy_priority(config_.energy_priority);
+  gate_train_ = config_.critic_gate == "all";
+  gate_eval_ = gate_train_ || config_.critic_gate == "eval";
 }
 
 Trainer::~Trainer() = default;
@@ -172,9 +174,7 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
   for (size_t j = 0; j < proposal.size(); ++j) proposal[j] = std::clamp((*actions)[j], -1.0f, 1.0f);
   selector_->Select(inputs_.data(), prev_action->data(), proposal.data(), n, in, ad, evaluation,
                     episodes_done_, &selection_);
-  if (off_policy_ &&
-      (config_.critic_gate == "all" || (evaluation && config_.critic_gate == "eval")))
-    GateByCritic(proposal.data(), n);
+  if (off_policy_ && (evaluation ? gate_eval_ : gate_train_)) GateByCritic(proposal.data(), n);
   bool any_bayes = false;
   for (int i = 0; i < n; ++i) {
     const size_t cell = static_cast<size_t>(i * b->steps + t), e = static_cast<size_t>(i);
@@ -353,9 +353,7 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
     s.mean_u_reward = ur;
     s.bayes_action_fraction = bayes;
     s.grasped_start = b.grasped[static_cast<size_t>(i)] != 0;
-    if (!evaluation && s.grasped_start) {
-      ++grasped_episodes_;
-    } else if (!evaluation) {
+    if (!evaluation && !s.grasped_start) {
       returns_.push_back(ret);
       successes_.push_back(s.success ? 1 : 0);
     }

@@ -98,7 +98,10 @@ class Trainer {
   // grasped starts (grasp_start) are only counted, since theirs are not task returns.
   const std::vector<double>& returns() const { return returns_; }
   const std::vector<char>& successes() const { return successes_; }
-  int64_t grasped_episodes() const { return grasped_episodes_; }
+  // Only standard starts keep a return, so the grasped ones are the episodes without one.
+  int64_t grasped_episodes() const {
+    return episodes_done_ - static_cast<int64_t>(returns_.size());
+  }
   // Bayesian choices the critic check (critic_gate) replaced by the policy's action.
   int64_t gated_steps() const { return gated_steps_; }
   // Whether training episode `episode` of this run starts grasped: a hash of (seed, episode)
@@ -133,7 +136,8 @@ class Trainer {
   Selection selection_;
   std::vector<float> proposal_, step_uncertainty_;          // Select() scratch, n x 4 and n x 3
   std::vector<float> gate_inputs_, gate_actions_, gate_q_;  // GateByCritic() scratch, 2n rows
-  int64_t gated_steps_ = 0;  // Bayesian choices the critic check overruled
+  int64_t gated_steps_ = 0;                      // Bayesian choices the critic check overruled
+  bool gate_train_ = false, gate_eval_ = false;  // critic_gate, parsed once (Select runs per step)
   // Replaces selection_'s Bayesian actions that the critic rates below a_pi (critic_gate).
   void GateByCritic(const float* policy_action, int n);
   EpisodeReplayBuffer buffer_;
@@ -143,7 +147,6 @@ class Trainer {
   TransitionBatch sample_;
   std::vector<float> inputs_, next_inputs_, scratch_obs_, scratch_goal_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
-  int64_t grasped_episodes_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
   std::vector<double> returns_;
   std::vector<char> successes_;

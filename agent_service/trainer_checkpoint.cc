@@ -171,8 +171,6 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   for (size_t i = 0; i < successes_.size(); ++i) {
     successes_[i] = t.successes(0, static_cast<nn::Index>(i)) != 0.0f ? 1 : 0;
   }
-  // Only standard starts keep a return, so the grasped ones are the episodes without one.
-  grasped_episodes_ = episodes_done_ - static_cast<int64_t>(returns_.size());
   replay.StoreInto(&buffer_);
 }
 

@@ -397,50 +397,42 @@ TEST(AgentOptionsTest, UnknownKeysAndBadValuesAreNamed) {
   EXPECT_THROW(ApplyOverride("novalue", &flat), ConfigError);
 }
 
+// The ConfigError message of applying and validating `assignments`; empty when they are valid.
+std::string ValidationMessage(const std::vector<std::string>& assignments) {
+  AgentOptions options;
+  FlatConfig f;
+  for (const std::string& a : assignments) ApplyOverride(a, &f);
+  try {
+    MakeAgentSchema(&options).Apply(f);
+    ValidateAgentOptions(options);
+  } catch (const ConfigError& e) {
+    return std::string(e.what());
+  }
+  return std::string();
+}
+
 TEST(AgentOptionsTest, GraspStartNeedsPickAndPlaceAndAShare) {
-  const auto message = [](const std::vector<std::string>& assignments) {
-    AgentOptions options;
-    FlatConfig f;
-    for (const std::string& a : assignments) ApplyOverride(a, &f);
-    try {
-      MakeAgentSchema(&options).Apply(f);
-      ValidateAgentOptions(options);
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
-  EXPECT_EQ(message({"task=FetchPickAndPlace", "grasp_start=0.5"}), "");
-  EXPECT_EQ(message({"task=pick_and_place", "grasp_start=1"}), "");
-  EXPECT_EQ(message({"task=FetchPush", "grasp_start=0"}), "");
-  EXPECT_NE(message({"task=FetchPush", "grasp_start=0.5"}).find("'grasp_start'"),
+  EXPECT_EQ(ValidationMessage({"task=FetchPickAndPlace", "grasp_start=0.5"}), "");
+  EXPECT_EQ(ValidationMessage({"task=pick_and_place", "grasp_start=1"}), "");
+  EXPECT_EQ(ValidationMessage({"task=FetchPush", "grasp_start=0"}), "");
+  EXPECT_NE(ValidationMessage({"task=FetchPush", "grasp_start=0.5"}).find("'grasp_start'"),
             std::string::npos);
-  EXPECT_NE(message({"task=FetchPickAndPlace", "grasp_start=1.5"}).find("'grasp_start'"),
+  EXPECT_NE(ValidationMessage({"task=FetchPickAndPlace", "grasp_start=1.5"}).find("'grasp_start'"),
             std::string::npos);
-  EXPECT_NE(message({"task=FetchPickAndPlace", "grasp_start=-0.1"}).find("'grasp_start'"),
+  EXPECT_NE(ValidationMessage({"task=FetchPickAndPlace", "grasp_start=-0.1"}).find("'grasp_start'"),
             std::string::npos);
 }
 
 TEST(AgentOptionsTest, TqcKeysAreValidated) {
-  const auto message = [](const std::vector<std::string>& assignments) {
-    AgentOptions options;
-    FlatConfig f;
-    for (const std::string& a : assignments) ApplyOverride(a, &f);
-    try {
-      MakeAgentSchema(&options).Apply(f);
-      ValidateAgentOptions(options);
-    } catch (const ConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
-  EXPECT_EQ(message({"sac.quantiles=25", "sac.drop_per_net=2"}), "");
-  EXPECT_EQ(message({"sac.drop_per_net=30"}), "");  // unused without quantiles
-  EXPECT_NE(message({"sac.quantiles=-1"}).find("'sac.quantiles'"), std::string::npos);
-  EXPECT_NE(message({"sac.quantiles=25", "sac.drop_per_net=25"}).find("'sac.drop_per_net'"),
-            std::string::npos);
-  EXPECT_NE(message({"sac.quantiles=25", "sac.drop_per_net=-1"}).find("'sac.drop_per_net'"),
-            std::string::npos);
+  EXPECT_EQ(ValidationMessage({"sac.quantiles=25", "sac.drop_per_net=2"}), "");
+  EXPECT_EQ(ValidationMessage({"sac.drop_per_net=30"}), "");  // unused without quantiles
+  EXPECT_NE(ValidationMessage({"sac.quantiles=-1"}).find("'sac.quantiles'"), std::string::npos);
+  EXPECT_NE(
+      ValidationMessage({"sac.quantiles=25", "sac.drop_per_net=25"}).find("'sac.drop_per_net'"),
+      std::string::npos);
+  EXPECT_NE(
+      ValidationMessage({"sac.quantiles=25", "sac.drop_per_net=-1"}).find("'sac.drop_per_net'"),
+      std::string::npos);
 }
 
 TEST(AgentOptionsTest, EffectiveConfigRoundTripsThroughYaml) {
