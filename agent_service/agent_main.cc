@@ -151,7 +151,14 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
           "no bdrl-uncertainty heartbeat within 5 s: running degraded (policy actions) "
           "until it answers");
     }
-    bayes = std::make_unique<BayesClient>(bus, o.run_name, o.bayes_timeout_ms);
+    if (o.bayes_lockstep) {
+      bayes = std::make_unique<BayesClient>(bus, o.run_name, o.bayes_lockstep_timeout_ms, 100,
+                                            o.bayes_timeout_ms);
+    } else {
+      bayes =
+          std::make_unique<BayesClient>(bus, o.run_name, o.bayes_timeout_ms,
+                                        std::max(1, o.bayes_timeout_ms / 2), o.bayes_timeout_ms);
+    }
     trainer.set_action_selector(bayes.get());
   }
   if (!cli.resume.empty()) {

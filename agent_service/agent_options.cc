@@ -34,6 +34,10 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("sim_timeout_ms", &o->sim_timeout_ms, "wait per attempt for a bdrl-sim reply");
   s.Add("sim_attempts", &o->sim_attempts, "attempts before giving up on an env");
   s.Add("bayes_timeout_ms", &o->bayes_timeout_ms, "wait for bdrl-uncertainty per step");
+  s.Add("bayes_lockstep", &o->bayes_lockstep,
+        "deterministic Bayes replies (bdrl-uncertainty --lockstep): same seed, same run");
+  s.Add("bayes_lockstep_timeout_ms", &o->bayes_lockstep_timeout_ms,
+        "wait per step for a lockstep reply (then bayes_timeout_ms until it answers again)");
 
   TrainerConfig& t = o->trainer;
   s.Add("algorithm", &t.algorithm, "ddpg, td3, sac or ppo");
@@ -142,6 +146,7 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(o.checkpoint_every >= 0, "checkpoint_every", "must be >= 0");
   require(o.sim_timeout_ms >= 1 && o.sim_attempts >= 1, "sim_timeout_ms", "must be >= 1");
   require(o.bayes_timeout_ms >= 1, "bayes_timeout_ms", "must be >= 1");
+  require(o.bayes_lockstep_timeout_ms >= 1, "bayes_lockstep_timeout_ms", "must be >= 1");
 }
 
 AlgorithmPair MakeAlgorithm(const AgentOptions& o, int input_dim, int action_dim) {

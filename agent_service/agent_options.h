@@ -25,6 +25,11 @@ struct AgentOptions {
   int sim_timeout_ms = 100;         // wait per attempt for a bdrl-sim reply
   int sim_attempts = 30;            // attempts before the run stops naming the env id
   int bayes_timeout_ms = 20;        // wait for bdrl-uncertainty before a degraded step
+  // Deterministic Bayes runs (bdrl-uncertainty --lockstep; bdrl-launch reads this key too). A
+  // reply may then wait for the service's training, so the agent waits up to
+  // bayes_lockstep_timeout_ms (bayes_timeout_ms again after a miss, until a reply comes back).
+  bool bayes_lockstep = true;
+  int bayes_lockstep_timeout_ms = 10000;
   TrainerConfig trainer;
   DdpgConfig ddpg;
   Td3Config td3;

@@ -9,8 +9,14 @@
 
 namespace bdrl::agent {
 
-BayesClient::BayesClient(LcmBus& bus, std::string run_id, int timeout_ms)
-    : bus_(bus), run_id_(std::move(run_id)), timeout_ms_(timeout_ms), seq_(WallMicros()) {
+BayesClient::BayesClient(LcmBus& bus, std::string run_id, int timeout_ms, int retransmit_ms,
+                         int after_miss_ms)
+    : bus_(bus),
+      run_id_(std::move(run_id)),
+      timeout_ms_(std::max(1, timeout_ms)),
+      retransmit_ms_(std::max(1, retransmit_ms)),
+      after_miss_ms_(std::max(1, after_miss_ms)),
+      seq_(WallMicros()) {
   bus_.Subscribe<uncertainty_reply_t>(
       kBayesReplyChannel,
       [this](const std::string&, const uncertainty_reply_t& reply) {
@@ -30,9 +36,11 @@ bool BayesClient::Select(const float* inputs, const float* prev_action, const fl
   FillUncertaintyRequest(inputs, prev_action, policy_action, n, input_dim, action_dim, evaluation,
                          episode, &request_);
   have_reply_ = false;
-  for (int attempt = 0; attempt < 2 && !have_reply_; ++attempt) {
+  const double end = MonotonicSeconds() +
+                     (last_degraded_ ? std::min(after_miss_ms_, timeout_ms_) : timeout_ms_) * 1e-3;
+  for (double now = MonotonicSeconds(); !have_reply_ && now < end; now = MonotonicSeconds()) {
     bus_.Publish(kBayesRequestChannel, request_);
-    const double deadline = MonotonicSeconds() + timeout_ms_ * 1e-3 / 2;
+    const double deadline = std::min(end, now + retransmit_ms_ * 1e-3);
     while (!have_reply_ && MonotonicSeconds() < deadline) bus_.Handle(1);
   }
   const bool usable =

@@ -1,7 +1,10 @@
 // BayesClient: the agent's side of bdrl-uncertainty over LCM (BAYES_REQUEST ->
 // BAYES_UNCERTAINTY). One request per lockstep step for all envs, with a sequence number; a
-// missing reply is retransmitted once, and after the timeout the step runs in degraded mode:
-// the policy's actions are executed and counted, and the next step asks again.
+// missing reply is retransmitted every retransmit_ms, and after timeout_ms the step runs in
+// degraded mode: the policy's actions are executed and counted, and the next step asks again,
+// waiting only after_miss_ms until a reply comes back (a dead service costs one long wait, not
+// one per step). The asynchronous service answers at once (20 ms, one retransmission); the
+// lockstep one may first wait for its training to catch up (seconds on a loaded machine).
 #pragma once
 
 #include <string>
@@ -18,7 +21,8 @@ inline constexpr const char* kBayesReplyChannel = "BAYES_UNCERTAINTY";
 
 class BayesClient : public ActionSelector {
  public:
-  BayesClient(LcmBus& bus, std::string run_id, int timeout_ms = 20);
+  BayesClient(LcmBus& bus, std::string run_id, int timeout_ms = 20, int retransmit_ms = 10,
+              int after_miss_ms = 20);
   bool Select(const float* inputs, const float* prev_action, const float* policy_action, int n,
               int input_dim, int action_dim, bool evaluation, int64_t episode,
               Selection* out) override;
@@ -29,7 +33,7 @@ class BayesClient : public ActionSelector {
  private:
   LcmBus& bus_;
   std::string run_id_;
-  int timeout_ms_;
+  int timeout_ms_, retransmit_ms_, after_miss_ms_;
   int64_t seq_;
   uncertainty_request_t request_;
   uncertainty_reply_t reply_;

@@ -6,3 +6,6 @@ task: FetchPush
 algorithm: sac
 bayes: true
 updates_per_step: 0.4
+# Asynchronous Bayes service, as the 13.7-minute timing was measured (docs/performance.md); the
+# lockstep default makes replies reproducible but may wait for the service's training.
+bayes_lockstep: false

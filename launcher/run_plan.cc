@@ -51,6 +51,7 @@ RunSettings ParseEffectiveConfig(const std::string& yaml) {
   s.runs_dir = Get<std::string>(root, "runs_dir", "runs");
   s.run_name = Get<std::string>(root, "run_name", "");
   s.bayes = Get<bool>(root, "bayes", false);
+  s.bayes_lockstep = Get<bool>(root, "bayes_lockstep", true);
   s.her = Get<bool>(root, "her", false);
   s.seed = Get<long long>(root, "seed", 1);
   s.episodes = Get<long long>(root, "episodes", 0);
@@ -118,6 +119,7 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
                 {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id,
                  "--seed", std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0),
                  "--checkpoint", plan.run_dir + "/bayes.bnn"}));
+    if (s.bayes_lockstep) plan.services.back().argv.push_back("--lockstep");
     // A resumed or evaluated run starts from the trained B_phi of the run it continues.
     if (const std::string resumed = ResumeDir(o.agent_args); !resumed.empty()) {
       plan.services.back().argv.insert(plan.services.back().argv.end(),

@@ -16,6 +16,7 @@ namespace bdrl::launcher {
 struct RunSettings {
   std::string task, algorithm, runs_dir = "runs", run_name;
   bool bayes = false, her = false, record = false;
+  bool bayes_lockstep = true;  // bdrl-uncertainty --lockstep (the agent's key)
   long long seed = 1, episodes = 0;
   int envs = 1, env_id_offset = 0, her_k = 0;
   double energy_priority = 0.0, energy_clip = 0.5;  // the agent's EBP, for bdrl-uncertainty

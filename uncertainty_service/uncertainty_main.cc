@@ -3,7 +3,8 @@
 // UncertaintyServer with two threads: the main thread answers requests as they arrive and
 // queues episodes; the training thread ingests the queued episodes and trains within the
 // update budget, so a reply never waits for an update (the server swaps in the new weights
-// between requests).
+// between requests). With --lockstep (bdrl-launch's default) the same two threads run the
+// deterministic schedule of lockstep.h instead.
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -23,10 +25,12 @@
 #include "common/lcm_bus.h"
 #include "common/nn/serialize.h"
 #include "common/signals.h"
+#include "uncertainty_service/lockstep.h"
 #include "uncertainty_service/uncertainty_server.h"
 
 namespace {
 
+using bdrl::uncertainty::LockstepService;
 using bdrl::uncertainty::UncertaintyServer;
 
 struct ShellOptions {
@@ -42,6 +46,8 @@ struct ShellOptions {
   // the updates run on the other cores. (A training thread at nice 10, tried before, got 816
   // updates in bayes_netns_test's 120 episodes on a busy machine against 5600 at nice 0.)
   std::vector<int> serve_cpus, train_cpus;
+  bool lockstep = false;  // deterministic replies (lockstep.h)
+  bdrl::uncertainty::LockstepConfig lockstep_config;
 };
 
 void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
@@ -103,17 +109,47 @@ class EpisodeQueue {
   std::deque<bdrl::episode_data_t> episodes_;
 };
 
-// The training thread: ingest queued episodes, train within the budget, publish statistics
-// (on its own LCM handle) and save checkpoints.
-void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOptions& shell,
-               const std::atomic<bool>& stop) {
+// The training thread's statistics (on its own LCM handle) and checkpoints, by episodes seen.
+class Reporter {
+ public:
+  Reporter(UncertaintyServer& server, const ShellOptions& shell)
+      : server_(server), shell_(shell), bus_(shell.url) {}
+  void Poll() {
+    if (server_.episodes() - last_stats_ >= shell_.stats_every) {
+      last_stats_ = server_.episodes();
+      const bdrl::training_stats_t stats = server_.TakeStats(bdrl::WallMicros());
+      bus_.Publish("BAYES_TRAIN", stats);
+      std::string rates;
+      for (float p : server_.DropoutRates()) rates += fmt::format(" {:.3f}", p);
+      spdlog::info("episode {}: {} updates, reference U_model {:.4f}, dropout rates{}",
+                   stats.episode, stats.updates, stats.bayes_reference_u_model, rates);
+    }
+    if (server_.episodes() - last_checkpoint_ >= shell_.checkpoint_every) {
+      last_checkpoint_ = server_.episodes();
+      SaveCheckpoint(server_, shell_.checkpoint);
+    }
+  }
+
+ private:
+  UncertaintyServer& server_;
+  const ShellOptions& shell_;
+  bdrl::LcmBus bus_;
+  int64_t last_stats_ = 0, last_checkpoint_ = 0;
+};
+
+void PinTrainingThread(const ShellOptions& shell) {
   if (!bdrl::PinThisThread(shell.train_cpus)) {
     spdlog::warn("bdrl-uncertainty: could not pin the training thread to CPUs {}",
                  bdrl::FormatCpuList(shell.train_cpus));
   }
-  bdrl::LcmBus bus(shell.url);
+}
+
+// The asynchronous training thread: ingest queued episodes, train within the budget.
+void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOptions& shell,
+               const std::atomic<bool>& stop) {
+  PinTrainingThread(shell);
+  Reporter reporter(server, shell);
   std::deque<bdrl::episode_data_t> pending;
-  int64_t last_stats_episode = 0, last_checkpoint_episode = 0;
   while (!stop && !bdrl::StopRequested()) {
     const bool budget = shell.updates_per_episode <= 0 ||
                         static_cast<double>(server.updates()) <
@@ -128,18 +164,28 @@ void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOption
     }
     pending.clear();
     if (train) server.Train();
-    if (server.episodes() - last_stats_episode >= shell.stats_every) {
-      last_stats_episode = server.episodes();
-      const bdrl::training_stats_t stats = server.TakeStats(bdrl::WallMicros());
-      bus.Publish("BAYES_TRAIN", stats);
-      std::string rates;
-      for (float p : server.DropoutRates()) rates += fmt::format(" {:.3f}", p);
-      spdlog::info("episode {}: {} updates, reference U_model {:.4f}, dropout rates{}",
-                   stats.episode, stats.updates, stats.bayes_reference_u_model, rates);
-    }
-    if (server.episodes() - last_checkpoint_episode >= shell.checkpoint_every) {
-      last_checkpoint_episode = server.episodes();
-      SaveCheckpoint(server, shell.checkpoint);
+    reporter.Poll();
+  }
+}
+
+// The lockstep training thread: LockstepService's schedule, checked every 50 ms for gaps.
+void LockstepLoop(UncertaintyServer& server, LockstepService& lockstep, const ShellOptions& shell,
+                  const std::atomic<bool>& stop) {
+  PinTrainingThread(shell);
+  Reporter reporter(server, shell);
+  const bdrl::CounterSet before = server.counters();
+  int64_t gaps = before.Get("lockstep_gaps"), late = before.Get("lockstep_late");
+  while (!stop && !bdrl::StopRequested()) {
+    if (!lockstep.Work()) lockstep.WaitForWork(0.05);
+    reporter.Poll();
+    const bdrl::CounterSet c = server.counters();
+    if (c.Get("lockstep_gaps") != gaps || c.Get("lockstep_late") != late) {
+      gaps = c.Get("lockstep_gaps");
+      late = c.Get("lockstep_late");
+      spdlog::warn(
+          "lockstep: {} episodes skipped as lost, {} replies from a late snapshot: this run's "
+          "replies are no longer a function of its seed alone",
+          gaps, late);
     }
   }
 }
@@ -147,6 +193,8 @@ void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOption
 int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOptions& shell) {
   UncertaintyServer server(config);
   LoadInitialState(server, shell);
+  std::unique_ptr<LockstepService> lockstep;
+  if (shell.lockstep) lockstep = std::make_unique<LockstepService>(server, shell.lockstep_config);
   bdrl::LcmBus bus(shell.url);
   bdrl::Heartbeat heartbeat("bdrl-uncertainty",
                             "state_dim " + std::to_string(config.network.state_dim), config.run_id);
@@ -154,7 +202,10 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
       "BAYES_REQUEST",
       [&](const std::string&, const bdrl::uncertainty_request_t& request) {
         const bdrl::uncertainty_reply_t* reply = nullptr;
-        if (server.HandleRequest(request, &reply) == UncertaintyServer::Outcome::kForeign) return;
+        const UncertaintyServer::Outcome outcome = lockstep
+                                                       ? lockstep->HandleRequest(request, &reply)
+                                                       : server.HandleRequest(request, &reply);
+        if (outcome == UncertaintyServer::Outcome::kForeign) return;
         if (reply->status == bdrl::uncertainty_reply_t::STATUS_BAD_REQUEST) {
           spdlog::warn("bad request seq {}: {}", request.seq, reply->error);
         }
@@ -164,16 +215,29 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
   EpisodeQueue queue;
   bus.Subscribe<bdrl::episode_data_t>(
       "AGENT_EPISODE_DATA",
-      [&](const std::string&, const bdrl::episode_data_t& episode) { queue.Push(episode); },
+      [&](const std::string&, const bdrl::episode_data_t& episode) {
+        if (lockstep) {
+          lockstep->Offer(episode);
+        } else {
+          queue.Push(episode);
+        }
+      },
       [&](const std::string&, const std::string&) { server.CountDecodeError(); });
 
-  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {} ({}), on {}",
+  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {} ({}), {}, on {}",
                config.network.state_dim, config.estimator.mc_samples, config.network.dropout,
-               config.network.concrete_dropout ? "learned" : "fixed", bus.url());
+               config.network.concrete_dropout ? "learned" : "fixed",
+               shell.lockstep ? "lockstep (replies fixed by the seed)" : "asynchronous", bus.url());
   std::atomic<bool> stop{false};
   // The training thread is started before the main thread pins itself, so it does not inherit
   // the serving CPUs; it pins itself to --train-cpus.
-  std::thread training([&] { TrainLoop(server, queue, shell, stop); });
+  std::thread training([&] {
+    if (lockstep) {
+      LockstepLoop(server, *lockstep, shell, stop);
+    } else {
+      TrainLoop(server, queue, shell, stop);
+    }
+  });
   if (!bdrl::PinThisThread(shell.serve_cpus)) {
     spdlog::warn("bdrl-uncertainty: could not pin the serving thread to CPUs {}",
                  bdrl::FormatCpuList(shell.serve_cpus));
@@ -199,6 +263,7 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
   }
   stop = true;
   queue.Wake();
+  if (lockstep) lockstep->Stop();
   training.join();
   SaveCheckpoint(server, shell.checkpoint);
   heartbeat.SetState(bdrl::heartbeat_t::STATE_STOPPED, "stopped");
@@ -247,6 +312,14 @@ int main(int argc, char** argv) {
   app.add_option("--batch-size", config.trainer.batch_size)->check(CLI::Range(1, 65536));
   app.add_option("--updates-per-episode", shell.updates_per_episode, "update budget; 0 unlimited")
       ->check(CLI::NonNegativeNumber);
+  app.add_flag("--lockstep", shell.lockstep,
+               "deterministic: replies depend on the request stream only, not on timing");
+  app.add_option("--lockstep-gap", shell.lockstep_config.gap_s,
+                 "seconds to wait for a missing episode before skipping it")
+      ->check(CLI::Range(0.0, 60.0));
+  app.add_option("--lockstep-wait", shell.lockstep_config.wait_s,
+                 "seconds a request waits for its snapshot")
+      ->check(CLI::Range(0.0, 60.0));
   std::string serve_cpus, train_cpus;
   app.add_option("--serve-cpus", serve_cpus, "CPU list of the serving thread (e.g. the agent's)");
   app.add_option("--train-cpus", train_cpus, "CPU list of the training thread");
@@ -259,6 +332,11 @@ int main(int argc, char** argv) {
                  "--resume: the resumed run's bayes.bnn)");
   CLI11_PARSE(app, argc, argv);
   config.network.concrete_dropout = !fixed_dropout;
+  if (shell.lockstep && shell.updates_per_episode <= 0) {
+    spdlog::error("--updates-per-episode: --lockstep needs a budget > 0");
+    return 2;
+  }
+  shell.lockstep_config.updates_per_episode = shell.updates_per_episode;
   try {
     if (!serve_cpus.empty()) shell.serve_cpus = bdrl::ParseCpuList(serve_cpus);
     if (!train_cpus.empty()) shell.train_cpus = bdrl::ParseCpuList(train_cpus);

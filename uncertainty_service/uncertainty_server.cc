@@ -88,6 +88,11 @@ bool UncertaintyServer::warm() const {
   return episodes_ >= config_.warmup_episodes && updates_done_ >= config_.warmup_updates;
 }
 
+int UncertaintyServer::RegisterCounter(const std::string& name) {
+  std::lock_guard<std::mutex> lock(counters_mutex_);
+  return counters_.Register(name);
+}
+
 void UncertaintyServer::Count(int index, int64_t amount) {
   std::lock_guard<std::mutex> lock(counters_mutex_);
   counters_.Add(index, amount);
@@ -130,10 +135,28 @@ UncertaintyServer::Loaded UncertaintyServer::LoadCheckpoint(const std::string& p
 void UncertaintyServer::SyncServingWeights() {
   std::lock_guard<std::mutex> lock(serve_mutex_);
   for (size_t i = 0; i < params_.size(); ++i) *serve_params_[i].value = *params_[i].value;
+  serving_snapshot_ = false;
+}
+
+WeightSnapshot UncertaintyServer::Snapshot(int64_t key) {
+  std::lock_guard<std::mutex> lock(train_mutex_);
+  WeightSnapshot s;
+  s.key = key;
+  s.values.reserve(params_.size());
+  for (const nn::Parameter& p : params_) s.values.push_back(*p.value);
+  s.warm = warm();
+  return s;
 }
 
 UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_request_t& request,
                                                             const uncertainty_reply_t** reply) {
+  return HandleRequest(request, reply, nullptr, static_cast<uint64_t>(request.seq));
+}
+
+UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_request_t& request,
+                                                            const uncertainty_reply_t** reply,
+                                                            const WeightSnapshot* weights,
+                                                            uint64_t mask_stream) {
   *reply = nullptr;
   if (!config_.run_id.empty() && request.run_id != config_.run_id) {
     Count(foreign_);
@@ -149,10 +172,15 @@ UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_re
       return Outcome::kDuplicate;
     }
   }
+  if (weights != nullptr && (!serving_snapshot_ || serving_key_ != weights->key)) {
+    for (size_t i = 0; i < serve_params_.size(); ++i) *serve_params_[i].value = weights->values[i];
+    serving_key_ = weights->key;
+    serving_snapshot_ = true;
+  }
   uncertainty_reply_t* slot = &cache_[cache_next_];
   cache_valid_[cache_next_] = true;
   cache_next_ = (cache_next_ + 1) % cache_.size();
-  Answer(request, slot);
+  Answer(request, weights != nullptr ? weights->warm : warm(), mask_stream, slot);
   {
     std::lock_guard<std::mutex> counters_lock(counters_mutex_);
     last_run_id_ = request.run_id;
@@ -182,7 +210,8 @@ bool UncertaintyServer::Validate(const uncertainty_request_t& r, std::string* er
          CheckRows(r.policy_action, r.num_envs, k, "policy_action", error);
 }
 
-void UncertaintyServer::Answer(const uncertainty_request_t& request, uncertainty_reply_t* reply) {
+void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active,
+                               uint64_t mask_stream, uncertainty_reply_t* reply) {
   reply->utime = WallMicros();
   reply->run_id = request.run_id;
   reply->seq = request.seq;
@@ -204,10 +233,9 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, uncertainty
   Flatten(request.state, &state_);
   Flatten(request.prev_action, &prev_action_);
   Flatten(request.policy_action, &policy_action_);
-  nn::Rng rng(Mix(config_.seed ^ Mix(static_cast<uint64_t>(request.seq))));
+  nn::Rng rng(Mix(config_.seed ^ Mix(mask_stream)));
   estimator_.Estimate(state_.data(), prev_action_.data(), policy_action_.data(), n, rng);
 
-  const bool active = warm();
   reply->status = active ? uncertainty_reply_t::STATUS_OK : uncertainty_reply_t::STATUS_WARMING_UP;
   reply->error.clear();
   reply->num_envs = n;
@@ -354,10 +382,10 @@ std::vector<float> UncertaintyServer::DropoutRates() const {
   return rates;
 }
 
-TrainStats UncertaintyServer::Train() {
+TrainStats UncertaintyServer::Train(bool sync_serving) {
   std::lock_guard<std::mutex> lock(train_mutex_);
   last_train_ = trainer_.Update();
-  SyncServingWeights();  // requests see each update as soon as it is done
+  if (sync_serving) SyncServingWeights();  // requests see each update as soon as it is done
   updates_done_ = trainer_.updates();
   Count(updates_);
   return last_train_;

@@ -45,6 +45,14 @@ struct UncertaintyServerConfig {
   std::string run_id;          // serve only this run ("" = any)
 };
 
+// B_phi's weights at one point of training, for the lockstep mode (lockstep.h): `key` k means
+// "trained on the episodes before k, with their whole update budget".
+struct WeightSnapshot {
+  int64_t key = 0;
+  std::vector<nn::Matrix> values;  // in parameters() order
+  bool warm = false;               // warm() when it was taken
+};
+
 class UncertaintyServer {
  public:
   enum class Outcome { kAnswered, kDuplicate, kForeign };
@@ -55,12 +63,22 @@ class UncertaintyServer {
   /// Answers `request`; *reply points at a server-owned reply, valid until the next call.
   /// kForeign (another run_id): *reply is null and nothing should be sent.
   Outcome HandleRequest(const uncertainty_request_t& request, const uncertainty_reply_t** reply);
+  /// As above, but a new request is answered with `weights` (swapped into the serving copy
+  /// when its key changes; null: the latest update's) and its dropout masks drawn from stream
+  /// `mask_stream` instead of the request's seq (the agent's seqs start at its wall clock).
+  Outcome HandleRequest(const uncertainty_request_t& request, const uncertainty_reply_t** reply,
+                        const WeightSnapshot* weights, uint64_t mask_stream);
+  /// The request is well formed for this service (the checks HandleRequest replies to).
+  bool Validate(const uncertainty_request_t& request, std::string* error) const;
+  /// The current trained weights under `key` (training lock).
+  WeightSnapshot Snapshot(int64_t key);
   /// Stores an episode for training; false (with *error) for a malformed or foreign one.
   bool AddEpisode(const episode_data_t& episode, std::string* error);
   /// Episodes are in the replay (a loaded checkpoint counts its episodes but has no replay).
   bool CanTrain() const { return trainer_.replay().num_episodes() > 0; }
-  /// One update (requires CanTrain()).
-  TrainStats Train();
+  /// One update (requires CanTrain()). sync_serving: requests see it at once (the asynchronous
+  /// mode); false leaves the serving copy to WeightSnapshots (lockstep).
+  TrainStats Train(bool sync_serving = true);
   /// Trained on N_warm episodes and warmup_updates updates: the selector is active.
   bool warm() const;
 
@@ -74,6 +92,9 @@ class UncertaintyServer {
   /// Dropout rates of the trunk's layers, then the action head's (learned or fixed).
   std::vector<float> DropoutRates() const;
   void CountDecodeError() { Count(decode_error_); }
+  /// A counter of the shell's own (shown on the heartbeat with the server's).
+  int RegisterCounter(const std::string& name);
+  void Count(int index, int64_t amount = 1);
   /// A snapshot of the counters (they change on both threads).
   CounterSet counters() const;
   int64_t requests() const { return counters().Get(requests_); }
@@ -97,11 +118,10 @@ class UncertaintyServer {
   const UncertaintyEstimator& estimator() const { return estimator_; }
 
  private:
-  bool Validate(const uncertainty_request_t& request, std::string* error) const;
-  void Answer(const uncertainty_request_t& request, uncertainty_reply_t* reply);
+  void Answer(const uncertainty_request_t& request, bool active, uint64_t mask_stream,
+              uncertainty_reply_t* reply);
   uncertainty_reply_t* CacheSlot(const uncertainty_request_t& request);
   void KeepReferenceStates(const agent::Episode& episode);
-  void Count(int index, int64_t amount = 1);
   void SyncServingWeights();  // training lock held
   // B_phi's weights, then the trainer's State(): the checkpoint file's tensors, in order.
   std::vector<nn::NamedTensor> CheckpointTensors();
@@ -124,6 +144,8 @@ class UncertaintyServer {
   mutable std::mutex train_mutex_, serve_mutex_, counters_mutex_;
   std::atomic<int64_t> episodes_{0}, updates_done_{0};
   size_t cache_next_ = 0;
+  int64_t serving_key_ = 0;  // key of the snapshot in serve_net_ (serving lock)
+  bool serving_snapshot_ = false;
   CounterSet counters_;
   int requests_, replies_, duplicates_, bad_request_, decode_error_, episodes_seen_, updates_,
       bad_episode_, foreign_;

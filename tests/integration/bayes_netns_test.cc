@@ -3,6 +3,7 @@
 // uncertainty is finite and non-negative, the Bayesian network's actions are executed after
 // warm-up, the service trains on the agent's episodes, and U_model falls as it trains: along
 // the episodes the agent publishes and on the service's fixed reference states (BAYES_TRAIN).
+// With bdrl-uncertainty --lockstep, two runs with one seed publish identical episodes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -42,7 +43,8 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   testing::ChildProcess agent({BDRL_BINARY_DIR "/agent_service/bdrl-agent", "--config",
                                BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml", "--bayes", "on",
                                "--episodes", "120", "--set", "runs_dir=" + runs, "--set",
-                               "eval_episodes=10", "--set", "bayes_timeout_ms=50"});
+                               "eval_episodes=10", "--set", "bayes_timeout_ms=50", "--set",
+                               "bayes_lockstep=false"});
   const double deadline = MonotonicSeconds() + 900.0;
   while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
   const int status = agent.Stop();
@@ -91,6 +93,63 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
       << "U_model on the reference states did not fall (" << bayes_stats.updates << " updates)";
   EXPECT_GT(bayes_stats.updates, 0);
   EXPECT_LT(agent_stats.degraded_steps, 120 * 50 / 10) << "too many steps without a reply";
+}
+
+// One SAC + Bayes FetchReach run of `episodes` training episodes with bdrl-uncertainty
+// --lockstep; the summaries of its training and evaluation episodes, in order.
+std::vector<episode_summary_t> LockstepRun(const std::string& runs, int episodes,
+                                           int64_t* degraded) {
+  LcmBus bus;
+  std::vector<episode_summary_t> summaries;
+  training_stats_t agent_stats{};
+  bus.Subscribe<episode_summary_t>(
+      "AGENT_EPISODE",
+      [&](const std::string&, const episode_summary_t& s) { summaries.push_back(s); }, nullptr,
+      400);
+  bus.Subscribe<training_stats_t>(
+      "AGENT_TRAIN", [&](const std::string&, const training_stats_t& s) { agent_stats = s; });
+  testing::ChildProcess sim(
+      {BDRL_BINARY_DIR "/sim_service/bdrl-sim", "--task", "FetchReach", "--envs", "2"});
+  testing::ChildProcess bayes({BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty", "--task",
+                               "FetchReach", "--lockstep", "--warmup-episodes", "6",
+                               "--warmup-updates", "50"});
+  testing::ChildProcess agent({BDRL_BINARY_DIR "/agent_service/bdrl-agent", "--config",
+                               BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml", "--bayes", "on",
+                               "--episodes", std::to_string(episodes), "--set", "runs_dir=" + runs,
+                               "--set", "eval_every=10", "--set", "eval_episodes=2", "--set",
+                               "bayes_lockstep=true"});
+  const double deadline = MonotonicSeconds() + 600.0;
+  while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
+  const int status = agent.Stop();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "agent did not finish cleanly";
+  bus.Handle(200);  // the last summaries
+  *degraded = agent_stats.degraded_steps;
+  return summaries;
+}
+
+TEST(BayesNetnsTest, LockstepRunsWithOneSeedAreIdentical) {
+  BDRL_SKIP_WITHOUT_NETNS();
+  const std::string runs = ::testing::TempDir() + "/bayes_lockstep_runs";
+  int64_t degraded_a = 0, degraded_b = 0;
+  const std::vector<episode_summary_t> a = LockstepRun(runs, 40, &degraded_a);
+  const std::vector<episode_summary_t> b = LockstepRun(runs, 40, &degraded_b);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GE(a.size(), 40u);
+  EXPECT_EQ(degraded_a, 0);
+  EXPECT_EQ(degraded_b, 0);
+  double bayes_fraction = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].episode, b[i].episode);
+    EXPECT_EQ(a[i].evaluation, b[i].evaluation);
+    EXPECT_EQ(a[i].episode_return, b[i].episode_return) << "episode " << a[i].episode;
+    EXPECT_EQ(a[i].mean_u_model, b[i].mean_u_model) << "episode " << a[i].episode;
+    EXPECT_EQ(a[i].mean_u_aleatoric, b[i].mean_u_aleatoric) << "episode " << a[i].episode;
+    EXPECT_EQ(a[i].mean_u_reward, b[i].mean_u_reward) << "episode " << a[i].episode;
+    EXPECT_EQ(a[i].bayes_action_fraction, b[i].bayes_action_fraction) << "episode " << a[i].episode;
+    bayes_fraction += a[i].bayes_action_fraction;
+  }
+  // The comparison covers the selector at work, not only the warm-up.
+  EXPECT_GT(bayes_fraction, 0.0) << "the Bayesian network's action was never executed";
 }
 
 }  // namespace

@@ -211,6 +211,8 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   RunSettings s = ParseEffectiveConfig(yaml);
   EXPECT_EQ(s.task, "FetchPush");
   EXPECT_TRUE(s.bayes && s.her && s.record);
+  EXPECT_TRUE(s.bayes_lockstep);  // the agent's default when the key is absent
+  EXPECT_FALSE(ParseEffectiveConfig(yaml + "bayes_lockstep: false\n").bayes_lockstep);
   EXPECT_EQ(s.seed, 7);
   std::tm t{};
   t.tm_year = 124;
@@ -255,6 +257,12 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   EXPECT_EQ(after("--her-k"), "4");
   EXPECT_EQ(after("--energy-priority"), "0.800000");
   EXPECT_EQ(after("--init-from"), "");  // not a resumed run
+  // Deterministic replies unless the config asks for the asynchronous service.
+  EXPECT_NE(std::find(u.begin(), u.end(), "--lockstep"), u.end());
+  RunSettings async = s;
+  async.bayes_lockstep = false;
+  const std::vector<std::string> ua = MakeRunPlan(o, async).services[3].argv;
+  EXPECT_EQ(std::find(ua.begin(), ua.end(), "--lockstep"), ua.end());
   EXPECT_EQ(plan.agent.argv.back(), "run_name=" + s.run_name);
   EXPECT_FALSE(plan.agent.restart);
   EXPECT_TRUE(plan.dashboard.argv.empty());
