@@ -19,20 +19,11 @@ namespace {
 constexpr int kObs = 10, kState = 13, kAct = 4, kSteps = 50, kEnvs = 2;
 
 UncertaintyServerConfig SmallConfig() {
-  UncertaintyServerConfig c;
-  c.network.state_dim = kState;
-  c.network.hidden = {32, 32};
-  c.network.return_hidden = 16;
-  c.estimator.mc_samples = 8;
-  c.trainer.batch_size = 32;
-  c.trainer.buffer_transitions = 20000;
-  c.warmup_episodes = 2;
-  c.warmup_updates = 5;
+  UncertaintyServerConfig c = synthetic::SmallServerConfig(kState, 4);
   // Permissive, so that the barely trained network's proposals are executed sometimes.
   c.selector.advantage_margin = 0.0f;
   c.selector.tau_start = c.selector.tau_end = 1.0f;
   c.run_id = "run";
-  c.seed = 4;
   return c;
 }
 

@@ -8,8 +8,24 @@
 #include "agent_service/replay_buffer.h"
 #include "bdrl/episode_data_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
+#include "uncertainty_service/uncertainty_server.h"
 
 namespace bdrl::uncertainty::synthetic {
+
+// The service at test size: a 2 x 32 trunk, T = 8, warm after 2 episodes and 5 updates.
+inline UncertaintyServerConfig SmallServerConfig(int state_dim, uint64_t seed) {
+  UncertaintyServerConfig c;
+  c.network.state_dim = state_dim;
+  c.network.hidden = {32, 32};
+  c.network.return_hidden = 16;
+  c.estimator.mc_samples = 8;
+  c.trainer.batch_size = 32;
+  c.trainer.buffer_transitions = 20000;
+  c.warmup_episodes = 2;
+  c.warmup_updates = 5;
+  c.seed = seed;
+  return c;
+}
 
 // A random-walk episode: achieved goal = first three observation values; every observation
 // value is distinct so a sampled row identifies its (episode, t).

@@ -18,17 +18,7 @@ namespace {
 constexpr int kObs = 10, kState = 13, kAct = 4, kSteps = 50;
 
 UncertaintyServerConfig SmallConfig(uint64_t seed = 1) {
-  UncertaintyServerConfig c;
-  c.network.state_dim = kState;
-  c.network.hidden = {32, 32};
-  c.network.return_hidden = 16;
-  c.estimator.mc_samples = 8;
-  c.trainer.batch_size = 32;
-  c.trainer.buffer_transitions = 20000;
-  c.warmup_episodes = 2;
-  c.warmup_updates = 5;
-  c.seed = seed;
-  return c;
+  return synthetic::SmallServerConfig(kState, seed);
 }
 
 void Feed(UncertaintyServer& server, int episodes, int updates, uint64_t seed = 3) {
