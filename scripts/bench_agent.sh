@@ -5,6 +5,7 @@
 #   --compare bayes: Bayesian mechanism off vs on (issue 4 target: on / off >= 0.7)
 #   --compare video: no recording vs a video of every 10th episode with bdrl-render running
 #                    (issue 5 target: with / without >= 0.95)
+#   --compare lockstep: Bayes on, the asynchronous service vs the lockstep one (the default)
 #   scripts/bench_agent.sh [--compare bayes|video] [--task FetchReach] [--episodes 60] [--algo sac]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -27,16 +28,27 @@ fi
 out=$(mktemp -d)
 trap 'kill $(jobs -p) 2> /dev/null || true; rm -rf "$out"' EXIT
 "$build/sim_service/bdrl-sim" --task "$task" --envs 2 > "$out/sim.log" 2>&1 &
+service=""
 if [ "$compare" = bayes ]; then
-  "$build/uncertainty_service/bdrl-uncertainty" --task "$task" > "$out/bayes.log" 2>&1 &
+  "$build/uncertainty_service/bdrl-uncertainty" --task "$task" --lockstep > "$out/bayes.log" 2>&1 &
   modes="off on"; label="Bayes"
   args() { echo "--bayes $1"; }
+elif [ "$compare" = lockstep ]; then
+  modes="off on"; label="lockstep"
+  args() { [ "$1" = on ] && echo "--bayes on --set bayes_lockstep=true" ||
+    echo "--bayes on --set bayes_lockstep=false"; }
 else
   "$build/sim_service/bdrl-render" --out-dir "$out/videos" > "$out/render.log" 2>&1 &
   modes="off on"; label="video every 10th episode"
   args() { [ "$1" = on ] && echo "--set record_every=5" || echo "--set record_every=0"; }
 fi
 for mode in $modes; do
+  if [ "$compare" = lockstep ]; then  # a fresh service per mode, started in that mode
+    if [ -n "$service" ]; then kill "$service"; wait "$service" 2> /dev/null || true; fi
+    flag=""; if [ "$mode" = on ]; then flag=--lockstep; fi
+    "$build/uncertainty_service/bdrl-uncertainty" --task "$task" $flag > "$out/bayes_$mode.log" 2>&1 &
+    service=$!
+  fi
   # shellcheck disable=SC2046
   "$build/agent_service/bdrl-agent" --config "$root/configs/sac_her_reach.yaml" --task "$task" \
     --algo "$algo" --episodes "$episodes" $(args "$mode") --set runs_dir="$out" \

@@ -130,9 +130,18 @@ def main():
                     c += f" [{cell(tests, '{:.0f} %')}]"
                 cells.append(c)
         md.append(f"| {t} | " + " | ".join(cells) + " |")
-    md += ["", "Runs: " + ", ".join(f"{t} {x}{' + Bayes' if b else ''}: {len(rs)} seed(s), "
-                                    f"{rs[0]['episodes']} episodes"
-                                    for (t, x, b), rs in sorted(runs.items())) + ".", ""]
+    md += ["", "## Seeds and episodes per cell", "",
+           "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |",
+           "|---" * (1 + 2 * len(algos)) + "|"]
+    for t in tasks:
+        cells = []
+        for x in algos:
+            for b in (False, True):
+                rs = sorted(runs.get((t, x, b), []), key=lambda r: int(r["seed"]))
+                cells.append(f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep."
+                             if rs else "–")
+        md.append(f"| {t} | " + " | ".join(cells) + " |")
+    md.append("")
     open(os.path.join(a.results, "table2.md"), "w").write("\n".join(md))
     print("wrote " + os.path.join(a.results, "table2.md"))
 
