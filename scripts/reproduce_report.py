@@ -102,46 +102,32 @@ def main():
           "every training episode (the paper does not say which it reports); *paper*: Zheng et",
           "al., Table II. *det. success*: deterministic success after training (the run's final",
           f"evaluation; in brackets the {a.eval_episodes}-episode test of Fig. 5 where run).", ""]
+    def grid(title, cell_of):  # one table: a row per task, a column per (algorithm, variant)
+        rows = [f"## {title}", "",
+                "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |",
+                "|---" * (1 + 2 * len(algos)) + "|"]
+        for t in tasks:
+            cells = [cell_of(t, x, b, runs.get((t, x, b), [])) for x in algos for b in (False, True)]
+            rows.append(f"| {t} | " + " | ".join(cells) + " |")
+        return rows + [""]
+
     for title, field in (("last-100 training episodes", "mean_return_last100"),
                          ("all training episodes", "mean_return_all")):
-        md += [f"## Return, {title}", ""]
-        header = "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |"
-        md += [header, "|---" * (1 + 2 * len(algos)) + "|"]
-        for t in tasks:
-            cells = []
-            for x in algos:
-                for b in (False, True):
-                    rs = runs.get((t, x, b), [])
-                    paper = PAPER.get(t, {}).get(x, ("–", "–"))[int(b)]
-                    cells.append(f"{cell([r[field] for r in rs])} (paper {paper})")
-            md.append(f"| {t} | " + " | ".join(cells) + " |")
-        md.append("")
-    md += ["## Deterministic success", "",
-           "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |",
-           "|---" * (1 + 2 * len(algos)) + "|"]
-    for t in tasks:
-        cells = []
-        for x in algos:
-            for b in (False, True):
-                rs = runs.get((t, x, b), [])
-                c = cell([100 * r["eval_success"] for r in rs], "{:.0f} %")
-                tests = [100 * r["test"][0] for r in rs if r["test"]]
-                if tests:
-                    c += f" [{cell(tests, '{:.0f} %')}]"
-                cells.append(c)
-        md.append(f"| {t} | " + " | ".join(cells) + " |")
-    md += ["", "## Seeds and episodes per cell", "",
-           "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |",
-           "|---" * (1 + 2 * len(algos)) + "|"]
-    for t in tasks:
-        cells = []
-        for x in algos:
-            for b in (False, True):
-                rs = sorted(runs.get((t, x, b), []), key=lambda r: int(r["seed"]))
-                cells.append(f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep."
-                             if rs else "–")
-        md.append(f"| {t} | " + " | ".join(cells) + " |")
-    md.append("")
+        md += grid(f"Return, {title}", lambda t, x, b, rs, field=field:
+                   f"{cell([r[field] for r in rs])} "
+                   f"(paper {PAPER.get(t, {}).get(x, ('–', '–'))[int(b)]})")
+
+    def success(t, x, b, rs):
+        c = cell([100 * r["eval_success"] for r in rs], "{:.0f} %")
+        tests = [100 * r["test"][0] for r in rs if r["test"]]
+        return c + f" [{cell(tests, '{:.0f} %')}]" if tests else c
+
+    def seeds(t, x, b, rs):
+        rs = sorted(rs, key=lambda r: int(r["seed"]))
+        return f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep." if rs else "–"
+
+    md += grid("Deterministic success", success)
+    md += grid("Seeds and episodes per cell", seeds)
     open(os.path.join(a.results, "table2.md"), "w").write("\n".join(md))
     print("wrote " + os.path.join(a.results, "table2.md"))
 

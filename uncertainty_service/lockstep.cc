@@ -1,5 +1,6 @@
 #include "uncertainty_service/lockstep.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -60,7 +61,7 @@ UncertaintyServer::Outcome LockstepService::HandleRequest(const uncertainty_requ
   const int64_t key = request.episode - request.num_envs;
   if (next_ == kUnset) start_ = next_ = request.episode;
   batch_envs_ = request.num_envs;
-  if (needed_ == kUnset || key > needed_) needed_ = key;
+  needed_ = std::max(needed_, key);  // kUnset is the lowest int64
   ++events_;
   work_cv_.notify_all();
   const auto ready = [&] { return stop_ || key < start_ || published_ >= key; };
@@ -87,9 +88,8 @@ void LockstepService::Publish(int64_t key) {
   // Requests ask for keys start_ + j n only (the agent's episode count moves by n a batch).
   if (batch_envs_ > 0 && (key - start_) % batch_envs_ != 0) return;
   snapshots_.insert_or_assign(key, server_.Snapshot(key));
-  const int64_t oldest = needed_ == kUnset ? kUnset : needed_;
   while (snapshots_.size() > 1 &&
-         (snapshots_.begin()->first < oldest || snapshots_.size() > kMaxSnapshots)) {
+         (snapshots_.begin()->first < needed_ || snapshots_.size() > kMaxSnapshots)) {
     snapshots_.erase(snapshots_.begin());
   }
 }
@@ -108,7 +108,7 @@ bool LockstepService::Work() {
     return true;
   }
   // 2. Snapshot next_ once it is known to be wanted: its episode is here or a request needs it.
-  if (published_ < next_ && (Has(next_) || (needed_ != kUnset && needed_ >= next_))) {
+  if (published_ < next_ && (Has(next_) || needed_ >= next_)) {
     Publish(next_);
     lock.unlock();
     snapshot_cv_.notify_all();
@@ -129,7 +129,7 @@ bool LockstepService::Work() {
   }
   // 4. A gap: next_ should exist (a later episode is here, or a request needs a later key) but
   // has not come. Skip it after gap_s.
-  const bool expected = !buffered_.empty() || (needed_ != kUnset && needed_ > next_);
+  const bool expected = !buffered_.empty() || needed_ > next_;
   if (!expected) return false;
   const double now = MonotonicSeconds();
   if (waiting_since_ < 0.0) waiting_since_ = now;

@@ -175,9 +175,14 @@ void LockstepLoop(UncertaintyServer& server, LockstepService& lockstep, const Sh
   Reporter reporter(server, shell);
   const bdrl::CounterSet before = server.counters();
   int64_t gaps = before.Get("lockstep_gaps"), late = before.Get("lockstep_late");
+  double next_check = 0.0;
   while (!stop && !bdrl::StopRequested()) {
     if (!lockstep.Work()) lockstep.WaitForWork(0.05);
     reporter.Poll();
+    // The counters are a locked copy: looked at once a second, not after every update.
+    const double now = bdrl::MonotonicSeconds();
+    if (now < next_check) continue;
+    next_check = now + 1.0;
     const bdrl::CounterSet c = server.counters();
     if (c.Get("lockstep_gaps") != gaps || c.Get("lockstep_late") != late) {
       gaps = c.Get("lockstep_gaps");
