@@ -4,56 +4,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "agent_service/replay_tensors.h"
 #include "agent_service/trainer.h"
 #include "common/nn/serialize.h"
 
 namespace bdrl::agent {
 namespace {
-
-// The replay buffer as four tensors, one row per stored episode, oldest first.
-struct ReplayTensors {
-  nn::Matrix obs, achieved, goal, action;
-
-  ReplayTensors(int episodes, const EpisodeReplayBuffer& b)
-      : obs(episodes, (b.num_steps() + 1) * b.obs_dim()),
-        achieved(episodes, (b.num_steps() + 1) * b.goal_dim()),
-        goal(episodes, b.goal_dim()),
-        action(episodes, b.num_steps() * b.action_dim()) {}
-
-  void Fill(const EpisodeReplayBuffer& b) {
-    for (int i = 0; i < b.num_episodes(); ++i) {
-      const Episode e = b.GetEpisode(i);
-      obs.row(i) = nn::ConstMatrixMap(e.obs.data(), 1, obs.cols());
-      achieved.row(i) = nn::ConstMatrixMap(e.achieved.data(), 1, achieved.cols());
-      goal.row(i) = nn::ConstMatrixMap(e.goal.data(), 1, goal.cols());
-      action.row(i) = nn::ConstMatrixMap(e.action.data(), 1, action.cols());
-    }
-  }
-
-  void StoreInto(EpisodeReplayBuffer* b) const {
-    b->Clear();
-    Episode e;
-    e.num_steps = b->num_steps();
-    for (nn::Index i = 0; i < obs.rows(); ++i) {
-      const auto row = [](const nn::Matrix& m, nn::Index r) {
-        return std::vector<float>(m.row(r).data(), m.row(r).data() + m.cols());
-      };
-      // Row-major storage: a row is contiguous.
-      e.obs = row(obs, i);
-      e.achieved = row(achieved, i);
-      e.goal = row(goal, i);
-      e.action = row(action, i);
-      b->Store(e);
-    }
-  }
-
-  void Append(std::vector<nn::NamedTensor>* tensors) {
-    tensors->push_back({"replay.obs", &obs});
-    tensors->push_back({"replay.achieved", &achieved});
-    tensors->push_back({"replay.goal", &goal});
-    tensors->push_back({"replay.action", &action});
-  }
-};
 
 // Everything but the algorithm's own tensors and the replay, exactly encoded.
 struct TrainerTensors {
@@ -108,7 +64,7 @@ void Trainer::SaveCheckpoint(const std::string& path) {
     t.successes(0, static_cast<nn::Index>(i)) = static_cast<float>(successes_[i]);
   }
   t.Append(&tensors);
-  ReplayTensors replay(buffer_.num_episodes(), buffer_);
+  ReplayTensors replay;
   replay.Fill(buffer_);
   replay.Append(&tensors);
   nn::SaveTensors(path, tensors);
@@ -142,7 +98,8 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   t.returns.resize(1, returns_info->cols);
   t.successes.resize(1, returns_info->cols / 4);
   t.Append(&tensors);
-  ReplayTensors replay(static_cast<int>(replay_info->rows), buffer_);
+  ReplayTensors replay;
+  replay.Resize(static_cast<int>(replay_info->rows), buffer_);
   replay.Append(&tensors);
   nn::LoadTensors(path, tensors);  // names and shapes checked against ours: all or nothing
   // Decode everything before applying any of it.

@@ -7,6 +7,8 @@
 //   BM_UncertaintyReply/<case>/1  as bdrl-launch places a Bayes run: this process (the agent)
 //                          and the service's serving thread on the last allowed CPU, the
 //                          training thread on the others (/0: nothing pinned)
+//   BM_UncertaintyCheckpoint/3000/<load>  saving (0) or loading (1) a checkpoint with the
+//                          replay of a 3000-episode FetchPush run, in process
 // Counters p50_us / p99_us: round-trip latency. Target (issue 4): p99 <= 2 ms for case 0.
 // Needs a multicast route: run it through scripts/bench.sh (a private network namespace).
 #include <benchmark/benchmark.h>
@@ -17,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -187,6 +190,42 @@ void BM_UncertaintyAnswer(benchmark::State& state) {
   state.SetLabel("2 envs, T=20, in process");
 }
 BENCHMARK(BM_UncertaintyAnswer)->Unit(benchmark::kMicrosecond);
+
+// A checkpoint of a service that has seen <arg> FetchPush episodes (3000: a whole grid run),
+// replay included, saved (/0) or loaded (/1) through the file system: the pause of the training
+// thread at each checkpoint_every, and of a restarted service before it answers.
+void BM_UncertaintyCheckpoint(benchmark::State& state) {
+  const int episodes = static_cast<int>(state.range(0));
+  const bool load = state.range(1) != 0;
+  bdrl::uncertainty::UncertaintyServerConfig config;
+  config.run_id = "bench";
+  config.network.state_dim = kState;
+  bdrl::uncertainty::UncertaintyServer server(config), loaded(config);
+  std::string error;
+  for (int i = 0; i < episodes; ++i) {
+    if (!server.AddEpisode(Episode(i), &error)) {
+      state.SkipWithError(error.c_str());
+      return;
+    }
+  }
+  server.Train();
+  const std::string path = "/tmp/bdrl-bench-uncertainty-checkpoint.bnn";
+  server.SaveCheckpoint(path);
+  for (auto _ : state) {
+    if (load) {
+      loaded.LoadCheckpoint(path);
+    } else {
+      server.SaveCheckpoint(path);
+    }
+  }
+  state.counters["file_MB"] = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
+  std::filesystem::remove(path);
+  state.SetLabel(std::to_string(episodes) + " FetchPush episodes, " + (load ? "load" : "save"));
+}
+BENCHMARK(BM_UncertaintyCheckpoint)
+    ->ArgsProduct({{3000}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 BENCHMARK(BM_UncertaintyReply)
     ->ArgsProduct({{0, 1}, {0, 1}})

@@ -58,6 +58,7 @@ RunSettings ParseEffectiveConfig(const std::string& yaml) {
   s.envs = Get<int>(root, "envs", 1);
   s.env_id_offset = Get<int>(root, "env_id_offset", 0);
   s.her_k = Get<int>(root, "her_k", 0);
+  s.checkpoint_every = Get<int>(root, "checkpoint_every", 100);
   s.energy_priority = Get<double>(root, "energy_priority", 0.0);
   s.energy_clip = Get<double>(root, "energy_clip", 0.5);
   s.record = Get<int>(root, "record_every", 0) > 0 || Get<bool>(root, "record_eval", false);
@@ -114,11 +115,11 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     plan.services.back().cpus = cpus.lockstep;
   }
   if (s.bayes) {
-    plan.services.push_back(
-        service("bdrl-uncertainty", "bdrl-uncertainty",
-                {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id,
-                 "--seed", std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0),
-                 "--checkpoint", plan.run_dir + "/bayes.bnn"}));
+    plan.services.push_back(service(
+        "bdrl-uncertainty", "bdrl-uncertainty",
+        {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id, "--seed",
+         std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0), "--checkpoint",
+         plan.run_dir + "/bayes.bnn", "--checkpoint-every", std::to_string(s.checkpoint_every)}));
     if (s.bayes_lockstep) plan.services.back().argv.push_back("--lockstep");
     // A resumed or evaluated run starts from the trained B_phi of the run it continues.
     if (const std::string resumed = ResumeDir(o.agent_args); !resumed.empty()) {

@@ -19,6 +19,7 @@ struct RunSettings {
   bool bayes_lockstep = true;  // bdrl-uncertainty --lockstep (the agent's key)
   long long seed = 1, episodes = 0;
   int envs = 1, env_id_offset = 0, her_k = 0;
+  int checkpoint_every = 100;                       // the agent's, for bdrl-uncertainty too
   double energy_priority = 0.0, energy_clip = 0.5;  // the agent's EBP, for bdrl-uncertainty
 };
 

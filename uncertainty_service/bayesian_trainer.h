@@ -13,7 +13,9 @@
 #include <vector>
 
 #include "agent_service/normalizer.h"
+#include "agent_service/replay_tensors.h"
 #include "common/nn/optim.h"
+#include "common/nn/serialize.h"
 #include "uncertainty_service/bayesian_network.h"
 #include "uncertainty_service/hindsight_return_replay.h"
 
@@ -61,12 +63,17 @@ class BayesianTrainer {
   const agent::ObservationNormalizer& goal_normalizer() const { return goal_norm_; }
   nn::Adam& optimizer() { return adam_; }
 
-  /// Checkpoint tensors beyond B_phi's weights: the normalisers, the episode and update counts
-  /// and Adam's moments (the replay and the random stream are not kept: a resumed service
-  /// trains on the episodes it receives from then on). Refreshed by this call.
-  std::vector<nn::NamedTensor> State();
-  /// Call after LoadTensors filled State()'s tensors. @throws std::runtime_error on bad values.
-  void LoadedState();
+  /// Checkpoint tensors beyond B_phi's weights: the normalisers, the episode and update counts,
+  /// Adam's moments, the random stream and the replay, so a restarted or resumed service draws
+  /// the batches it would have drawn. `file` null: this trainer's state, to save (refreshed by
+  /// this call; ReleaseState frees the replay's copy afterwards). Otherwise the layout of that
+  /// file, to load: files from before the replay was kept have neither replay nor stream.
+  std::vector<nn::NamedTensor> State(const std::vector<nn::TensorInfo>* file = nullptr);
+  /// Call after LoadTensors filled State(file)'s tensors; true when the replay and the stream
+  /// were restored. Decodes everything before applying any of it.
+  /// @throws std::runtime_error or std::invalid_argument on bad values or sizes.
+  bool LoadedState();
+  void ReleaseState() { replay_state_.Release(); }
 
  private:
   BayesianNetwork& net_;
@@ -81,7 +88,10 @@ class BayesianTrainer {
   nn::Workspace x_, weights_, grad_mu_, grad_log_var_, grad_raw_, head_in_, targets_, grad_logits_,
       grad_features_;
   int64_t episodes_ = 0, updates_ = 0;
-  nn::Matrix obs_norm_state_, goal_norm_state_, counts_state_;  // State()'s tensors
+  // State()'s tensors.
+  nn::Matrix obs_norm_state_, goal_norm_state_, counts_state_, rng_state_;
+  agent::ReplayTensors replay_state_;
+  bool state_has_replay_ = true;
 };
 
 }  // namespace bdrl::uncertainty

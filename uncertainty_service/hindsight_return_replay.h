@@ -41,6 +41,10 @@ class HindsightReturnReplay {
   void RelabelledInputs(const agent::Episode& episode, double future_p, std::mt19937_64& rng,
                         std::vector<float>* obs, std::vector<float>* goal) const;
 
+  /// The stored episodes, for checkpoints (agent::ReplayTensors).
+  const agent::EpisodeReplayBuffer& buffer() const { return episodes_; }
+  agent::EpisodeReplayBuffer& buffer() { return episodes_; }
+
   int num_episodes() const { return episodes_.num_episodes(); }
   int num_steps() const { return episodes_.num_steps(); }
   int obs_dim() const { return episodes_.obs_dim(); }

@@ -38,7 +38,7 @@ struct ShellOptions {
   std::string checkpoint;           // the service's state; loaded at start if present
   std::string init_from;            // loaded instead while `checkpoint` does not exist yet
   int stats_every = 5;              // episodes between BAYES_TRAIN messages
-  int checkpoint_every = 100;       // episodes between checkpoints
+  int checkpoint_every = 100;       // episodes between checkpoints (0: only at exit)
   double updates_per_episode = 50;  // update budget per episode seen; 0 = unlimited
   // CPUs of the serving (main) thread and of the training thread; empty: not pinned. bdrl-launch
   // serves on the agent's CPU: the agent waits for the reply, so the request is answered at
@@ -71,14 +71,21 @@ void LoadInitialState(UncertaintyServer& server, const ShellOptions& shell) {
     path = shell.init_from;
   }
   if (path.empty()) return;
-  if (server.LoadCheckpoint(path) == UncertaintyServer::Loaded::kWeightsOnly) {
+  const UncertaintyServer::Loaded loaded = server.LoadCheckpoint(path);
+  if (loaded == UncertaintyServer::Loaded::kWeightsOnly) {
     spdlog::warn(
         "bdrl-uncertainty: {} holds weights only (an older file): warming up again "
         "on {} episodes before the selector acts",
         path, server.config().warmup_episodes);
+  } else if (loaded == UncertaintyServer::Loaded::kNoReplay) {
+    spdlog::warn(
+        "bdrl-uncertainty: {} has no replay (an older file): training waits for new "
+        "episodes and sees only those",
+        path);
   }
-  spdlog::info("bdrl-uncertainty: loaded {} ({} episodes, {} updates, {})", path, server.episodes(),
-               server.updates(), server.warm() ? "warm" : "warming up");
+  spdlog::info("bdrl-uncertainty: loaded {} ({} episodes, {} in the replay, {} updates, {})", path,
+               server.episodes(), server.replay_episodes(), server.updates(),
+               server.warm() ? "warm" : "warming up");
 }
 
 // Episodes handed from the LCM thread to the training thread.
@@ -124,7 +131,8 @@ class Reporter {
       spdlog::info("episode {}: {} updates, reference U_model {:.4f}, dropout rates{}",
                    stats.episode, stats.updates, stats.bayes_reference_u_model, rates);
     }
-    if (server_.episodes() - last_checkpoint_ >= shell_.checkpoint_every) {
+    if (shell_.checkpoint_every > 0 &&
+        server_.episodes() - last_checkpoint_ >= shell_.checkpoint_every) {
       last_checkpoint_ = server_.episodes();
       SaveCheckpoint(server_, shell_.checkpoint);
     }
@@ -331,7 +339,11 @@ int main(int argc, char** argv) {
   app.add_option("--stats-every", shell.stats_every, "episodes between BAYES_TRAIN messages")
       ->check(CLI::PositiveNumber);
   app.add_option("--checkpoint", shell.checkpoint,
-                 "state file: weights, normalisers, counts, Adam (loaded if present)");
+                 "state file: weights, normalisers, counts, Adam, replay (loaded if present)");
+  app.add_option("--checkpoint-every", shell.checkpoint_every,
+                 "episodes between checkpoints (0: only at exit; bdrl-launch passes the "
+                 "agent's checkpoint_every)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--init-from", shell.init_from,
                  "state file to start from while --checkpoint does not exist (bdrl-launch "
                  "--resume: the resumed run's bayes.bnn)");

@@ -105,28 +105,68 @@ CounterSet UncertaintyServer::counters() const {
 
 std::vector<nn::Parameter> UncertaintyServer::parameters() { return params_; }
 
-std::vector<nn::NamedTensor> UncertaintyServer::CheckpointTensors() {
+std::vector<nn::NamedTensor> UncertaintyServer::CheckpointTensors(
+    const std::vector<nn::TensorInfo>* file) {
   std::vector<nn::NamedTensor> tensors = nn::ValuesOf(params_);
-  for (const nn::NamedTensor& t : trainer_.State()) tensors.push_back(t);
+  for (const nn::NamedTensor& t : trainer_.State(file)) tensors.push_back(t);
+  const int od = config_.network.state_dim - config_.goal_dim, gd = config_.goal_dim;
+  const int k = config_.network.action_dim;
+  int rows = static_cast<int>(reference_goal_.size()) / gd;
+  reference_state_present_ = true;
+  if (file != nullptr) {
+    reference_state_present_ = false;
+    for (const nn::TensorInfo& i : *file) {
+      if (i.name == "server.reference_obs") {
+        reference_state_present_ = true;
+        rows = static_cast<int>(i.rows);
+      }
+    }
+    if (!reference_state_present_) return tensors;
+  }
+  reference_obs_state_.resize(rows, od);
+  reference_goal_state_.resize(rows, gd);
+  reference_prev_state_.resize(rows, k);
+  if (file == nullptr) {
+    std::copy(reference_obs_.begin(), reference_obs_.end(), reference_obs_state_.data());
+    std::copy(reference_goal_.begin(), reference_goal_.end(), reference_goal_state_.data());
+    std::copy(reference_prev_.begin(), reference_prev_.end(), reference_prev_state_.data());
+  }
+  reference_rng_state_ = nn::PackRng(reference_rng_);
+  tensors.push_back({"server.reference_obs", &reference_obs_state_});
+  tensors.push_back({"server.reference_goal", &reference_goal_state_});
+  tensors.push_back({"server.reference_prev", &reference_prev_state_});
+  tensors.push_back({"server.reference_rng", &reference_rng_state_});
   return tensors;
 }
 
 void UncertaintyServer::SaveCheckpoint(const std::string& path) {
   std::lock_guard<std::mutex> lock(train_mutex_);
-  nn::SaveTensors(path, CheckpointTensors());
+  nn::SaveTensors(path, CheckpointTensors(nullptr));
+  trainer_.ReleaseState();  // the replay's copy: as large as the replay itself
 }
 
 UncertaintyServer::Loaded UncertaintyServer::LoadCheckpoint(const std::string& path) {
   std::lock_guard<std::mutex> lock(train_mutex_);
+  const std::vector<nn::TensorInfo> file = nn::ReadTensorInfo(path);
   Loaded loaded = Loaded::kWeightsOnly;
-  if (nn::ReadTensorInfo(path).size() == params_.size()) {
+  if (file.size() == params_.size()) {
     nn::LoadTensors(path, nn::ValuesOf(params_));
   } else {
-    nn::LoadTensors(path, CheckpointTensors());
-    trainer_.LoadedState();
+    nn::LoadTensors(path, CheckpointTensors(&file));  // all or nothing
+    nn::Rng reference_rng;
+    if (reference_state_present_) nn::UnpackRng(reference_rng_state_, &reference_rng);
+    loaded = trainer_.LoadedState() ? Loaded::kFull : Loaded::kNoReplay;
+    if (reference_state_present_) {
+      const auto assign = [](const nn::Matrix& m, std::vector<float>* v) {
+        v->assign(m.data(), m.data() + m.size());
+      };
+      assign(reference_obs_state_, &reference_obs_);
+      assign(reference_goal_state_, &reference_goal_);
+      assign(reference_prev_state_, &reference_prev_);
+      reference_rng_ = reference_rng;
+    }
     episodes_ = trainer_.episodes();
     updates_done_ = trainer_.updates();
-    loaded = Loaded::kFull;
   }
   SyncServingWeights();
   return loaded;

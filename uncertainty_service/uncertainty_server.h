@@ -22,6 +22,7 @@
 #include "bdrl/uncertainty_request_t.hpp"
 #include "common/counters.h"
 #include "common/nn/rng.h"
+#include "common/nn/serialize.h"
 #include "uncertainty_service/bayesian_network.h"
 #include "uncertainty_service/bayesian_trainer.h"
 #include "uncertainty_service/metropolis_hastings_selector.h"
@@ -74,7 +75,7 @@ class UncertaintyServer {
   WeightSnapshot Snapshot(int64_t key);
   /// Stores an episode for training; false (with *error) for a malformed or foreign one.
   bool AddEpisode(const episode_data_t& episode, std::string* error);
-  /// Episodes are in the replay (a loaded checkpoint counts its episodes but has no replay).
+  /// Episodes are in the replay (restored by a checkpoint load, except from an older file).
   bool CanTrain() const { return trainer_.replay().num_episodes() > 0; }
   /// One update (requires CanTrain()). sync_serving: requests see it at once (the asynchronous
   /// mode); false leaves the serving copy to WeightSnapshots (lockstep).
@@ -99,19 +100,23 @@ class UncertaintyServer {
   CounterSet counters() const;
   int64_t requests() const { return counters().Get(requests_); }
   int64_t episodes() const { return episodes_; }
+  int replay_episodes() const { return trainer_.replay().num_episodes(); }
   int64_t updates() const { return updates_done_; }
   const UncertaintyServerConfig& config() const { return config_; }
   /// The trained weights (read them only: loads go through LoadCheckpoint, which also
   /// refreshes the serving copy).
   std::vector<nn::Parameter> parameters();
-  /// Writes B_phi's weights and the trainer's State() (normalisers, counts, Adam) to `path`
-  /// atomically, under the training lock.
+  /// Writes B_phi's weights, the trainer's State() (normalisers, counts, Adam, random stream,
+  /// replay) and the reference states to `path` atomically, under the training lock.
   void SaveCheckpoint(const std::string& path);
-  enum class Loaded { kFull, kWeightsOnly };
+  enum class Loaded { kFull, kNoReplay, kWeightsOnly };
   /// Reads SaveCheckpoint's file: the loaded service is warm again if it was when saved, so a
-  /// resumed or evaluated run executes the selector's actions at once. A file of weights only
-  /// (written before the counts were kept) loads the weights and returns kWeightsOnly: the
-  /// service then warms up again on new episodes. @throws std::runtime_error as LoadTensors.
+  /// resumed or evaluated run executes the selector's actions at once, and it trains on the
+  /// saved replay as the saved service would have (kFull). Older files: one without the replay
+  /// (kNoReplay) restores the rest and trains on the episodes that arrive from then on; one of
+  /// weights only (kWeightsOnly) loads the weights, and the service warms up again on new
+  /// episodes. @throws std::runtime_error as LoadTensors (nothing is changed then), or on state
+  /// that does not decode.
   Loaded LoadCheckpoint(const std::string& path);
   /// The estimator of the last answered request (scores, proposals; for diagnostics; the
   /// caller must not answer requests on another thread meanwhile).
@@ -123,8 +128,9 @@ class UncertaintyServer {
   uncertainty_reply_t* CacheSlot(const uncertainty_request_t& request);
   void KeepReferenceStates(const agent::Episode& episode);
   void SyncServingWeights();  // training lock held
-  // B_phi's weights, then the trainer's State(): the checkpoint file's tensors, in order.
-  std::vector<nn::NamedTensor> CheckpointTensors();
+  // B_phi's weights, the trainer's State(file), the reference states: the checkpoint file's
+  // tensors, in order (file null: ours, to save; else the layout of that file, to load).
+  std::vector<nn::NamedTensor> CheckpointTensors(const std::vector<nn::TensorInfo>* file);
 
   UncertaintyServerConfig config_;
   std::unique_ptr<BayesianNetwork> net_;        // trained (training lock)
@@ -139,6 +145,9 @@ class UncertaintyServer {
   std::vector<float> reference_obs_, reference_goal_, reference_prev_;  // raw rows
   nn::Matrix reference_x_, reference_rows_, reference_mean_;
   nn::Rng reference_rng_;
+  nn::Matrix reference_obs_state_, reference_goal_state_, reference_prev_state_,
+      reference_rng_state_;  // CheckpointTensors' copies
+  bool reference_state_present_ = true;
   agent::Episode episode_;
   std::string last_run_id_;  // counters lock
   mutable std::mutex train_mutex_, serve_mutex_, counters_mutex_;

@@ -1,6 +1,7 @@
 // bdrl-launch end to end in a private network namespace: a tiny Bayes-on FetchReach run leaves
 // a complete run folder; a service killed mid-run is restarted (a new heartbeat pid and a
-// launch.log line); SIGTERM to the launcher stops every child it started.
+// launch.log line), and a restarted bdrl-uncertainty goes on from its checkpoint, replay
+// included; SIGTERM to the launcher stops every child it started.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -51,7 +52,8 @@ class LauncherNetnsTest : public ::testing::Test {
                                  "--set",           "runs_dir=" + runs_,
                                  "--set",           "eval_episodes=2",
                                  "--set",           "eval_every=0",
-                                 "--set",           "record_every=0"});
+                                 "--set",           "record_every=0",
+                                 "--set",           "checkpoint_every=8"});
   }
 
   // Handles traffic until `done` or the timeout; false on timeout.
@@ -86,11 +88,18 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   ASSERT_EQ(kill(render, SIGKILL), 0);
   EXPECT_TRUE(HandleUntil([&] { return pids_["bdrl-render"].size() >= 2; }, 60.0))
       << "bdrl-render was not restarted";
+  // bdrl-uncertainty after its first checkpoint (8 episodes): the new one loads it.
+  const std::string dir = runs_ + "/tiny";
+  ASSERT_TRUE(HandleUntil([&] { return std::filesystem::exists(dir + "/bayes.bnn"); }, 120.0))
+      << "bdrl-uncertainty wrote no checkpoint";
+  ASSERT_EQ(pids_["bdrl-uncertainty"].size(), 1u);
+  ASSERT_EQ(kill(*pids_["bdrl-uncertainty"].begin(), SIGKILL), 0);
+  EXPECT_TRUE(HandleUntil([&] { return pids_["bdrl-uncertainty"].size() >= 2; }, 60.0))
+      << "bdrl-uncertainty was not restarted";
   ASSERT_TRUE(HandleUntil([&] { return !launcher->running(); }, 240.0)) << "run did not end";
   const int status = launcher->Stop();
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  const std::string dir = runs_ + "/tiny";
   for (const char* f : {"config.yaml", "checkpoint.bnn", "summary.json", "log.lcmlog.00",
                         "episodes.csv", "logs/launch.log", "logs/bdrl-agent.log"}) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
@@ -100,7 +109,18 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   // 24 training + 2 evaluation episodes, one CSV row each, below the header.
   const std::string csv = Read(dir + "/episodes.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 27);
-  EXPECT_EQ(pids_["bdrl-uncertainty"].size(), 1u);
+  EXPECT_EQ(pids_["bdrl-uncertainty"].size(), 2u);
+  EXPECT_NE(Read(dir + "/logs/launch.log").find("restarted bdrl-uncertainty"), std::string::npos);
+  // "loaded <dir>/bayes.bnn (E episodes, R in the replay, ...)" with R = E >= 8.
+  const std::string log = Read(dir + "/logs/bdrl-uncertainty.log");
+  const size_t at = log.find("loaded " + dir + "/bayes.bnn (");
+  ASSERT_NE(at, std::string::npos) << log;
+  std::istringstream line(log.substr(log.find('(', at) + 1));
+  long episodes = 0, replay = 0;
+  std::string word;
+  line >> episodes >> word >> replay;
+  EXPECT_GE(episodes, 8);
+  EXPECT_EQ(replay, episodes);
   for (const auto& [service, pids] : pids_) {
     for (int pid : pids) EXPECT_NE(kill(pid, 0), 0) << service << " pid " << pid << " left";
   }

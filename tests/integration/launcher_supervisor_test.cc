@@ -207,7 +207,7 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
       "algorithm: \"sac\"  # ddpg, td3, sac or ppo\nbayes: true\nenvs: 4\nenv_id_offset: 2\n"
       "episodes: 200\nher: true\nher_k: 4\nrecord_every: 10\nrun_name: \"\"\n"
       "runs_dir: \"/tmp/r\"\nseed: 7\ntask: \"FetchPush\"\nsac.tau: 0.05\n"
-      "energy_priority: 0.8\n";
+      "energy_priority: 0.8\ncheckpoint_every: 25\n";
   RunSettings s = ParseEffectiveConfig(yaml);
   EXPECT_EQ(s.task, "FetchPush");
   EXPECT_TRUE(s.bayes && s.her && s.record);
@@ -256,7 +256,8 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   };
   EXPECT_EQ(after("--her-k"), "4");
   EXPECT_EQ(after("--energy-priority"), "0.800000");
-  EXPECT_EQ(after("--init-from"), "");  // not a resumed run
+  EXPECT_EQ(after("--init-from"), "");           // not a resumed run
+  EXPECT_EQ(after("--checkpoint-every"), "25");  // both checkpoint at the agent's cadence
   // Deterministic replies unless the config asks for the asynchronous service.
   EXPECT_NE(std::find(u.begin(), u.end(), "--lockstep"), u.end());
   RunSettings async = s;

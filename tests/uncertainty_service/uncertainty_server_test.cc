@@ -163,7 +163,8 @@ TEST(UncertaintyServerTest, CheckpointRestoresAWarmServiceThatAnswersAsTheSavedO
   EXPECT_TRUE(loaded.warm());
   EXPECT_EQ(loaded.episodes(), 3);
   EXPECT_EQ(loaded.updates(), 8);
-  EXPECT_FALSE(loaded.CanTrain());  // counts restored, replay empty: nothing to sample yet
+  EXPECT_TRUE(loaded.CanTrain());
+  EXPECT_EQ(loaded.replay_episodes(), 3);
   for (const bool evaluation : {true, false}) {
     uncertainty_request_t request = synthetic::MakeRequest("run", evaluation ? 11 : 12, 3, kState);
     request.evaluation = evaluation;
@@ -177,10 +178,49 @@ TEST(UncertaintyServerTest, CheckpointRestoresAWarmServiceThatAnswersAsTheSavedO
     EXPECT_EQ(cold.status, uncertainty_reply_t::STATUS_WARMING_UP);
     EXPECT_NE(cold.u_model, want.u_model);
   }
-  // Training goes on from the loaded counts once new episodes arrive.
-  Feed(loaded, 1, 1, 9);
+  // The file before the replay was kept: the same tensors less the replay, the trainer's
+  // random stream and the reference states.
+  const std::string older = path + ".older";
+  {
+    std::vector<bdrl::nn::Matrix> values;
+    std::vector<bdrl::nn::NamedTensor> all, kept;
+    const std::vector<bdrl::nn::TensorInfo> info = bdrl::nn::ReadTensorInfo(path);
+    values.reserve(info.size());
+    for (const bdrl::nn::TensorInfo& i : info) {
+      values.emplace_back(i.rows, i.cols);
+      all.push_back({i.name, &values.back()});
+      const bool replay = i.name.rfind("trainer.replay.", 0) == 0 ||
+                          i.name.rfind("server.", 0) == 0 || i.name == "trainer.rng";
+      if (!replay) kept.push_back(all.back());
+    }
+    bdrl::nn::LoadTensors(path, all);
+    ASSERT_EQ(all.size(), kept.size() + 9);  // 4 replay tensors, the stream, 4 reference ones
+    bdrl::nn::SaveTensors(older, kept);
+  }
+
+  // Replay, random stream and reference states came back too: training goes on exactly as in
+  // the saved service, new episodes and all.
+  Feed(trained, 1, 5, 9);
+  Feed(loaded, 1, 5, 9);
   EXPECT_EQ(loaded.episodes(), 4);
-  EXPECT_EQ(loaded.updates(), 9);
+  EXPECT_EQ(loaded.updates(), 13);
+  const std::vector<bdrl::nn::Parameter> want = trained.parameters(), got = loaded.parameters();
+  ASSERT_EQ(want.size(), got.size());
+  for (size_t i = 0; i < want.size(); ++i) {
+    EXPECT_TRUE(*want[i].value == *got[i].value) << "parameter " << i << " differs";
+  }
+  EXPECT_EQ(loaded.ReferenceModelUncertainty(), trained.ReferenceModelUncertainty());
+
+  // The older file: warm, the counts, no replay; training starts again on new episodes.
+  UncertaintyServer no_replay(SmallConfig());
+  EXPECT_EQ(no_replay.LoadCheckpoint(older), UncertaintyServer::Loaded::kNoReplay);
+  EXPECT_TRUE(no_replay.warm());
+  EXPECT_EQ(no_replay.episodes(), 3);
+  EXPECT_FALSE(no_replay.CanTrain());
+  Feed(no_replay, 1, 1, 9);
+  EXPECT_EQ(no_replay.episodes(), 4);
+  EXPECT_EQ(no_replay.updates(), 9);
+  std::remove(older.c_str());
 
   // A weights-only file (the format before the counts were kept): weights, then warm-up again.
   bdrl::nn::SaveTensors(path, bdrl::nn::ValuesOf(trained.parameters()));

@@ -1,0 +1,29 @@
+// ReplayTensors: an EpisodeReplayBuffer as four checkpoint tensors, one row per stored episode,
+// oldest first. Storing the rows back in order gives a buffer that samples exactly as the
+// saved one (EpisodeReplayBuffer::Clear), so a resumed trainer draws the same batches.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "agent_service/replay_buffer.h"
+#include "common/nn/tensor.h"
+
+namespace bdrl::agent {
+
+struct ReplayTensors {
+  nn::Matrix obs, achieved, goal, action;
+
+  /// Shapes for `episodes` rows of `b`'s sizes (before a load).
+  void Resize(int episodes, const EpisodeReplayBuffer& b);
+  /// Copies every episode of `b` (before a save).
+  void Fill(const EpisodeReplayBuffer& b);
+  /// Clears `b`, then stores the rows in order.
+  void StoreInto(EpisodeReplayBuffer* b) const;
+  /// Frees the rows (they duplicate the buffer between checkpoints).
+  void Release();
+  /// Appends the four tensors as prefix + "obs", "achieved", "goal", "action".
+  void Append(std::vector<nn::NamedTensor>* tensors, const std::string& prefix = "replay.");
+};
+
+}  // namespace bdrl::agent
