@@ -6,6 +6,5 @@ task: FetchPush
 algorithm: sac
 bayes: true
 updates_per_step: 0.4
-# Asynchronous Bayes service, as the 13.7-minute timing was measured (docs/performance.md); the
-# lockstep default makes replies reproducible but may wait for the service's training.
-bayes_lockstep: false
+# The lockstep Bayes service (the default): 13.5 minutes, and the run is a function of its seed
+# (session 10, docs/performance.md; the asynchronous one took 13.7 in session 5).
