@@ -101,7 +101,8 @@ def main():
           "*last-100*: mean training return of each run's last 100 episodes; *all*: mean over",
           "every training episode (the paper does not say which it reports); *paper*: Zheng et",
           "al., Table II. *det. success*: deterministic success after training (the run's final",
-          f"evaluation; in brackets the {a.eval_episodes}-episode test of Fig. 5 where run).", ""]
+          f"evaluation; in brackets the {a.eval_episodes}-episode test of Fig. 5 where run).",
+          "*deterministic return*: the final evaluation's mean return, without exploration.", ""]
     def grid(title, cell_of):  # one table: a row per task, a column per (algorithm, variant)
         rows = [f"## {title}", "",
                 "| task | " + " | ".join(f"{x.upper()} | {x.upper()} + Bayes" for x in algos) + " |",
@@ -127,6 +128,10 @@ def main():
         return f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep." if rs else "–"
 
     md += grid("Deterministic success", success)
+    # Training returns include the exploration the policy adds; an executed Bayesian action has
+    # none, so Bayes can raise them with the same policy. The final evaluation's return cannot.
+    md += grid("Return, deterministic (the final evaluation)",
+               lambda t, x, b, rs: cell([r["eval_return"] for r in rs if "eval_return" in r]))
     md += grid("Seeds and episodes per cell", seeds)
     open(os.path.join(a.results, "table2.md"), "w").write("\n".join(md))
     print("wrote " + os.path.join(a.results, "table2.md"))

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -37,6 +38,15 @@ TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
   EXPECT_NE(table.find("| FetchReach |"), std::string::npos) << table;
   EXPECT_NE(table.find("paper -5.84±1.04"), std::string::npos);
   EXPECT_NE(table.find("Deterministic success"), std::string::npos);
+  // The deterministic return table shows the run's final evaluation return, to 2 decimals.
+  const std::string summary = Read(dir + "/runs/FetchReach__sac__1/summary.json");
+  const size_t key = summary.find("\"eval_return\": ");
+  ASSERT_NE(key, std::string::npos) << summary;
+  char want[32];
+  std::snprintf(want, sizeof(want), "| %.2f (1 seed) |", std::stod(summary.substr(key + 15)));
+  const size_t section = table.find("## Return, deterministic");
+  ASSERT_NE(section, std::string::npos) << table;
+  EXPECT_NE(table.find(want, section), std::string::npos) << want << "\n" << table;
   for (const char* png : {"fig4_FetchReach_sac.png", "fig5_success.png"}) {
     const std::string bytes = Read(dir + "/results/" + png);
     ASSERT_GE(bytes.size(), 8u) << png;
