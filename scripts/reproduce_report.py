@@ -128,8 +128,9 @@ def main():
         return f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep." if rs else "–"
 
     md += grid("Deterministic success", success)
-    # Training returns include the exploration the policy adds; an executed Bayesian action has
-    # none, so Bayes can raise them with the same policy. The final evaluation's return cannot.
+    # Training returns include the policy's exploration noise; an executed Bayesian action
+    # carries B_phi's aleatoric sigma instead, which shrinks as it fits, so Bayes can raise them
+    # with the same policy. The final evaluation's return has no exploration in either.
     md += grid("Return, deterministic (the final evaluation)",
                lambda t, x, b, rs: cell([r["eval_return"] for r in rs if "eval_return" in r]))
     md += grid("Seeds and episodes per cell", seeds)
