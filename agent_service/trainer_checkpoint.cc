@@ -72,18 +72,12 @@ void Trainer::SaveCheckpoint(const std::string& path) {
 
 void Trainer::LoadCheckpoint(const std::string& path) {
   const std::vector<nn::TensorInfo> info = nn::ReadTensorInfo(path);
-  const auto find = [&info](const std::string& name) -> const nn::TensorInfo* {
-    for (const auto& i : info) {
-      if (i.name == name) return &i;
-    }
-    return nullptr;
-  };
-  if (find("trainer.rng") == nullptr) {
+  if (nn::FindTensor(info, "trainer.rng") == nullptr) {
     LoadLegacyCheckpoint(path);
     return;
   }
-  const nn::TensorInfo* replay_info = find("replay.obs");
-  const nn::TensorInfo* returns_info = find("trainer.returns");
+  const nn::TensorInfo* replay_info = nn::FindTensor(info, "replay.obs");
+  const nn::TensorInfo* returns_info = nn::FindTensor(info, "trainer.returns");
   if (replay_info == nullptr || returns_info == nullptr) {
     throw std::runtime_error(path + ": checkpoint lacks the replay or the returns");
   }

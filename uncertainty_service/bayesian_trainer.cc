@@ -68,10 +68,7 @@ std::vector<nn::NamedTensor> BayesianTrainer::State(const std::vector<nn::Tensor
   if (file == nullptr) {
     replay_state_.Fill(replay_.buffer());
   } else {
-    const nn::TensorInfo* rows = nullptr;
-    for (const nn::TensorInfo& i : *file) {
-      if (i.name == "trainer.replay.obs") rows = &i;
-    }
+    const nn::TensorInfo* rows = nn::FindTensor(*file, "trainer.replay.obs");
     state_has_replay_ = rows != nullptr;
     if (state_has_replay_) replay_state_.Resize(static_cast<int>(rows->rows), replay_.buffer());
   }

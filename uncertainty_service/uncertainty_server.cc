@@ -114,14 +114,10 @@ std::vector<nn::NamedTensor> UncertaintyServer::CheckpointTensors(
   int rows = static_cast<int>(reference_goal_.size()) / gd;
   reference_state_present_ = true;
   if (file != nullptr) {
-    reference_state_present_ = false;
-    for (const nn::TensorInfo& i : *file) {
-      if (i.name == "server.reference_obs") {
-        reference_state_present_ = true;
-        rows = static_cast<int>(i.rows);
-      }
-    }
+    const nn::TensorInfo* saved = nn::FindTensor(*file, "server.reference_obs");
+    reference_state_present_ = saved != nullptr;
     if (!reference_state_present_) return tensors;
+    rows = static_cast<int>(saved->rows);
   }
   reference_obs_state_.resize(rows, od);
   reference_goal_state_.resize(rows, gd);

@@ -222,6 +222,13 @@ ParsedFile ParseFile(const std::string& path) {
 
 }  // namespace
 
+const TensorInfo* FindTensor(const std::vector<TensorInfo>& info, const std::string& name) {
+  for (const TensorInfo& i : info) {
+    if (i.name == name) return &i;
+  }
+  return nullptr;
+}
+
 std::vector<TensorInfo> ReadTensorInfo(const std::string& path) {
   const ParsedFile f = ParseFile(path);
   std::vector<TensorInfo> info;

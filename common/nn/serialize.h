@@ -39,6 +39,8 @@ struct TensorInfo {
 /// does (for tensors whose size the file decides, such as a replay buffer's).
 /// @throws std::runtime_error as LoadTensors.
 std::vector<TensorInfo> ReadTensorInfo(const std::string& path);
+/// The entry of `info` named `name`, or null (which tensors an older file lacks).
+const TensorInfo* FindTensor(const std::vector<TensorInfo>& info, const std::string& name);
 
 /// Exact encodings of 64-bit state as tensors (1 x 4n): each word as four 16-bit pieces, whole
 /// numbers that float32 holds exactly, so checkpoints restore doubles and RNG states bit for bit.
