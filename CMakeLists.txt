@@ -52,10 +52,13 @@ find_package(Java COMPONENTS Development REQUIRED)
 find_program(LCM_GEN lcm-gen REQUIRED)
 
 # Warnings are errors on project code; generated and third-party headers come in with -isystem.
+# No -Wnull-dereference: GCC 12 reports it inside Eigen's inlined reductions (mean() of a
+# dynamic matrix) on some -march=native targets (seen on AMD EPYC), a false positive the code
+# cannot avoid.
 add_library(bdrl_warnings INTERFACE)
 target_compile_options(bdrl_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wformat=2 -Werror)
+  -Woverloaded-virtual -Wformat=2 -Werror)
 
 # Paths the programs need at run time, baked in for a build-tree run; flags override them.
 set(BDRL_MODEL_DIR "${CMAKE_SOURCE_DIR}/sim_service/tasks")
