@@ -43,6 +43,17 @@ class ChildProcess {
     }
     return true;
   }
+  // Waits up to `timeout_s` for the child to exit by itself; true with its status in `status`.
+  bool WaitExit(double timeout_s, int* status) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (running()) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      usleep(10000);  // poll interval of the exit check, not a wait for an event
+    }
+    *status = exit_status_;
+    return true;
+  }
   // Sends `signal` and waits up to `timeout_s` for the exit; then SIGKILL. Returns the status.
   int Stop(int signal = SIGTERM, double timeout_s = 5.0) {
     if (pid_ <= 0) return exit_status_;
