@@ -23,12 +23,18 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
+export DEBIAN_FRONTEND=noninteractive
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# Debian's liblcm 1.3.1 is patched (docs/lcm.md): its C library is rebuilt from Debian's lcm
+# source package with third_party/lcm/*.patch, and Debian's own liblcm1, liblcm-dev, liblcm-bin
+# and liblcm-java packages are installed again with that library in place, version
+# <debian>+bdrl1 and the patches' checksum in /usr/share/doc/liblcm1/bdrl-patch.sha256, so this
+# is skipped once done and redone when the patches change.
+"$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/third_party/lcm/install-patched-lcm.sh"
