@@ -67,6 +67,7 @@ enable_testing()
 
 add_subdirectory(lcmtypes)
 add_subdirectory(common)
+add_subdirectory(rl)
 add_subdirectory(sim_service)
 foreach(dir agent_service uncertainty_service logger launcher)
   if(EXISTS "${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt")

@@ -1,13 +1,15 @@
-# bdrl_agent: the learning core without LCM or MuJoCo (replay, HER, normalisers, algorithms,
-# trainer, config). bdrl_agent_envs: VectorEnv over FetchEnv and over bdrl-sim (LCM).
+# bdrl_agent: the algorithms, the trainer and the config on the RL core (bdrl_rl), without LCM
+# or MuJoCo. bdrl_agent_envs: VectorEnv over FetchEnv and over bdrl-sim (LCM), with the clients
+# of the other services (bdrl_sim_client, bdrl_uncertainty_client).
 file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc")
-list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters|bayes_client)\\.cc$")
+list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters)\\.cc$")
 add_library(bdrl_agent ${BDRL_AGENT_SOURCES})
 target_include_directories(bdrl_agent PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_agent PUBLIC bdrl_common bdrl_nn yaml-cpp PRIVATE bdrl_warnings)
+target_link_libraries(bdrl_agent PUBLIC bdrl_rl bdrl_common bdrl_nn yaml-cpp PRIVATE bdrl_warnings)
 
-add_library(bdrl_agent_envs env_adapters.cc bayes_client.cc)
-target_link_libraries(bdrl_agent_envs PUBLIC bdrl_agent bdrl_sim_client PRIVATE bdrl_warnings)
+add_library(bdrl_agent_envs env_adapters.cc)
+target_link_libraries(bdrl_agent_envs PUBLIC bdrl_agent bdrl_sim_client bdrl_uncertainty_client
+                      PRIVATE bdrl_warnings)
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/agent_main.cc")
   add_executable(bdrl-agent agent_main.cc)

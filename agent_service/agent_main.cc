@@ -13,13 +13,13 @@
 #include <thread>
 
 #include "agent_service/agent_options.h"
-#include "agent_service/bayes_client.h"
 #include "agent_service/env_adapters.h"
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
 #include "common/signals.h"
+#include "uncertainty_service/uncertainty_client.h"
 
 namespace bdrl::agent {
 namespace {
@@ -144,7 +144,7 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
   AlgorithmPair algo = MakeAlgorithm(o, spec.obs_dim + spec.goal_dim, spec.action_dim);
   LcmObserver observer(bus);
   Trainer trainer(o.trainer, env, std::move(algo.off_policy), std::move(algo.on_policy), &observer);
-  std::unique_ptr<BayesClient> bayes;
+  std::unique_ptr<uncertainty::BayesClient> bayes;
   if (o.trainer.bayes) {
     if (!sim::WaitForHeartbeat(bus, "bdrl-uncertainty", 5.0)) {
       spdlog::warn(
@@ -152,12 +152,12 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
           "until it answers");
     }
     if (o.bayes_lockstep) {
-      bayes = std::make_unique<BayesClient>(bus, o.run_name, o.bayes_lockstep_timeout_ms, 100,
-                                            o.bayes_timeout_ms);
+      bayes = std::make_unique<uncertainty::BayesClient>(
+          bus, o.run_name, o.bayes_lockstep_timeout_ms, 100, o.bayes_timeout_ms);
     } else {
-      bayes =
-          std::make_unique<BayesClient>(bus, o.run_name, o.bayes_timeout_ms,
-                                        std::max(1, o.bayes_timeout_ms / 2), o.bayes_timeout_ms);
+      bayes = std::make_unique<uncertainty::BayesClient>(bus, o.run_name, o.bayes_timeout_ms,
+                                                         std::max(1, o.bayes_timeout_ms / 2),
+                                                         o.bayes_timeout_ms);
     }
     trainer.set_action_selector(bayes.get());
   }

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "rl/task_dims.h"
+
 namespace bdrl::agent {
 
 sim::TaskId RequireTask(const std::string& name) {
@@ -11,15 +13,23 @@ sim::TaskId RequireTask(const std::string& name) {
 }
 namespace {
 
+// The sizes every Fetch task shares with FetchEnv; the observation length is checked per task
+// by the sim tests.
+static_assert(rl::FindTaskDims("FetchPush")->goal_dim == sim::kGoalDim &&
+              rl::FindTaskDims("FetchPush")->action_dim == sim::kActionDim &&
+              rl::FindTaskDims("FetchPush")->max_steps == sim::kMaxEpisodeSteps);
+
 VectorEnvSpec SpecOf(sim::TaskId task, int num_envs) {
   const sim::TaskParams& p = sim::GetTaskParams(task);
+  const rl::TaskDims* dims = rl::FindTaskDims(p.name);
+  if (dims == nullptr) throw std::logic_error(std::string("no sizes for task ") + p.name);
   VectorEnvSpec spec;
   spec.task = p.name;
   spec.num_envs = num_envs;
-  spec.obs_dim = p.has_object ? 25 : 10;
-  spec.goal_dim = sim::kGoalDim;
-  spec.action_dim = sim::kActionDim;
-  spec.max_steps = sim::kMaxEpisodeSteps;
+  spec.obs_dim = dims->obs_dim;
+  spec.goal_dim = dims->goal_dim;
+  spec.action_dim = dims->action_dim;
+  spec.max_steps = dims->max_steps;
   return spec;
 }
 

@@ -103,12 +103,12 @@ class Diagnostics : public TrainerObserver {
 
 // A scripted FetchPush episode (ScriptedPush), each action replaced by a uniform random one
 // with probability `noise`: demonstrations for the diagnosis "can the learner use good data?".
-Episode PushDemonstration(sim::FetchEnv& env, uint64_t seed, double noise, std::mt19937_64& rng,
-                          bool* success) {
+rl::Episode PushDemonstration(sim::FetchEnv& env, uint64_t seed, double noise, std::mt19937_64& rng,
+                              bool* success) {
   std::uniform_real_distribution<double> u(-1.0, 1.0), coin(0.0, 1.0);
   sim::ScriptedPush script;
   env.Reset(seed);
-  Episode e;
+  rl::Episode e;
   e.num_steps = sim::kMaxEpisodeSteps;
   const auto record = [&] {
     e.obs.insert(e.obs.end(), env.observation().begin(), env.observation().end());
@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
       int successes = 0;
       for (int i = 0; i < demos; ++i) {
         bool success = false;
-        const Episode e = PushDemonstration(
+        const bdrl::rl::Episode e = PushDemonstration(
             demo_env, (uint64_t{1} << 41) + static_cast<uint64_t>(i), demo_noise, rng, &success);
         trainer.AddDemonstration(e);
         successes += success ? 1 : 0;

@@ -5,13 +5,14 @@
 #include <stdexcept>
 
 #include "common/nn/rng.h"
+#include "rl/goal_reward.h"
 
 namespace bdrl::agent {
 namespace {
 
 double Reward(double distance, double threshold, bool dense) {
   if (dense) return -distance;
-  return distance > threshold ? -1.0 : 0.0;
+  return rl::SparseGoalReward(distance, threshold);
 }
 
 }  // namespace
@@ -63,27 +64,17 @@ void PointMassEnv::Step(const double* actions) {
 }
 
 double PointMassEnv::Distance(int env) const {
-  double d2 = 0.0;
-  for (int k = 0; k < config_.dim; ++k) {
-    const double d = position_[Offset(env) + static_cast<size_t>(k)] -
-                     goal_[Offset(env) + static_cast<size_t>(k)];
-    d2 += d * d;
-  }
-  return std::sqrt(d2);
+  return rl::GoalDistance(&position_[Offset(env)], &goal_[Offset(env)], config_.dim);
 }
 
-RewardFunction PointMassEnv::reward_function() const {
+rl::RewardFunction PointMassEnv::reward_function() const {
   const double threshold = config_.threshold;
   const bool dense = config_.dense;
   return [threshold, dense](const float* achieved, const float* goal, int n, int goal_dim,
                             float* reward) {
     for (int i = 0; i < n; ++i) {
-      double d2 = 0.0;
-      for (int k = 0; k < goal_dim; ++k) {
-        const double d = static_cast<double>(achieved[i * goal_dim + k]) - goal[i * goal_dim + k];
-        d2 += d * d;
-      }
-      reward[i] = static_cast<float>(Reward(std::sqrt(d2), threshold, dense));
+      const double d = rl::GoalDistance(achieved + i * goal_dim, goal + i * goal_dim, goal_dim);
+      reward[i] = static_cast<float>(Reward(d, threshold, dense));
     }
   };
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "agent_service/vector_env.h"
+#include "rl/goal_reward.h"
 
 namespace bdrl::agent {
 
@@ -21,8 +22,8 @@ struct PointMassConfig {
   int max_steps = 20;       // truncation horizon T
   double step_size = 0.1;   // displacement per step at |a_k| = 1
   double goal_range = 0.5;  // start and goal uniform in [-goal_range, goal_range]^dim
-  double threshold = 0.05;  // success radius, as Fetch
-  bool dense = false;       // reward -distance instead of -(distance > threshold)
+  double threshold = rl::kGoalDistanceThreshold;  // success radius, as Fetch
+  bool dense = false;  // reward -distance instead of -(distance > threshold)
 };
 
 class PointMassEnv : public VectorEnv {
@@ -37,9 +38,9 @@ class PointMassEnv : public VectorEnv {
   const double* achieved_goal(int env) const override { return &position_[Offset(env)]; }
   const double* desired_goal(int env) const override { return &goal_[Offset(env)]; }
   double reward(int env) const override { return reward_[static_cast<size_t>(env)]; }
-  bool success(int env) const override { return Distance(env) < config_.threshold; }
+  bool success(int env) const override { return rl::GoalReached(Distance(env), config_.threshold); }
   // The same reward as Step (sparse or dense, same threshold) on float batches.
-  RewardFunction reward_function() const override;
+  rl::RewardFunction reward_function() const override;
 
  private:
   size_t Offset(int env) const { return static_cast<size_t>(env * config_.dim); }

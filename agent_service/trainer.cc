@@ -6,6 +6,7 @@
 
 #include "common/clock.h"
 #include "common/nn/serialize.h"
+#include "common/splitmix64.h"
 
 namespace bdrl::agent {
 
@@ -30,19 +31,13 @@ struct Trainer::Batch {
 
 namespace {
 constexpr int64_t kEvalSeedOffset = int64_t{1} << 40;
-
-// SplitMix64's finaliser (Steele et al. 2014): a well-mixed 64-bit hash of a counter.
-uint64_t Mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 }  // namespace
 
 bool Trainer::StartsGrasped(int64_t episode) const {
   if (config_.grasp_start <= 0.0) return false;
-  const uint64_t h = Mix64(static_cast<uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull ^
-                           Mix64(static_cast<uint64_t>(episode) + 0x5851F42D4C957F2Dull));
+  const uint64_t h = SplitMix64Finalize(
+      static_cast<uint64_t>(config_.seed) * kSplitMix64Gamma ^
+      SplitMix64Finalize(static_cast<uint64_t>(episode) + 0x5851F42D4C957F2Dull));
   return static_cast<double>(h >> 11) * 0x1.0p-53 < config_.grasp_start;
 }
 
@@ -94,7 +89,7 @@ void Trainer::RunEpisodes(bool evaluation, Batch* b) {
   b->action.resize(static_cast<size_t>(n * steps * ad));
   b->reward.resize(static_cast<size_t>(n * steps));
   b->success.assign(static_cast<size_t>(n), 0);
-  b->source.assign(static_cast<size_t>(n * steps), kSourcePolicy);
+  b->source.assign(static_cast<size_t>(n * steps), rl::kSourcePolicy);
   b->u_model.assign(static_cast<size_t>(n * steps), 0.0f);
   b->u_aleatoric.assign(static_cast<size_t>(n * steps), 0.0f);
   b->u_reward.assign(static_cast<size_t>(n * steps), 0.0f);
@@ -182,7 +177,7 @@ void Trainer::Select(bool evaluation, int t, Batch* b, std::vector<float>* actio
     b->u_model[cell] = selection_.u_model[e];
     b->u_aleatoric[cell] = selection_.u_aleatoric[e];
     b->u_reward[cell] = selection_.u_reward[e];
-    any_bayes = any_bayes || selection_.source[e] == kSourceBayes;
+    any_bayes = any_bayes || selection_.source[e] == rl::kSourceBayes;
   }
   if (any_bayes) {
     *actions = selection_.action;
@@ -221,9 +216,10 @@ void Trainer::GateByCritic(const float* policy_action, int n) {
   off_policy_->QValues(gate_inputs_.data(), gate_actions_.data(), 2 * n, gate_q_.data());
   for (int i = 0; i < n; ++i) {
     const size_t e = static_cast<size_t>(i);
-    if (selection_.source[e] != kSourceBayes || gate_q_[e + static_cast<size_t>(n)] >= gate_q_[e])
+    if (selection_.source[e] != rl::kSourceBayes ||
+        gate_q_[e + static_cast<size_t>(n)] >= gate_q_[e])
       continue;
-    selection_.source[e] = kSourcePolicy;
+    selection_.source[e] = rl::kSourcePolicy;
     std::copy_n(policy_action + i * ad, ad, selection_.action.begin() + static_cast<long>(i * ad));
     ++gated_steps_;
   }
@@ -232,7 +228,7 @@ void Trainer::GateByCritic(const float* policy_action, int n) {
 void Trainer::StoreAndTrain(const Batch& b) {
   const int od = spec_.obs_dim, gd = spec_.goal_dim, ad = spec_.action_dim, steps = b.steps;
   const double future_p = this->future_p();
-  Episode e;
+  rl::Episode e;
   e.num_steps = steps;
   for (int i = 0; i < b.n; ++i) {
     const auto slice = [i](const std::vector<float>& v, int len) {
@@ -265,7 +261,7 @@ void Trainer::StoreAndTrain(const Batch& b) {
   update_seconds_ += MonotonicSeconds() - start;
 }
 
-void Trainer::StoreEpisode(const Episode& e) {
+void Trainer::StoreEpisode(const rl::Episode& e) {
   buffer_.Store(e);
   // Normalisers learn from a relabelled sample of the episode, before training on it.
   buffer_.RelabelledInputs(e, future_p(), rng_, &scratch_obs_, &scratch_goal_);
@@ -273,7 +269,7 @@ void Trainer::StoreEpisode(const Episode& e) {
   goal_norm_.Update(scratch_goal_.data(), e.num_steps);
 }
 
-void Trainer::AddDemonstration(const Episode& e) {
+void Trainer::AddDemonstration(const rl::Episode& e) {
   StoreEpisode(e);
   obs_norm_.Recompute();
   goal_norm_.Recompute();
@@ -346,7 +342,7 @@ void Trainer::Publish(const Batch& b, bool evaluation) {
       um += b.u_model[cell] / steps;
       ua += b.u_aleatoric[cell] / steps;
       ur += b.u_reward[cell] / steps;
-      bayes += (b.source[cell] == kSourceBayes ? 1.0 : 0.0) / steps;
+      bayes += (b.source[cell] == rl::kSourceBayes ? 1.0 : 0.0) / steps;
     }
     s.mean_u_model = um;
     s.mean_u_aleatoric = ua;

@@ -12,31 +12,31 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/action_selector.h"
 #include "agent_service/algorithm.h"
-#include "agent_service/normalizer.h"
-#include "agent_service/replay_buffer.h"
 #include "agent_service/vector_env.h"
 #include "bdrl/episode_data_t.hpp"
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/training_stats_t.hpp"
+#include "rl/action_selector.h"
+#include "rl/normalizer.h"
+#include "rl/replay_buffer.h"
 
 namespace bdrl::agent {
 
 struct TrainerConfig {
-  std::string run_id;              // names every message and file of the run
-  std::string algorithm = "sac";   // ddpg, td3, sac, ppo (labels messages)
-  bool bayes = false;              // labels messages; the selector arrives with issue 4
-  int64_t seed = 1;                // fixes env sampling, network init and exploration
-  int episodes = 300;              // training episodes in total (all envs together)
-  bool her = true;                 // hindsight relabelling (off-policy only)
-  int her_k = 4;                   // future_p = 1 - 1/(1+k) = 0.8
-  EnergyPriority energy_priority;  // EBP episode prioritisation (fraction 0: uniform replay)
-  int batch_size = 256;            // minibatch of each update
-  int64_t buffer_size = 1000000;   // replay capacity in transitions
-  double updates_per_step = 1.0;   // update-to-data ratio: updates per env step collected
-  int random_episodes = 0;         // first episodes act uniformly at random (all envs together)
+  std::string run_id;                  // names every message and file of the run
+  std::string algorithm = "sac";       // ddpg, td3, sac, ppo (labels messages)
+  bool bayes = false;                  // labels messages; the selector arrives with issue 4
+  int64_t seed = 1;                    // fixes env sampling, network init and exploration
+  int episodes = 300;                  // training episodes in total (all envs together)
+  bool her = true;                     // hindsight relabelling (off-policy only)
+  int her_k = 4;                       // future_p = 1 - 1/(1+k) = 0.8
+  rl::EnergyPriority energy_priority;  // EBP episode prioritisation (fraction 0: uniform replay)
+  int batch_size = 256;                // minibatch of each update
+  int64_t buffer_size = 1000000;       // replay capacity in transitions
+  double updates_per_step = 1.0;       // update-to-data ratio: updates per env step collected
+  int random_episodes = 0;             // first episodes act uniformly at random (all envs together)
   // Probability that a training episode starts with the object held in the closed gripper
   // (HER paper Sec. 4.1: "start half of the training episodes from this state"); 0: never.
   // Evaluation episodes always start as the task does.
@@ -79,7 +79,7 @@ class Trainer {
 
   // Stores an episode not collected by the policy (e.g. a scripted demonstration) in the replay
   // and updates the normalisers as for a collected one; no update, no message, no counters.
-  void AddDemonstration(const Episode& episode);
+  void AddDemonstration(const rl::Episode& episode);
   // HER's relabelling probability, 1 - 1/(1 + k); 0 with HER off.
   double future_p() const { return config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0; }
 
@@ -111,7 +111,7 @@ class Trainer {
   const TrainerConfig& config() const { return config_; }
   int input_dim() const { return spec_.obs_dim + spec_.goal_dim; }
   // Routes every non-random action through `selector` (the Bayesian mechanism); null: off.
-  void set_action_selector(ActionSelector* selector) { selector_ = selector; }
+  void set_action_selector(rl::ActionSelector* selector) { selector_ = selector; }
 
  private:
   struct Batch;  // one lockstep episode per env
@@ -120,7 +120,7 @@ class Trainer {
               std::vector<float>* prev_action);
   void NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const;
   void StoreAndTrain(const Batch& batch);
-  void StoreEpisode(const Episode& episode);  // replay + normaliser sums (no Recompute)
+  void StoreEpisode(const rl::Episode& episode);  // replay + normaliser sums (no Recompute)
   void TrainPpo(const Batch& batch);
   void Publish(const Batch& batch, bool evaluation);
   void PublishStats();
@@ -132,19 +132,19 @@ class Trainer {
   std::unique_ptr<OffPolicyAlgorithm> off_policy_;
   std::unique_ptr<OnPolicyAlgorithm> on_policy_;
   TrainerObserver* observer_;
-  ActionSelector* selector_ = nullptr;
-  Selection selection_;
+  rl::ActionSelector* selector_ = nullptr;
+  rl::Selection selection_;
   std::vector<float> proposal_, step_uncertainty_;          // Select() scratch, n x 4 and n x 3
   std::vector<float> gate_inputs_, gate_actions_, gate_q_;  // GateByCritic() scratch, 2n rows
   int64_t gated_steps_ = 0;                      // Bayesian choices the critic check overruled
   bool gate_train_ = false, gate_eval_ = false;  // critic_gate, parsed once (Select runs per step)
   // Replaces selection_'s Bayesian actions that the critic rates below a_pi (critic_gate).
   void GateByCritic(const float* policy_action, int n);
-  EpisodeReplayBuffer buffer_;
-  ObservationNormalizer obs_norm_, goal_norm_;
+  rl::EpisodeReplayBuffer buffer_;
+  rl::ObservationNormalizer obs_norm_, goal_norm_;
   std::mt19937_64 rng_;
   std::unique_ptr<Batch> batch_;
-  TransitionBatch sample_;
+  rl::TransitionBatch sample_;
   std::vector<float> inputs_, next_inputs_, scratch_obs_, scratch_goal_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;

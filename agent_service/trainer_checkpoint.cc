@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "agent_service/replay_tensors.h"
 #include "agent_service/trainer.h"
 #include "common/nn/serialize.h"
+#include "rl/replay_tensors.h"
 
 namespace bdrl::agent {
 namespace {
@@ -64,7 +64,7 @@ void Trainer::SaveCheckpoint(const std::string& path) {
     t.successes(0, static_cast<nn::Index>(i)) = static_cast<float>(successes_[i]);
   }
   t.Append(&tensors);
-  ReplayTensors replay;
+  rl::ReplayTensors replay;
   replay.Fill(buffer_);
   replay.Append(&tensors);
   nn::SaveTensors(path, tensors);
@@ -92,7 +92,7 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   t.returns.resize(1, returns_info->cols);
   t.successes.resize(1, returns_info->cols / 4);
   t.Append(&tensors);
-  ReplayTensors replay;
+  rl::ReplayTensors replay;
   replay.Resize(static_cast<int>(replay_info->rows), buffer_);
   replay.Append(&tensors);
   nn::LoadTensors(path, tensors);  // names and shapes checked against ours: all or nothing

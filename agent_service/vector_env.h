@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/replay_buffer.h"
+#include "rl/replay_buffer.h"
 
 namespace bdrl::agent {
 
@@ -41,7 +41,7 @@ class VectorEnv {
   virtual double reward(int env) const = 0;                // reward of the last step
   virtual bool success(int env) const = 0;
   // The task's reward on batches, for hindsight relabelling.
-  virtual RewardFunction reward_function() const { return FetchSparseReward; }
+  virtual rl::RewardFunction reward_function() const { return rl::FetchSparseReward; }
 };
 
 }  // namespace bdrl::agent

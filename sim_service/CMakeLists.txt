@@ -2,7 +2,7 @@
 # service's LCM endpoint, the LCM client, and thin executables.
 add_library(bdrl_sim_env fetch_env.cc)
 target_include_directories(bdrl_sim_env PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_sim_env PUBLIC mujoco::mujoco PRIVATE bdrl_warnings)
+target_link_libraries(bdrl_sim_env PUBLIC mujoco::mujoco bdrl_goal_reward PRIVATE bdrl_warnings)
 target_compile_definitions(bdrl_sim_env PRIVATE BDRL_MODEL_DIR="${BDRL_MODEL_DIR}")
 
 add_library(bdrl_sim_protocol sim_protocol.cc)

@@ -53,11 +53,6 @@ int RequireId(const mjModel* m, mjtObj type, const char* name) {
   return id;
 }
 
-double Distance(const double* a, const double* b) {
-  double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-  return std::sqrt(dx * dx + dy * dy + dz * dz);
-}
-
 // (Jp or Jr at a site) x qvel x dt, into out[3]; jac holds 3 x nv.
 void JacTimesQvel(const mjModel* m, const mjData* d, const double* jac, double dt, double* out) {
   for (int r = 0; r < 3; ++r) {
@@ -91,7 +86,7 @@ std::string DefaultModelDir() { return BDRL_MODEL_DIR; }
 // ---------------------------------------------------------------------------------------------
 
 double ComputeReward(const double* achieved_goal, const double* desired_goal) {
-  return Distance(achieved_goal, desired_goal) > kDistanceThreshold ? -1.0 : 0.0;
+  return rl::SparseGoalReward(rl::GoalDistance(achieved_goal, desired_goal, kGoalDim));
 }
 
 void ComputeReward(const double* achieved_goals, const double* desired_goals, int n,
@@ -102,7 +97,7 @@ void ComputeReward(const double* achieved_goals, const double* desired_goals, in
 }
 
 bool IsSuccess(const double* achieved_goal, const double* desired_goal) {
-  return Distance(achieved_goal, desired_goal) < kDistanceThreshold;
+  return rl::GoalReached(rl::GoalDistance(achieved_goal, desired_goal, kGoalDim));
 }
 
 std::array<double, 3> Mat2Euler(const double* mat) {

@@ -20,6 +20,8 @@
 #include <string_view>
 #include <vector>
 
+#include "rl/goal_reward.h"
+
 struct mjModel_;
 struct mjData_;
 
@@ -45,7 +47,7 @@ inline constexpr int kActionDim = 4;
 inline constexpr int kGoalDim = 3;
 inline constexpr int kMaxEpisodeSteps = 50;
 inline constexpr int kSubsteps = 20;
-inline constexpr double kDistanceThreshold = 0.05;
+inline constexpr double kDistanceThreshold = rl::kGoalDistanceThreshold;
 
 const TaskParams& GetTaskParams(TaskId task);
 // Accepts "FetchReach", "Reach" or "reach" (likewise for the others, "pick_and_place" too).

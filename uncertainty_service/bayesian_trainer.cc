@@ -32,7 +32,7 @@ BayesianTrainer::BayesianTrainer(BayesianNetwork& net, int obs_dim, int goal_dim
   if (config.batch_size < 1) throw std::invalid_argument("BayesianTrainer: batch_size < 1");
 }
 
-void BayesianTrainer::AddEpisode(const agent::Episode& e) {
+void BayesianTrainer::AddEpisode(const rl::Episode& e) {
   replay_.Store(e);
   // As the agent: the normalisers learn from a relabelled sample of the episode.
   replay_.RelabelledInputs(e, future_p_, rng_, &scratch_obs_, &scratch_goal_);

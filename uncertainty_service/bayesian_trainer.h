@@ -12,25 +12,25 @@
 #include <random>
 #include <vector>
 
-#include "agent_service/normalizer.h"
-#include "agent_service/replay_tensors.h"
 #include "common/nn/optim.h"
 #include "common/nn/serialize.h"
+#include "rl/normalizer.h"
+#include "rl/replay_tensors.h"
 #include "uncertainty_service/bayesian_network.h"
 #include "uncertainty_service/hindsight_return_replay.h"
 
 namespace bdrl::uncertainty {
 
 struct BayesianTrainerConfig {
-  int batch_size = 256;                   // transitions per update
-  float lr = 1e-3f;                       // Adam step size
-  float weight_decay = 1e-4f;             // lambda: KL to the Gaussian weight prior
-  float beta = 1.0f;                      // advantage temperature of the action weights
-  float w_max = 20.0f;                    // action weight cap
-  int her_k = 4;                          // future_p = 1 - 1/(1+k); 0 turns HER off
-  agent::EnergyPriority energy_priority;  // as the agent's replay (fraction 0: uniform)
-  int64_t buffer_transitions = 1000000;   // replay capacity (the agent's default)
-  int max_steps = 50;                     // T of every episode
+  int batch_size = 256;                  // transitions per update
+  float lr = 1e-3f;                      // Adam step size
+  float weight_decay = 1e-4f;            // lambda: KL to the Gaussian weight prior
+  float beta = 1.0f;                     // advantage temperature of the action weights
+  float w_max = 20.0f;                   // action weight cap
+  int her_k = 4;                         // future_p = 1 - 1/(1+k); 0 turns HER off
+  rl::EnergyPriority energy_priority;    // as the agent's replay (fraction 0: uniform)
+  int64_t buffer_transitions = 1000000;  // replay capacity (the agent's default)
+  int max_steps = 50;                    // T of every episode
 };
 
 struct TrainStats {
@@ -44,7 +44,7 @@ class BayesianTrainer {
                   const BayesianTrainerConfig& config, uint64_t seed);
 
   /// Stores the episode and updates the normalisers. @throws std::invalid_argument on sizes.
-  void AddEpisode(const agent::Episode& episode);
+  void AddEpisode(const rl::Episode& episode);
   /// One Adam step on a HER batch from the replay (requires an episode).
   TrainStats Update();
   /// One Adam step on given rows: x = [s, a_prev] (B x in), executed actions (B x k), returns G.
@@ -59,8 +59,8 @@ class BayesianTrainer {
   int64_t updates() const { return updates_; }
   double future_p() const { return future_p_; }
   const HindsightReturnReplay& replay() const { return replay_; }
-  const agent::ObservationNormalizer& obs_normalizer() const { return obs_norm_; }
-  const agent::ObservationNormalizer& goal_normalizer() const { return goal_norm_; }
+  const rl::ObservationNormalizer& obs_normalizer() const { return obs_norm_; }
+  const rl::ObservationNormalizer& goal_normalizer() const { return goal_norm_; }
   nn::Adam& optimizer() { return adam_; }
 
   /// Checkpoint tensors beyond B_phi's weights: the normalisers, the episode and update counts,
@@ -80,7 +80,7 @@ class BayesianTrainer {
   BayesianTrainerConfig config_;
   double future_p_;
   HindsightReturnReplay replay_;
-  agent::ObservationNormalizer obs_norm_, goal_norm_;
+  rl::ObservationNormalizer obs_norm_, goal_norm_;
   std::mt19937_64 rng_;
   nn::Adam adam_;
   ReturnBatch batch_;
@@ -90,7 +90,7 @@ class BayesianTrainer {
   int64_t episodes_ = 0, updates_ = 0;
   // State()'s tensors.
   nn::Matrix obs_norm_state_, goal_norm_state_, counts_state_, rng_state_;
-  agent::ReplayTensors replay_state_;
+  rl::ReplayTensors replay_state_;
   bool state_has_replay_ = true;
 };
 

@@ -6,16 +6,16 @@
 
 namespace bdrl::uncertainty {
 
-using agent::DrawnTransition;
+using rl::DrawnTransition;
 
 HindsightReturnReplay::HindsightReturnReplay(int64_t capacity_transitions, int num_steps,
                                              int obs_dim, int goal_dim, int action_dim, float gamma,
-                                             agent::RewardFunction reward)
+                                             rl::RewardFunction reward)
     : episodes_(capacity_transitions, num_steps, obs_dim, goal_dim, action_dim, reward),
       gamma_(gamma),
       reward_(std::move(reward)) {}
 
-void HindsightReturnReplay::Store(const agent::Episode& e) { episodes_.Store(e); }
+void HindsightReturnReplay::Store(const rl::Episode& e) { episodes_.Store(e); }
 
 float HindsightReturnReplay::ReturnToGo(const float* achieved, const float* goal, int t) const {
   const int goal_dim = episodes_.goal_dim();
@@ -65,7 +65,7 @@ void HindsightReturnReplay::Sample(int batch_size, double future_p, std::mt19937
   reward_(next_achieved_.data(), out->goal.data(), batch_size, goal_dim(), out->reward.data());
 }
 
-void HindsightReturnReplay::RelabelledInputs(const agent::Episode& e, double future_p,
+void HindsightReturnReplay::RelabelledInputs(const rl::Episode& e, double future_p,
                                              std::mt19937_64& rng, std::vector<float>* obs,
                                              std::vector<float>* goal) const {
   episodes_.RelabelledInputs(e, future_p, rng, obs, goal);

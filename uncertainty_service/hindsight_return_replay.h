@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "agent_service/replay_buffer.h"
+#include "rl/replay_buffer.h"
 
 namespace bdrl::uncertainty {
 
@@ -28,22 +28,22 @@ class HindsightReturnReplay {
  public:
   HindsightReturnReplay(int64_t capacity_transitions, int num_steps, int obs_dim, int goal_dim,
                         int action_dim, float gamma,
-                        agent::RewardFunction reward = agent::FetchSparseReward);
+                        rl::RewardFunction reward = rl::FetchSparseReward);
 
   /// @throws std::invalid_argument on wrong sizes.
-  void Store(const agent::Episode& episode);
+  void Store(const rl::Episode& episode);
   /// The agent's energy prioritisation (EBP), so the network trains on the agent's distribution.
-  void set_energy_priority(const agent::EnergyPriority& p) { episodes_.set_energy_priority(p); }
+  void set_energy_priority(const rl::EnergyPriority& p) { episodes_.set_energy_priority(p); }
   /// Rows (obs, goal, action, reward) equal EpisodeReplayBuffer::Sample's for the same episodes
   /// and rng state. Allocation-free once `out` has held a batch this large.
   void Sample(int batch_size, double future_p, std::mt19937_64& rng, ReturnBatch* out) const;
   /// As EpisodeReplayBuffer::RelabelledInputs: T relabelled (obs, goal) rows for the normalisers.
-  void RelabelledInputs(const agent::Episode& episode, double future_p, std::mt19937_64& rng,
+  void RelabelledInputs(const rl::Episode& episode, double future_p, std::mt19937_64& rng,
                         std::vector<float>* obs, std::vector<float>* goal) const;
 
-  /// The stored episodes, for checkpoints (agent::ReplayTensors).
-  const agent::EpisodeReplayBuffer& buffer() const { return episodes_; }
-  agent::EpisodeReplayBuffer& buffer() { return episodes_; }
+  /// The stored episodes, for checkpoints (rl::ReplayTensors).
+  const rl::EpisodeReplayBuffer& buffer() const { return episodes_; }
+  rl::EpisodeReplayBuffer& buffer() { return episodes_; }
 
   int num_episodes() const { return episodes_.num_episodes(); }
   int num_steps() const { return episodes_.num_steps(); }
@@ -54,9 +54,9 @@ class HindsightReturnReplay {
  private:
   float ReturnToGo(const float* achieved, const float* goal, int t) const;
 
-  agent::EpisodeReplayBuffer episodes_;
+  rl::EpisodeReplayBuffer episodes_;
   float gamma_;
-  agent::RewardFunction reward_;
+  rl::RewardFunction reward_;
   mutable std::vector<float> next_achieved_, goal_rows_, rewards_;  // Sample() scratch
 };
 

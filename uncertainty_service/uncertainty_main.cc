@@ -25,7 +25,9 @@
 #include "common/lcm_bus.h"
 #include "common/nn/serialize.h"
 #include "common/signals.h"
+#include "rl/task_dims.h"
 #include "uncertainty_service/lockstep.h"
+#include "uncertainty_service/uncertainty_protocol.h"
 #include "uncertainty_service/uncertainty_server.h"
 
 namespace {
@@ -212,7 +214,7 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
   bdrl::Heartbeat heartbeat("bdrl-uncertainty",
                             "state_dim " + std::to_string(config.network.state_dim), config.run_id);
   bus.Subscribe<bdrl::uncertainty_request_t>(
-      "BAYES_REQUEST",
+      bdrl::uncertainty::kBayesRequestChannel,
       [&](const std::string&, const bdrl::uncertainty_request_t& request) {
         const bdrl::uncertainty_reply_t* reply = nullptr;
         const UncertaintyServer::Outcome outcome = lockstep
@@ -222,7 +224,7 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
         if (reply->status == bdrl::uncertainty_reply_t::STATUS_BAD_REQUEST) {
           spdlog::warn("bad request seq {}: {}", request.seq, reply->error);
         }
-        bus.Publish("BAYES_UNCERTAINTY", *reply);
+        bus.Publish(bdrl::uncertainty::kBayesReplyChannel, *reply);
       },
       [&](const std::string&, const std::string&) { server.CountDecodeError(); }, 4);
   EpisodeQueue queue;
@@ -295,7 +297,7 @@ int main(int argc, char** argv) {
   std::string task;
   int state_dim = 0;
   uint64_t seed = 1;
-  app.add_option("--task", task, "derive --state-dim: FetchReach 13, the others 28");
+  app.add_option("--task", task, "derive the sizes from the task (FetchReach: state_dim 13)");
   app.add_option("--state-dim", state_dim, "normalised [observation, goal] length")
       ->check(CLI::Range(4, 4096));
   app.add_option("--run-id", config.run_id, "serve only this run (default: any)");
@@ -362,15 +364,16 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  if (state_dim == 0) {
-    if (task.empty() || task == "FetchReach") {
-      state_dim = task.empty() ? 28 : 13;
-    } else if (task == "FetchPush" || task == "FetchPickAndPlace" || task == "FetchSlide") {
-      state_dim = 28;
-    } else {
-      spdlog::error("--task: unknown task '{}'", task);
-      return 2;
-    }
+  // Without --task the sizes are the object tasks' (FetchPush's); an explicit --state-dim
+  // needs no known task.
+  if (const bdrl::rl::TaskDims* dims = bdrl::rl::FindTaskDims(task.empty() ? "FetchPush" : task)) {
+    if (state_dim == 0) state_dim = dims->state_dim();
+    config.network.action_dim = dims->action_dim;
+    config.goal_dim = dims->goal_dim;
+    config.trainer.max_steps = dims->max_steps;
+  } else if (state_dim == 0) {
+    spdlog::error("--task: unknown task '{}'", task);
+    return 2;
   }
   config.network.state_dim = state_dim;
   config.seed = seed;

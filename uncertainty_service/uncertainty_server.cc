@@ -7,17 +7,10 @@
 
 #include "common/clock.h"
 #include "common/nn/serialize.h"
+#include "common/splitmix64.h"
 
 namespace bdrl::uncertainty {
 namespace {
-
-// SplitMix64 finaliser: independent dropout-mask streams per (seed, seq).
-uint64_t Mix(uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 // Checks an array of n rows of `cols` finite values; writes the reason on failure.
 bool CheckRows(const std::vector<std::vector<float>>& rows, int n, int cols, const char* name,
@@ -59,15 +52,15 @@ void Flatten(const Rows& rows, std::vector<float>* out) {
 
 UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
     : config_(config),
-      net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
-      serve_net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
+      net_(std::make_unique<BayesianNetwork>(config.network, SplitMix64(config.seed))),
+      serve_net_(std::make_unique<BayesianNetwork>(config.network, SplitMix64(config.seed))),
       params_(net_->parameters()),
       serve_params_(serve_net_->parameters()),
       trainer_(*net_, config.network.state_dim - config.goal_dim, config.goal_dim, config.trainer,
                config.seed),
       estimator_(*serve_net_, config.estimator),
       selector_(config.selector),
-      reference_rng_(Mix(config.seed ^ 0x5EED)) {
+      reference_rng_(SplitMix64(config.seed ^ 0x5EED)) {
   if (config.max_envs < 1 || config.reply_cache < 1) {
     throw std::invalid_argument("UncertaintyServer: max_envs and reply_cache must be >= 1");
   }
@@ -269,7 +262,7 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   Flatten(request.state, &state_);
   Flatten(request.prev_action, &prev_action_);
   Flatten(request.policy_action, &policy_action_);
-  nn::Rng rng(Mix(config_.seed ^ Mix(mask_stream)));
+  nn::Rng rng(SplitMix64(config_.seed ^ SplitMix64(mask_stream)));
   estimator_.Estimate(state_.data(), prev_action_.data(), policy_action_.data(), n, rng);
 
   reply->status = active ? uncertainty_reply_t::STATUS_OK : uncertainty_reply_t::STATUS_WARMING_UP;
@@ -371,7 +364,7 @@ bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) 
   return true;
 }
 
-void UncertaintyServer::KeepReferenceStates(const agent::Episode& e) {
+void UncertaintyServer::KeepReferenceStates(const rl::Episode& e) {
   const int od = config_.network.state_dim - config_.goal_dim, gd = config_.goal_dim;
   const int k = config_.network.action_dim, stride = std::max(1, config_.reference_stride);
   for (int t = 0; t < e.num_steps; t += stride) {

@@ -126,7 +126,7 @@ class UncertaintyServer {
   void Answer(const uncertainty_request_t& request, bool active, uint64_t mask_stream,
               uncertainty_reply_t* reply);
   uncertainty_reply_t* CacheSlot(const uncertainty_request_t& request);
-  void KeepReferenceStates(const agent::Episode& episode);
+  void KeepReferenceStates(const rl::Episode& episode);
   void SyncServingWeights();  // training lock held
   // B_phi's weights, the trainer's State(file), the reference states: the checkpoint file's
   // tensors, in order (file null: ours, to save; else the layout of that file, to load).
@@ -148,7 +148,7 @@ class UncertaintyServer {
   nn::Matrix reference_obs_state_, reference_goal_state_, reference_prev_state_,
       reference_rng_state_;  // CheckpointTensors' copies
   bool reference_state_present_ = true;
-  agent::Episode episode_;
+  rl::Episode episode_;
   std::string last_run_id_;  // counters lock
   mutable std::mutex train_mutex_, serve_mutex_, counters_mutex_;
   std::atomic<int64_t> episodes_{0}, updates_done_{0};

@@ -56,7 +56,7 @@ TEST(PointMassEnvTest, RewardFunctionMatchesStep) {
     config.threshold = 0.2;  // large enough that some steps succeed
     config.dense = dense;
     PointMassEnv env(config);
-    const RewardFunction reward = env.reward_function();
+    const rl::RewardFunction reward = env.reward_function();
     env.Reset({1, 2, 3, 4}, false, 0, {});
     int successes = 0;
     for (int t = 0; t < config.max_steps; ++t) {

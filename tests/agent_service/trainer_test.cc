@@ -88,7 +88,7 @@ TEST(TrainerTest, PublishesConsistentEpisodesAndStats) {
   ASSERT_EQ(rec.data.size(), 6u);
   EXPECT_EQ(rec.stats.size(), 3u);
   EXPECT_EQ(trainer->env_steps(), 6 * env.spec().max_steps);
-  const RewardFunction reward = env.reward_function();
+  const rl::RewardFunction reward = env.reward_function();
   for (size_t e = 0; e < rec.data.size(); ++e) {
     const auto& d = rec.data[e];
     EXPECT_EQ(d.run_id, "test-run");
@@ -258,12 +258,12 @@ TEST(TrainerTest, SacHerLearnsThePointMassTask) {
 }
 
 // Passes the policy's action through, or replaces it with a fixed action from "Bayes".
-struct FixedSelector : ActionSelector {
+struct FixedSelector : rl::ActionSelector {
   bool Select(const float*, const float*, const float* policy, int n, int, int ad, bool, int64_t,
-              Selection* out) override {
+              rl::Selection* out) override {
     ++calls;
     out->action.assign(policy, policy + n * ad);
-    out->source.assign(static_cast<size_t>(n), replace ? kSourceBayes : kSourcePolicy);
+    out->source.assign(static_cast<size_t>(n), replace ? rl::kSourceBayes : rl::kSourcePolicy);
     if (replace) out->action.assign(static_cast<size_t>(n * ad), 0.25f);
     out->u_model.assign(static_cast<size_t>(n), 0.5f);
     out->u_aleatoric.assign(static_cast<size_t>(n), 0.25f);
@@ -278,7 +278,7 @@ struct FixedSelector : ActionSelector {
 // FixedSelector that also keeps what each call saw: the inputs and the policy's actions.
 struct RecordingSelector : FixedSelector {
   bool Select(const float* inputs, const float* prev, const float* policy, int n, int in, int ad,
-              bool evaluation, int64_t episode, Selection* out) override {
+              bool evaluation, int64_t episode, rl::Selection* out) override {
     seen_inputs.insert(seen_inputs.end(), inputs, inputs + n * in);
     seen_policy.insert(seen_policy.end(), policy, policy + n * ad);
     return FixedSelector::Select(inputs, prev, policy, n, in, ad, evaluation, episode, out);
@@ -319,11 +319,11 @@ TEST(TrainerTest, CriticGateExecutesTheBayesianActionOnlyWhereTheCriticPrefersIt
       if (std::abs(q_bayes - q_pi) < 1e-4f) continue;  // too close to call across batchings
       const auto& executed = d.action[static_cast<size_t>(t)];
       if (q_bayes > q_pi) {
-        EXPECT_EQ(d.source[static_cast<size_t>(t)], kSourceBayes);
+        EXPECT_EQ(d.source[static_cast<size_t>(t)], rl::kSourceBayes);
         EXPECT_EQ(executed[0], 0.25f);
         ++kept;
       } else {
-        EXPECT_EQ(d.source[static_cast<size_t>(t)], kSourcePolicy);
+        EXPECT_EQ(d.source[static_cast<size_t>(t)], rl::kSourcePolicy);
         EXPECT_EQ(executed[0], std::clamp(a_pi[0], -1.0f, 1.0f));
         ++overruled;
       }
@@ -358,7 +358,7 @@ TEST(TrainerTest, SelectedActionsAreExecutedAndRecordedWithUncertainties) {
   for (const auto& d : rec.data) {
     for (int t = 0; t < d.num_steps; ++t) {
       EXPECT_EQ(d.action[static_cast<size_t>(t)][0], 0.25f);
-      EXPECT_EQ(d.source[static_cast<size_t>(t)], kSourceBayes);
+      EXPECT_EQ(d.source[static_cast<size_t>(t)], rl::kSourceBayes);
       EXPECT_EQ(d.u_model[static_cast<size_t>(t)], 0.5f);
     }
   }

@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "agent_service/algorithm.h"
-#include "agent_service/normalizer.h"
-#include "agent_service/replay_buffer.h"
 #include "agent_service/vector_env.h"
+#include "rl/normalizer.h"
+#include "rl/replay_buffer.h"
 
 namespace bdrl::agent::testing {
 
@@ -49,7 +49,7 @@ class InputNormalizer {
   }
 
  private:
-  ObservationNormalizer obs_, goal_;
+  rl::ObservationNormalizer obs_, goal_;
   std::vector<float> scratch_obs_, scratch_goal_;
 };
 
@@ -102,12 +102,12 @@ class OffPolicyLoop {
   // One episode per env with exploration, then the updates for those steps.
   void TrainEpisodes() {
     const int n = spec_.num_envs, T = spec_.max_steps;
-    std::vector<Episode> episodes(static_cast<size_t>(n));
+    std::vector<rl::Episode> episodes(static_cast<size_t>(n));
     Rollout(Seeds(n, static_cast<int64_t>(config_.seed) * 1000000 + episodes_), true, &episodes,
             nullptr);
     episodes_ += n;
     std::vector<float> obs, goal;
-    for (const Episode& e : episodes) {
+    for (const rl::Episode& e : episodes) {
       buffer_.Store(e);
       buffer_.RelabelledInputs(e, config_.future_p, rng_, &obs, &goal);
       norm_.Update(obs.data(), goal.data(), T);
@@ -133,7 +133,7 @@ class OffPolicyLoop {
   int64_t env_steps() const { return static_cast<int64_t>(episodes_) * spec_.max_steps; }
 
  private:
-  void Rollout(const std::vector<int64_t>& seeds, bool explore, std::vector<Episode>* episodes,
+  void Rollout(const std::vector<int64_t>& seeds, bool explore, std::vector<rl::Episode>* episodes,
                EvalResult* result) {
     const int n = spec_.num_envs, T = spec_.max_steps, k = spec_.action_dim;
     env_.Reset(seeds, false, 0, {});
@@ -145,7 +145,7 @@ class OffPolicyLoop {
       ReadState(env_, &obs, &goal, &achieved);
       if (episodes != nullptr) {
         for (int i = 0; i < n; ++i) {
-          Episode& e = (*episodes)[static_cast<size_t>(i)];
+          rl::Episode& e = (*episodes)[static_cast<size_t>(i)];
           e.num_steps = T;
           e.obs.insert(e.obs.end(), &obs[static_cast<size_t>(i * spec_.obs_dim)],
                        &obs[static_cast<size_t>((i + 1) * spec_.obs_dim)]);
@@ -163,7 +163,7 @@ class OffPolicyLoop {
       if (explore) actions_taken_.insert(actions_taken_.end(), actions.begin(), actions.end());
       if (episodes != nullptr) {
         for (int i = 0; i < n; ++i) {
-          Episode& e = (*episodes)[static_cast<size_t>(i)];
+          rl::Episode& e = (*episodes)[static_cast<size_t>(i)];
           e.action.insert(e.action.end(), &actions[static_cast<size_t>(i * k)],
                           &actions[static_cast<size_t>((i + 1) * k)]);
         }
@@ -195,11 +195,11 @@ class OffPolicyLoop {
   OffPolicyAlgorithm& algo_;
   OffPolicyLoopConfig config_;
   VectorEnvSpec spec_;
-  EpisodeReplayBuffer buffer_;
+  rl::EpisodeReplayBuffer buffer_;
   InputNormalizer norm_;
   std::mt19937_64 rng_;
   int episodes_ = 0;
-  TransitionBatch batch_;
+  rl::TransitionBatch batch_;
   std::vector<float> inputs_, next_inputs_, actions_taken_;
 };
 

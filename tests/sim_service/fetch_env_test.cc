@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "rl/task_dims.h"
+
 namespace bdrl::sim {
 namespace {
 
@@ -68,6 +70,23 @@ TEST(FetchTaskTest, TaskTableMatchesSpecSection1) {
   for (TaskId task : kAllTasks) {
     EXPECT_EQ(GetTaskParams(task).id, task);
   }
+}
+
+// The agent and bdrl-uncertainty size their networks and replays from rl/task_dims.h.
+TEST(FetchTaskTest, LearnerTaskSizesMatchTheEnv) {
+  for (TaskId task : kAllTasks) {
+    const TaskParams& p = GetTaskParams(task);
+    const rl::TaskDims* dims = rl::FindTaskDims(p.name);
+    ASSERT_NE(dims, nullptr) << p.name;
+    FetchEnv env(task);
+    env.Reset(3);
+    EXPECT_EQ(dims->obs_dim, env.observation_dim()) << p.name;
+    EXPECT_EQ(dims->obs_dim, static_cast<int>(env.observation().size())) << p.name;
+    EXPECT_EQ(dims->goal_dim, kGoalDim);
+    EXPECT_EQ(dims->action_dim, kActionDim);
+    EXPECT_EQ(dims->max_steps, kMaxEpisodeSteps);
+  }
+  EXPECT_EQ(std::size(rl::kFetchTaskDims), std::size(kAllTasks));
 }
 
 TEST(FetchEnvTest, MissingModelThrowsWithPath) {

@@ -26,14 +26,14 @@ class HindsightReturnReplayTest : public ::testing::Test {
       service_.Store(e);
     }
   }
-  std::vector<agent::Episode> episodes_;
-  agent::EpisodeReplayBuffer agent_{10000, kSteps, kObs, kGoal, kAct};
+  std::vector<rl::Episode> episodes_;
+  rl::EpisodeReplayBuffer agent_{10000, kSteps, kObs, kGoal, kAct};
   HindsightReturnReplay service_{10000, kSteps, kObs, kGoal, kAct, kGamma};
 };
 
 TEST_F(HindsightReturnReplayTest, SampleEqualsTheAgentsRelabellingBitForBit) {
   std::mt19937_64 rng_a(123), rng_s(123);
-  agent::TransitionBatch a;
+  rl::TransitionBatch a;
   ReturnBatch s;
   for (int round = 0; round < 3; ++round) {
     agent_.Sample(256, 0.8, rng_a, &a);
@@ -51,9 +51,9 @@ TEST_F(HindsightReturnReplayTest, SampleEqualsTheAgentsRelabellingBitForBit) {
 }
 
 TEST_F(HindsightReturnReplayTest, EnergyPrioritisedDrawsEqualTheAgentsToo) {
-  agent::EpisodeReplayBuffer agent{10000, kSteps, kObs, kGoal, kAct};
+  rl::EpisodeReplayBuffer agent{10000, kSteps, kObs, kGoal, kAct};
   HindsightReturnReplay service{10000, kSteps, kObs, kGoal, kAct, kGamma};
-  const agent::EnergyPriority ebp{0.7, 0.5, 0.04};
+  const rl::EnergyPriority ebp{0.7, 0.5, 0.04};
   agent.set_energy_priority(ebp);
   service.set_energy_priority(ebp);
   for (const auto& e : episodes_) {
@@ -61,7 +61,7 @@ TEST_F(HindsightReturnReplayTest, EnergyPrioritisedDrawsEqualTheAgentsToo) {
     service.Store(e);
   }
   std::mt19937_64 rng_a(321), rng_s(321), rng_u(321);
-  agent::TransitionBatch a, uniform;
+  rl::TransitionBatch a, uniform;
   ReturnBatch s;
   agent.Sample(512, 0.8, rng_a, &a);
   service.Sample(512, 0.8, rng_s, &s);
@@ -90,7 +90,7 @@ TEST_F(HindsightReturnReplayTest, GoalsComeFromFutureAchievedGoalsAndReturnsMatc
       }
     }
     ASSERT_GE(ep, 0);
-    const agent::Episode& e = episodes_[static_cast<size_t>(ep)];
+    const rl::Episode& e = episodes_[static_cast<size_t>(ep)];
     const float* g = &s.goal[static_cast<size_t>(i * kGoal)];
     auto same = [&](const float* v) { return v[0] == g[0] && v[1] == g[1] && v[2] == g[2]; };
     int future = -1;
@@ -109,7 +109,7 @@ TEST_F(HindsightReturnReplayTest, GoalsComeFromFutureAchievedGoalsAndReturnsMatc
     for (int j = t; j < kSteps; ++j) {
       const float* ag = &e.achieved[static_cast<size_t>((j + 1) * kGoal)];
       float r = 0.0f;
-      agent::FetchSparseReward(ag, g, 1, kGoal, &r);
+      rl::FetchSparseReward(ag, g, 1, kGoal, &r);
       g_t += discount * r;
       discount *= kGamma;
     }

@@ -82,7 +82,7 @@ std::vector<Reply> RunAgent(LockstepService& service, int batches, int steps, in
       replies.push_back(r);
     }
     for (int i = 0; i < kEnvs; ++i) {
-      const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+      const rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
       service.Offer(synthetic::ToMessage(e, kObs, kAct, "run", episode + i));
     }
   }
@@ -144,7 +144,7 @@ TEST(LockstepTest, ALostEpisodeIsSkippedAfterTheGapAndCounted) {
   TrainingThread training(service, 0);
   std::mt19937_64 rng(5);
   for (int64_t i : {0, 1, 3, 4, 5}) {  // episode 2 is lost
-    const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+    const rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
     service.Offer(synthetic::ToMessage(e, kObs, kAct, "run", i));
   }
   uncertainty_request_t request = synthetic::MakeRequest("run", 1, kEnvs, kState);
@@ -156,7 +156,7 @@ TEST(LockstepTest, ALostEpisodeIsSkippedAfterTheGapAndCounted) {
   EXPECT_EQ(server.counters().Get("lockstep_late"), 0);
   EXPECT_GE(service.next_episode(), 4);
   // A repeat of an ingested episode and a foreign one are dropped, not trained on twice.
-  const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+  const rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
   service.Offer(synthetic::ToMessage(e, kObs, kAct, "run", 1));
   service.Offer(synthetic::ToMessage(e, kObs, kAct, "other", 6));
   EXPECT_EQ(server.counters().Get("lockstep_dropped"), 1);

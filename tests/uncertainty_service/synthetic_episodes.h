@@ -5,9 +5,9 @@
 #include <random>
 #include <string>
 
-#include "agent_service/replay_buffer.h"
 #include "bdrl/episode_data_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
+#include "rl/replay_buffer.h"
 #include "uncertainty_service/uncertainty_server.h"
 
 namespace bdrl::uncertainty::synthetic {
@@ -29,10 +29,10 @@ inline UncertaintyServerConfig SmallServerConfig(int state_dim, uint64_t seed) {
 
 // A random-walk episode: achieved goal = first three observation values; every observation
 // value is distinct so a sampled row identifies its (episode, t).
-inline agent::Episode RandomEpisode(int steps, int obs_dim, int action_dim, std::mt19937_64& rng) {
+inline rl::Episode RandomEpisode(int steps, int obs_dim, int action_dim, std::mt19937_64& rng) {
   std::normal_distribution<float> step(0.0f, 0.02f);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  agent::Episode e;
+  rl::Episode e;
   e.num_steps = steps;
   std::vector<float> o(static_cast<size_t>(obs_dim));
   for (auto& v : o) v = u(rng);
@@ -46,7 +46,7 @@ inline agent::Episode RandomEpisode(int steps, int obs_dim, int action_dim, std:
   return e;
 }
 
-inline episode_data_t ToMessage(const agent::Episode& e, int obs_dim, int action_dim,
+inline episode_data_t ToMessage(const rl::Episode& e, int obs_dim, int action_dim,
                                 const std::string& run_id, int64_t index) {
   episode_data_t d{};
   d.run_id = run_id;

@@ -98,7 +98,7 @@ TEST_F(UncertaintyNetnsTest, RepliesBadRequestsDuplicatesAndCounters) {
   bus_->PublishRaw("BAYES_REQUEST", garbage.data(), static_cast<int>(garbage.size()));
 
   std::mt19937_64 rng(4);
-  const agent::Episode e = synthetic::RandomEpisode(50, 10, 4, rng);
+  const rl::Episode e = synthetic::RandomEpisode(50, 10, 4, rng);
   bus_->Publish("AGENT_EPISODE_DATA", synthetic::ToMessage(e, 10, 4, "netns", 0));
   EXPECT_TRUE(WaitFor([&] { return Counter("episodes_seen") == 1 && Counter("updates") >= 3; }, 10))
       << "episodes_seen " << Counter("episodes_seen") << ", updates " << Counter("updates");

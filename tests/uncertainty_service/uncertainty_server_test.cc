@@ -25,7 +25,7 @@ void Feed(UncertaintyServer& server, int episodes, int updates, uint64_t seed = 
   std::mt19937_64 rng(seed);
   std::string error;
   for (int i = 0; i < episodes; ++i) {
-    const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+    const rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
     ASSERT_TRUE(server.AddEpisode(synthetic::ToMessage(e, kObs, kAct, "run", i), &error)) << error;
   }
   for (int u = 0; u < updates; ++u) server.Train();
@@ -241,7 +241,7 @@ TEST(UncertaintyServerTest, ForeignRunsAndMalformedEpisodesAreRefused) {
             UncertaintyServer::Outcome::kForeign);
   EXPECT_EQ(reply, nullptr);
   std::mt19937_64 rng(1);
-  const agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+  const rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
   std::string error;
   episode_data_t bad = synthetic::ToMessage(e, kObs, kAct, "mine", 0);
   bad.obs_dim = 25;
@@ -277,8 +277,8 @@ TEST(UncertaintyServerTest, TrainingLowersBothLosses) {
 
 // Episodes whose actions are a fixed smooth function of the state (a proportional controller
 // toward the goal, as a Reach policy).
-agent::Episode ControllerEpisode(std::mt19937_64& rng) {
-  agent::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+rl::Episode ControllerEpisode(std::mt19937_64& rng) {
+  rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
   for (int t = 0; t < kSteps; ++t) {
     for (int k = 0; k < kAct; ++k) {
       const float error = k < 3 ? e.goal[static_cast<size_t>(k)] - e.obs[t * kObs + k] : 0.0f;

@@ -1,12 +1,13 @@
 // Running mean/std normaliser of one input group (observations or goals), as in baselines'
 // normalizer.py: raw values clipped to +-clip_obs, std = sqrt(max(eps^2, var)), normalised
-// values clipped to +-clip_range. Observations and goals get separate instances (pitfall 6).
+// values clipped to +-clip_range. Observations and goals get separate instances, each with its own
+// statistics.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 
 class ObservationNormalizer {
  public:
@@ -36,4 +37,4 @@ class ObservationNormalizer {
   std::vector<double> sum_, sumsq_, mean_, std_;
 };
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

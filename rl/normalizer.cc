@@ -1,10 +1,10 @@
-#include "agent_service/normalizer.h"
+#include "rl/normalizer.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 
 ObservationNormalizer::ObservationNormalizer(int dim, double eps, double clip_range,
                                              double clip_obs)
@@ -69,4 +69,4 @@ void ObservationNormalizer::SetState(const std::vector<double>& state) {
   }
 }
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

@@ -1,4 +1,4 @@
-#include "agent_service/replay_buffer.h"
+#include "rl/replay_buffer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,18 +6,11 @@
 #include <stdexcept>
 #include <string>
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 
 void FetchSparseReward(const float* achieved, const float* goal, int n, int goal_dim,
                        float* reward) {
-  for (int i = 0; i < n; ++i) {
-    double d2 = 0.0;
-    for (int k = 0; k < goal_dim; ++k) {
-      const double d = static_cast<double>(achieved[i * goal_dim + k]) - goal[i * goal_dim + k];
-      d2 += d * d;
-    }
-    reward[i] = std::sqrt(d2) > 0.05 ? -1.0f : 0.0f;  // spec section 1: -(d > 0.05)
-  }
+  SparseGoalRewards(achieved, goal, n, goal_dim, reward);
 }
 
 namespace {
@@ -219,4 +212,4 @@ Episode EpisodeReplayBuffer::GetEpisode(int i) const {
   return e;
 }
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/replay_buffer.h"
 #include "common/nn/tensor.h"
+#include "rl/replay_buffer.h"
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 
 struct ReplayTensors {
   nn::Matrix obs, achieved, goal, action;
@@ -26,4 +26,4 @@ struct ReplayTensors {
   void Append(std::vector<nn::NamedTensor>* tensors, const std::string& prefix = "replay.");
 };
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

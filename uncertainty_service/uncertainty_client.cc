@@ -1,13 +1,13 @@
-#include "agent_service/bayes_client.h"
+#include "uncertainty_service/uncertainty_client.h"
 
-#include "agent_service/uncertainty_messages.h"
+#include "uncertainty_service/uncertainty_protocol.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "common/clock.h"
 
-namespace bdrl::agent {
+namespace bdrl::uncertainty {
 
 BayesClient::BayesClient(LcmBus& bus, std::string run_id, int timeout_ms, int retransmit_ms,
                          int after_miss_ms)
@@ -29,7 +29,7 @@ BayesClient::BayesClient(LcmBus& bus, std::string run_id, int timeout_ms, int re
 
 bool BayesClient::Select(const float* inputs, const float* prev_action, const float* policy_action,
                          int n, int input_dim, int action_dim, bool evaluation, int64_t episode,
-                         Selection* out) {
+                         rl::Selection* out) {
   request_.utime = WallMicros();
   request_.run_id = run_id_;
   request_.seq = ++seq_;
@@ -51,4 +51,4 @@ bool BayesClient::Select(const float* inputs, const float* prev_action, const fl
   return usable;
 }
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::uncertainty

@@ -1,10 +1,10 @@
-#include "agent_service/uncertainty_messages.h"
+#include "uncertainty_service/uncertainty_protocol.h"
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-namespace bdrl::agent {
+namespace bdrl::uncertainty {
 namespace {
 
 void AssignRows(const float* data, int n, int dim, std::vector<std::vector<float>>* rows) {
@@ -29,10 +29,10 @@ void FillUncertaintyRequest(const float* inputs, const float* prev_action,
 }
 
 bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy_action, int n,
-                           int action_dim, Selection* out) {
+                           int action_dim, rl::Selection* out) {
   const size_t un = static_cast<size_t>(n);
   out->action.assign(policy_action, policy_action + n * action_dim);
-  out->source.assign(un, kSourcePolicy);
+  out->source.assign(un, rl::kSourcePolicy);
   out->u_model.assign(un, 0.0f);
   out->u_aleatoric.assign(un, 0.0f);
   out->u_reward.assign(un, 0.0f);
@@ -55,4 +55,4 @@ bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy
   return true;
 }
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::uncertainty

@@ -1,6 +1,6 @@
-#include "agent_service/replay_tensors.h"
+#include "rl/replay_tensors.h"
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 
 void ReplayTensors::Resize(int episodes, const EpisodeReplayBuffer& b) {
   obs.resize(episodes, (b.num_steps() + 1) * b.obs_dim());
@@ -51,4 +51,4 @@ void ReplayTensors::Append(std::vector<nn::NamedTensor>* tensors, const std::str
   tensors->push_back({prefix + "action", &action});
 }
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

@@ -1,15 +1,19 @@
-// Building an uncertainty request from the trainer's step and reading its reply into a
-// Selection: shared by the LCM client (BayesClient) and the in-process selector, so both
-// speak the same message the same way. Allocation-free once the message has held n rows.
+// The bdrl-uncertainty wire protocol: channel names, building an uncertainty request from the
+// trainer's step and reading its reply into a Selection. Shared by the LCM client (BayesClient)
+// and in-process tests, so both speak the same message the same way. Allocation-free once the
+// message has held n rows.
 #pragma once
 
 #include <cstdint>
 
-#include "agent_service/action_selector.h"
 #include "bdrl/uncertainty_reply_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
+#include "rl/action_selector.h"
 
-namespace bdrl::agent {
+namespace bdrl::uncertainty {
+
+inline constexpr const char* kBayesRequestChannel = "BAYES_REQUEST";
+inline constexpr const char* kBayesReplyChannel = "BAYES_UNCERTAINTY";
 
 // Fills every field but utime, run_id and seq.
 void FillUncertaintyRequest(const float* inputs, const float* prev_action,
@@ -20,6 +24,6 @@ void FillUncertaintyRequest(const float* inputs, const float* prev_action,
 // (OK or warming up, matching sizes) copies its actions (finite ones, clamped to [-1, 1]),
 // sources and uncertainties and returns true. Returns false otherwise: the step is degraded.
 bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy_action, int n,
-                           int action_dim, Selection* out);
+                           int action_dim, rl::Selection* out);
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::uncertainty

@@ -1,15 +1,15 @@
 // Hindsight relabelling: goals come from ag_{t+1}..ag_T, rewards are recomputed from ag_{t+1},
-// and relabelling with the next achieved goal gives reward 0 (rl-references pitfall 1).
-#include "agent_service/replay_buffer.h"
+// and relabelling with the next achieved goal gives reward 0.
+#include "rl/replay_buffer.h"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <set>
 
-#include "agent_service/normalizer.h"
+#include "rl/normalizer.h"
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 namespace {
 
 constexpr int kT = 5;
@@ -225,4 +225,4 @@ TEST(NormalizerTest, MatchesMeanStdWithFloorAndClips) {
 }
 
 }  // namespace
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

@@ -1,13 +1,14 @@
 // ActionSelector: the hook through which the Bayesian mechanism (bdrl-uncertainty) chooses the
 // executed action from the policy's proposal. Without a selector the trainer executes the
 // policy's action and draws nothing extra, so --bayes off is bit-identical to the plain
-// algorithm. No LCM here; the LCM client implements it in bayes_client.h.
+// algorithm. No LCM here; the LCM client implements it in
+// uncertainty_service/uncertainty_client.h.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-namespace bdrl::agent {
+namespace bdrl::rl {
 
 inline constexpr int8_t kSourcePolicy = 0;  // uncertainty_reply_t::SOURCE_POLICY
 inline constexpr int8_t kSourceBayes = 1;   // uncertainty_reply_t::SOURCE_BAYES
@@ -29,4 +30,4 @@ class ActionSelector {
   virtual int64_t degraded_steps() const = 0;
 };
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

@@ -1,8 +1,8 @@
 // EpisodeReplayBuffer: whole episodes, with hindsight relabelling at sampling time
 // (Andrychowicz et al. 2017, "future" strategy). For transition t the substitute goal is one of
-// ag_{t+1}..ag_T, the achieved goals *after* the action (pitfall 1), chosen with probability
-// future_p = 1 - 1/(1+k) (0.8 for k = 4, pitfall 2); the reward is recomputed from ag_{t+1}.
-// The 50-step limit is never a terminal (pitfall 4): batches carry no done flags.
+// ag_{t+1}..ag_T, the achieved goals *after* the action (never ag_t), chosen with probability
+// future_p = 1 - 1/(1+k) (0.8 for k = 4); the reward is recomputed from ag_{t+1}.
+// The 50-step limit is a truncation, never a terminal: batches carry no done flags.
 // Optionally a fraction of the episodes is drawn in proportion to their trajectory energy
 // (Zhao & Tresp 2018, "Energy-Based Hindsight Experience Prioritization"): episodes in which the
 // achieved goal (the object) was set in motion or lifted, the rare informative ones on Push,
@@ -14,7 +14,9 @@
 #include <random>
 #include <vector>
 
-namespace bdrl::agent {
+#include "rl/goal_reward.h"
+
+namespace bdrl::rl {
 
 // One finished episode of T steps. Index t = 0..T for states, 0..T-1 for actions.
 struct Episode {
@@ -34,7 +36,7 @@ struct TransitionBatch {
   std::vector<float> reward;         // size
 };
 
-// reward(ag, g) for n rows; the Fetch sparse reward by default.
+// reward(ag, g) for n rows; the Fetch sparse reward (goal_reward.h) by default.
 using RewardFunction = std::function<void(const float* achieved, const float* goal, int n,
                                           int goal_dim, float* reward)>;
 void FetchSparseReward(const float* achieved, const float* goal, int n, int goal_dim,
@@ -130,4 +132,4 @@ class EpisodeReplayBuffer {
   std::vector<double> energy_, energy_tree_;  // per slot; Fenwick sums (1-based)
 };
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::rl

@@ -9,23 +9,21 @@
 
 #include <string>
 
-#include "agent_service/action_selector.h"
 #include "bdrl/uncertainty_reply_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
 #include "common/lcm_bus.h"
+#include "rl/action_selector.h"
+#include "uncertainty_service/uncertainty_protocol.h"
 
-namespace bdrl::agent {
+namespace bdrl::uncertainty {
 
-inline constexpr const char* kBayesRequestChannel = "BAYES_REQUEST";
-inline constexpr const char* kBayesReplyChannel = "BAYES_UNCERTAINTY";
-
-class BayesClient : public ActionSelector {
+class BayesClient : public rl::ActionSelector {
  public:
   BayesClient(LcmBus& bus, std::string run_id, int timeout_ms = 20, int retransmit_ms = 10,
               int after_miss_ms = 20);
   bool Select(const float* inputs, const float* prev_action, const float* policy_action, int n,
               int input_dim, int action_dim, bool evaluation, int64_t episode,
-              Selection* out) override;
+              rl::Selection* out) override;
   int64_t degraded_steps() const override { return degraded_; }
   int64_t error_replies() const { return errors_; }
   bool degraded() const { return last_degraded_; }
@@ -42,4 +40,4 @@ class BayesClient : public ActionSelector {
   bool last_degraded_ = false;
 };
 
-}  // namespace bdrl::agent
+}  // namespace bdrl::uncertainty
