@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "sim_service/episode_renderer.h"
+#include "render_service/episode_renderer.h"
+#include "render_service/video_writer.h"
 #include "sim_service/fetch_env.h"
-#include "sim_service/video_writer.h"
 
 namespace {
 

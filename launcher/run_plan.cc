@@ -143,7 +143,7 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
   }
   if (o.render) {
     plan.services.push_back(service("bdrl-render", "bdrl-render",
-                                    {Bin(o, "sim_service/bdrl-render"), "--out-dir", s.runs_dir,
+                                    {Bin(o, "render_service/bdrl-render"), "--out-dir", s.runs_dir,
                                      "--run-id", id, "--nice", "10", "--max-queue", "256"}));
   }
   plan.agent = service("bdrl-agent", "", {Bin(o, "agent_service/bdrl-agent")});

@@ -38,7 +38,7 @@ elif [ "$compare" = lockstep ]; then
   args() { [ "$1" = on ] && echo "--bayes on --set bayes_lockstep=true" ||
     echo "--bayes on --set bayes_lockstep=false"; }
 else
-  "$build/sim_service/bdrl-render" --out-dir "$out/videos" > "$out/render.log" 2>&1 &
+  "$build/render_service/bdrl-render" --out-dir "$out/videos" > "$out/render.log" 2>&1 &
   modes="off on"; label="video every 10th episode"
   args() { [ "$1" = on ] && echo "--set record_every=5" || echo "--set record_every=0"; }
 fi

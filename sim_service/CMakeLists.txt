@@ -26,16 +26,3 @@ target_link_libraries(bdrl-sim PRIVATE bdrl_sim_endpoint CLI11::CLI11 bdrl_warni
 
 add_executable(bdrl-demo-reach demo_reach_main.cc)
 target_link_libraries(bdrl-demo-reach PRIVATE bdrl_sim_client CLI11::CLI11 bdrl_warnings)
-
-# bdrl_render: off-screen rendering (OSMesa + MuJoCo mjr_*) and MP4 encoding (FFmpeg), no LCM;
-# bdrl-render: the SIM_STATE -> MP4 service. libOSMesa is linked directly so that its
-# OSMesaGetProcAddress is a global symbol for MuJoCo's GL loader (episode_renderer.h).
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
-add_library(bdrl_render episode_renderer.cc video_writer.cc episode_collector.cc)
-target_link_libraries(bdrl_render PUBLIC bdrl_sim_env bdrl_lcmtypes
-                      PRIVATE PkgConfig::OSMESA PkgConfig::FFMPEG ${CMAKE_DL_LIBS} bdrl_warnings)
-
-add_executable(bdrl-render render_main.cc)
-target_link_libraries(bdrl-render PRIVATE bdrl_render bdrl_transport CLI11::CLI11 Threads::Threads
-                      bdrl_warnings)

@@ -7,8 +7,8 @@ if(TARGET bdrl_nn)
   list(APPEND BDRL_TEST_LIBS_common bdrl_nn)
 endif()
 set(BDRL_TEST_LIBS_lcmtypes bdrl_lcmtypes)
-set(BDRL_TEST_LIBS_sim_service bdrl_sim_env bdrl_sim_server bdrl_sim_endpoint bdrl_sim_client
-    bdrl_render)
+set(BDRL_TEST_LIBS_sim_service bdrl_sim_env bdrl_sim_server bdrl_sim_endpoint bdrl_sim_client)
+set(BDRL_TEST_LIBS_render_service bdrl_render bdrl_render_endpoint)
 set(BDRL_TEST_LIBS_agent_service bdrl_agent bdrl_agent_envs)
 set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs bdrl_launcher)
 set(BDRL_TEST_LIBS_logger bdrl_dashboard bdrl_logger bdrl_transport)
@@ -17,7 +17,8 @@ set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_transport bdrl_agen
 add_library(bdrl_test_support INTERFACE)
 target_include_directories(bdrl_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
 
-foreach(area common lcmtypes sim_service agent_service uncertainty_service logger integration)
+foreach(area common lcmtypes sim_service render_service agent_service uncertainty_service logger
+             integration)
   file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
   foreach(src ${test_sources})
     get_filename_component(name "${src}" NAME_WE)

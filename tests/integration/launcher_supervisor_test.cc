@@ -248,6 +248,7 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   EXPECT_EQ(plan.services[2].argv,
             (std::vector<std::string>{"/b/sim_service/bdrl-sim", "--task", "FetchPush", "--envs",
                                       "2", "--id-offset", "4", "--run-id", s.run_name}));
+  EXPECT_EQ(plan.services[4].argv.front(), "/b/render_service/bdrl-render");
   // bdrl-uncertainty replays as the agent does: HER's k and the energy prioritisation.
   const std::vector<std::string>& u = plan.services[3].argv;
   const auto after = [&](const std::string& flag) {

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "bdrl/sim_state_t.hpp"
-#include "sim_service/episode_renderer.h"
+#include "render_service/episode_renderer.h"
 #include "sim_service/fetch_env.h"
 
 namespace bdrl::sim {

@@ -5,8 +5,8 @@
 // Golden image: tests/data/render_push_seed7_frame0.ppm is frame 0 without overlay, box-filtered
 // 4x down to 120x120. Regenerate it (after a deliberate change to the models, the camera or the
 // renderer) with
-//   BDRL_UPDATE_GOLDEN=1 build/tests/sim_service_render_test --gtest_filter='*Golden*'
-#include "sim_service/episode_renderer.h"
+//   BDRL_UPDATE_GOLDEN=1 build/tests/render_service_render_test --gtest_filter='*Golden*'
+#include "render_service/episode_renderer.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
+#include "render_service/video_writer.h"
 #include "sim_service/fetch_env.h"
-#include "sim_service/video_writer.h"
 
 namespace bdrl::sim {
 namespace {

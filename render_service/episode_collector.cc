@@ -1,4 +1,4 @@
-#include "sim_service/episode_collector.h"
+#include "render_service/episode_collector.h"
 
 #include <algorithm>
 #include <cmath>

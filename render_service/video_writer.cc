@@ -1,4 +1,4 @@
-#include "sim_service/video_writer.h"
+#include "render_service/video_writer.h"
 
 extern "C" {
 #include <libavcodec/avcodec.h>

@@ -1,6 +1,6 @@
 // EpisodeCollector: whole episodes from SIM_STATE messages, per (run id, env id); incomplete
 // and invalid input counted, never returned.
-#include "sim_service/episode_collector.h"
+#include "render_service/episode_collector.h"
 
 #include <gtest/gtest.h>
 

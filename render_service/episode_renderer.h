@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
+#include "render_service/video_writer.h"
 #include "sim_service/fetch_env.h"
-#include "sim_service/video_writer.h"
 
 namespace bdrl::sim {
 

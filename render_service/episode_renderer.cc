@@ -1,4 +1,4 @@
-#include "sim_service/episode_renderer.h"
+#include "render_service/episode_renderer.h"
 
 #include <GL/osmesa.h>
 #include <dlfcn.h>

@@ -1,0 +1,99 @@
+// bdrl-render: turns recorded episodes (SIM_STATE) into MP4 files under
+// <out-dir>/<run_id>/videos/<run_id>__ep<episode>__env<id>.mp4 and announces each on
+// RENDER_VIDEO (video_t). A thin shell around RenderWorker and its RenderEndpoint.
+//
+// Threads: the main thread owns LCM (states in, videos and heartbeats out); the worker thread
+// renders, at nice 10 (--nice) and with llvmpipe's one raster thread (LP_NUM_THREADS=1 unless
+// set), so rendering yields the cores to the training processes. Episodes beyond --max-queue
+// waiting ones are dropped (render_worker.h).
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdlib>
+#include <string>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/counters.h"
+#include "common/heartbeat.h"
+#include "common/lcm_bus.h"
+#include "common/signals.h"
+#include "render_service/render_endpoint.h"
+#include "render_service/render_worker.h"
+#include "sim_service/sim_protocol.h"
+
+namespace {
+
+int Run(const bdrl::sim::RenderWorkerOptions& options, const std::string& url,
+        const std::string& run_id) {
+  bdrl::LcmBus bus(url);
+  bdrl::sim::RenderWorker worker(options);
+  bdrl::Heartbeat heartbeat("bdrl-render", "out " + options.out_dir, run_id);
+  bdrl::sim::RenderEndpoint endpoint(worker, bus);
+
+  worker.Start();
+  spdlog::info("bdrl-render: {} -> {} on {}", bdrl::sim::kSimStateChannel, options.out_dir,
+               bus.url());
+  heartbeat.SetState(bdrl::heartbeat_t::STATE_OK, "rendering to " + options.out_dir);
+  bdrl::CounterSet counters;
+  int64_t frames_at_beat = 0;
+  double beat_time = bdrl::MonotonicSeconds();
+  while (!bdrl::StopRequested()) {
+    bus.Handle(100);
+    endpoint.PublishVideos(&counters);
+    const double now = bdrl::MonotonicSeconds();
+    if (heartbeat.Due(now)) {
+      const int64_t frames = counters.Get("frames");
+      const double rate =
+          static_cast<double>(frames - frames_at_beat) / std::max(now - beat_time, 1e-9);
+      heartbeat.Tick(bus, now, counters, rate);
+      frames_at_beat = frames;
+      beat_time = now;
+    }
+  }
+  worker.Stop();
+  endpoint.PublishVideos(&counters);
+  heartbeat.SetState(bdrl::heartbeat_t::STATE_STOPPED, "stopped");
+  heartbeat.Tick(bus, bdrl::MonotonicSeconds(), counters, 0.0);
+  spdlog::info("bdrl-render: stopped after {} episodes", counters.Get("episodes_rendered"));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bdrl-render: recorded episodes (SIM_STATE) to MP4 files (RENDER_VIDEO)"};
+  bdrl::sim::RenderWorkerOptions options;
+  std::string url;
+  std::string run_id;
+  app.add_option("--out-dir", options.out_dir, "runs folder; videos go to <run_id>/videos/");
+  app.add_option("--max-queue", options.max_queue, "finished episodes waiting to render")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--nice", options.nice, "nice value of the render thread (0: unchanged)")
+      ->check(CLI::Range(0, 19));
+  app.add_option("--model-dir", options.model_dir, "directory of the task models");
+  app.add_option("--width", options.render.width, "frame width, pixels (even)")
+      ->check(CLI::Range(16, 4096));
+  app.add_option("--height", options.render.height, "frame height, pixels (even)")
+      ->check(CLI::Range(16, 4096));
+  app.add_option("--fps", options.video.fps, "video frame rate")->check(CLI::Range(1, 240));
+  app.add_flag("!--no-overlay", options.render.overlay, "no text overlay");
+  app.add_option("--lcm-url", url, "LCM URL (default: $LCM_DEFAULT_URL, then udpm ttl=0)");
+  app.add_option("--run-id", run_id, "run id reported on the heartbeat");
+  CLI11_PARSE(app, argc, argv);
+  if (options.render.width % 2 != 0 || options.render.height % 2 != 0) {
+    spdlog::error("--width and --height must be even (yuv420p)");
+    return 2;
+  }
+  // llvmpipe starts one raster thread per core by default; the renderer must leave the cores
+  // to training, so one unless the user says otherwise.
+  setenv("LP_NUM_THREADS", "1", 0);
+  bdrl::InstallStopHandlers();
+  try {
+    return Run(options, url, run_id);
+  } catch (const std::exception& e) {
+    spdlog::error("bdrl-render: {}", e.what());
+    return 1;
+  }
+}
