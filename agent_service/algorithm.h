@@ -44,10 +44,9 @@ class OffPolicyAlgorithm {
   // SAC: the twin minimum; TQC: the mean of all quantiles). Draws nothing.
   virtual void QValues(const float* inputs, const float* actions, int n, float* q) = 0;
   virtual TrainStats stats() const = 0;
-  // Every tensor a checkpoint needs (networks, targets, optimiser state); LoadedState() is
-  // called after they were filled from a file.
+  // Every entry a checkpoint needs (update count, networks, targets, optimiser state), pointing
+  // at the algorithm's own state, so that nn::LoadTensors restores it in place.
   virtual std::vector<nn::NamedTensor> State() = 0;
-  virtual void LoadedState() = 0;
   // The exploration and sampling stream, checkpointed so a resumed run continues exactly.
   virtual nn::Rng& rng() = 0;
 };
@@ -77,9 +76,8 @@ class OnPolicyAlgorithm {
                         float* values) = 0;
   virtual void Update(const Rollout& rollout) = 0;
   virtual TrainStats stats() const = 0;
-  virtual std::vector<nn::NamedTensor> State() = 0;
-  virtual void LoadedState() = 0;
-  virtual nn::Rng& rng() = 0;  // as OffPolicyAlgorithm::rng
+  virtual std::vector<nn::NamedTensor> State() = 0;  // as OffPolicyAlgorithm::State
+  virtual nn::Rng& rng() = 0;                        // as OffPolicyAlgorithm::rng
 };
 
 }  // namespace bdrl::agent

@@ -98,11 +98,10 @@ CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, 
 }
 
 std::vector<nn::NamedTensor> ActorCriticState(
-    int64_t num_updates, nn::Matrix* updates, std::vector<nn::NamedTensor> extra,
+    int64_t* updates, std::vector<nn::NamedTensor> extra,
     const std::vector<const std::vector<nn::Parameter>*>& params,
     const std::vector<std::pair<nn::Adam*, std::string>>& optimisers) {
-  (*updates)(0, 0) = static_cast<float>(num_updates);
-  std::vector<nn::NamedTensor> state = {{"updates", updates}};
+  std::vector<nn::NamedTensor> state = {nn::NamedTensor::Int64("updates", updates)};
   auto append = [&state](std::vector<nn::NamedTensor> more) {
     state.insert(state.end(), more.begin(), more.end());
   };
@@ -185,15 +184,9 @@ void Ddpg::UpdateActor(const NormalizedBatch& b) {
 
 std::vector<nn::NamedTensor> Ddpg::State() {
   return ActorCriticState(
-      stats_.updates, &updates_, {},
+      &stats_.updates, {},
       {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_},
       {{actor_adam_.get(), "actor_adam."}, {critic_adam_.get(), "critic_adam."}});
-}
-
-void Ddpg::LoadedState() {
-  stats_.updates = static_cast<int64_t>(updates_(0, 0));
-  actor_adam_->LoadedState();
-  critic_adam_->LoadedState();
 }
 
 }  // namespace bdrl::agent

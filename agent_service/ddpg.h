@@ -51,7 +51,6 @@ class Ddpg : public OffPolicyAlgorithm {
   void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
-  void LoadedState() override;
   nn::Rng& rng() override { return rng_; }
   const DdpgConfig& config() const { return config_; }
 
@@ -68,7 +67,6 @@ class Ddpg : public OffPolicyAlgorithm {
       critic_target_params_;
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
   TrainStats stats_;
-  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);  // checkpointed update count
   // Workspaces sized by the batch: no allocation after the first Update of a given batch size.
   nn::Matrix sa_, target_, grad_q_, grad_action_;
   nn::Matrix q_sa_;  // QValues' own workspace, so it never resizes the update's
@@ -118,10 +116,10 @@ void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim);
 // `sigma` on each component, clipped to [-1, 1], then MaybeUniformAction(random_eps).
 void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap actions);
 
-// The checkpoint tensors of an actor-critic algorithm: the update count (written into
-// `updates`), then `extra`, the parameter lists and each optimiser's state under its prefix.
+// The checkpoint entries of an actor-critic algorithm: the update count `updates` (int64),
+// then `extra`, the parameter lists and each optimiser's state under its prefix.
 std::vector<nn::NamedTensor> ActorCriticState(
-    int64_t num_updates, nn::Matrix* updates, std::vector<nn::NamedTensor> extra,
+    int64_t* updates, std::vector<nn::NamedTensor> extra,
     const std::vector<const std::vector<nn::Parameter>*>& params,
     const std::vector<std::pair<nn::Adam*, std::string>>& optimisers);
 

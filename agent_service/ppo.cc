@@ -220,18 +220,12 @@ double Ppo::ValueLossAndGrads(const Rollout& r, const int* rows, const nn::Const
 }
 
 std::vector<nn::NamedTensor> Ppo::State() {
-  updates_(0, 0) = static_cast<float>(stats_.updates);
-  std::vector<nn::NamedTensor> state = {{"updates", &updates_}};
+  std::vector<nn::NamedTensor> state = {nn::NamedTensor::Int64("updates", &stats_.updates)};
   const std::vector<nn::NamedTensor> values = nn::ValuesOf(params_);
   state.insert(state.end(), values.begin(), values.end());
   const std::vector<nn::NamedTensor> adam = adam_->state("adam.");
   state.insert(state.end(), adam.begin(), adam.end());
   return state;
-}
-
-void Ppo::LoadedState() {
-  stats_.updates = static_cast<int64_t>(updates_(0, 0));
-  adam_->LoadedState();
 }
 
 }  // namespace bdrl::agent

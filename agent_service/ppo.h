@@ -69,7 +69,6 @@ class Ppo : public OnPolicyAlgorithm {
   void Update(const Rollout& rollout) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
-  void LoadedState() override;
   nn::Rng& rng() override { return rng_; }
   const PpoConfig& config() const { return config_; }
 
@@ -92,7 +91,6 @@ class Ppo : public OnPolicyAlgorithm {
   std::vector<nn::Parameter> params_;
   std::unique_ptr<nn::Adam> adam_;
   TrainStats stats_;
-  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
   // Rollout-sized and minibatch-sized workspaces.
   std::vector<float> advantages_, returns_;
   std::vector<int> order_;

@@ -257,18 +257,11 @@ void Sac::UpdateAlpha() {
 
 std::vector<nn::NamedTensor> Sac::State() {
   const std::vector<nn::Parameter> actor = actor_.parameters("actor.");
-  return ActorCriticState(stats_.updates, &updates_, {{"log_alpha", &log_alpha_}},
+  return ActorCriticState(&stats_.updates, {{"log_alpha", &log_alpha_}},
                           {&actor, &critic_params_, &critic_target_params_},
                           {{actor_adam_.get(), "actor_adam."},
                            {critic_adam_.get(), "critic_adam."},
                            {alpha_adam_.get(), "alpha_adam."}});
-}
-
-void Sac::LoadedState() {
-  stats_.updates = static_cast<int64_t>(updates_(0, 0));
-  actor_adam_->LoadedState();
-  critic_adam_->LoadedState();
-  alpha_adam_->LoadedState();
 }
 
 }  // namespace bdrl::agent

@@ -86,7 +86,6 @@ class Sac : public OffPolicyAlgorithm {
   void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
-  void LoadedState() override;
   nn::Rng& rng() override { return rng_; }
   const SacConfig& config() const { return config_; }
   float alpha() const;
@@ -113,7 +112,6 @@ class Sac : public OffPolicyAlgorithm {
   nn::Matrix log_alpha_ = nn::Matrix::Zero(1, 1), log_alpha_grad_ = nn::Matrix::Zero(1, 1);
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_, alpha_adam_;
   TrainStats stats_;
-  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
   // Batch-sized workspaces: no allocation after the first Update of a given batch size.
   nn::Matrix sa_, next_q_, target_, grad_q_, grad_action_, grad_log_prob_, grad_out_, q_min_, q1_;
   nn::Matrix q_sa_, q_out_;  // QValues' own workspaces

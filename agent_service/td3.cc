@@ -93,15 +93,9 @@ void Td3::UpdateActor(const NormalizedBatch& b) {
 
 std::vector<nn::NamedTensor> Td3::State() {
   return ActorCriticState(
-      stats_.updates, &updates_, {},
+      &stats_.updates, {},
       {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_},
       {{actor_adam_.get(), "actor_adam."}, {critic_adam_.get(), "critic_adam."}});
-}
-
-void Td3::LoadedState() {
-  stats_.updates = static_cast<int64_t>(updates_(0, 0));
-  actor_adam_->LoadedState();
-  critic_adam_->LoadedState();
 }
 
 }  // namespace bdrl::agent

@@ -47,7 +47,6 @@ class Td3 : public OffPolicyAlgorithm {
   void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
-  void LoadedState() override;
   nn::Rng& rng() override { return rng_; }
   const Td3Config& config() const { return config_; }
 
@@ -64,7 +63,6 @@ class Td3 : public OffPolicyAlgorithm {
       critic_target_params_;
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
   TrainStats stats_;
-  nn::Matrix updates_ = nn::Matrix::Zero(1, 1);
   nn::Matrix sa_, next_a_, next_q_, target_, grad_q_, grad_action_;  // batch-sized workspaces
   nn::Matrix q_sa_;                                                  // QValues' own workspace
 };

@@ -88,8 +88,7 @@ class Trainer {
   // run resumed at an episode boundary continues bit for bit as if it had not stopped (with
   // the Bayesian selector off: bdrl-uncertainty keeps its own state). Written atomically.
   void SaveCheckpoint(const std::string& path);
-  // Throws std::runtime_error naming the file. Checkpoints from before the exact format (no
-  // replay, no random streams) still load: the replay then starts empty and the streams anew.
+  // Throws std::runtime_error naming the file, also on a file of an older format.
   void LoadCheckpoint(const std::string& path);
 
   int64_t episodes_done() const { return episodes_done_; }
@@ -124,7 +123,6 @@ class Trainer {
   void TrainPpo(const Batch& batch);
   void Publish(const Batch& batch, bool evaluation);
   void PublishStats();
-  void LoadLegacyCheckpoint(const std::string& path);
 
   TrainerConfig config_;
   VectorEnv& env_;

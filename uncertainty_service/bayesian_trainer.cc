@@ -55,48 +55,42 @@ void BayesianTrainer::NormalizeInputs(const float* obs, const float* goal, const
 }
 
 std::vector<nn::NamedTensor> BayesianTrainer::State(const std::vector<nn::TensorInfo>* file) {
-  obs_norm_state_ = nn::PackDoubles(obs_norm_.State());
-  goal_norm_state_ = nn::PackDoubles(goal_norm_.State());
-  counts_state_ =
-      nn::PackWords({static_cast<uint64_t>(episodes_), static_cast<uint64_t>(updates_)});
-  rng_state_ = nn::PackRng(rng_);
-  std::vector<nn::NamedTensor> state = {{"trainer.obs_normalizer", &obs_norm_state_},
-                                        {"trainer.goal_normalizer", &goal_norm_state_},
-                                        {"trainer.counts", &counts_state_}};
+  obs_norm_state_ = nn::DoubleBits(obs_norm_.State());
+  goal_norm_state_ = nn::DoubleBits(goal_norm_.State());
+  episodes_state_ = episodes_;
+  updates_state_ = updates_;
+  rng_state_ = nn::RngState(rng_);
+  std::vector<nn::NamedTensor> state = {
+      nn::NamedTensor::Uint64("trainer.obs_normalizer", &obs_norm_state_),
+      nn::NamedTensor::Uint64("trainer.goal_normalizer", &goal_norm_state_),
+      nn::NamedTensor::Int64("trainer.episodes", &episodes_state_),
+      nn::NamedTensor::Int64("trainer.updates", &updates_state_)};
   for (const nn::NamedTensor& t : adam_.state("trainer.adam.")) state.push_back(t);
-  state_has_replay_ = true;
   if (file == nullptr) {
     replay_state_.Fill(replay_.buffer());
   } else {
+    // A file without the replay has another layout, which LoadTensors then rejects.
     const nn::TensorInfo* rows = nn::FindTensor(*file, "trainer.replay.obs");
-    state_has_replay_ = rows != nullptr;
-    if (state_has_replay_) replay_state_.Resize(static_cast<int>(rows->rows), replay_.buffer());
+    replay_state_.Resize(rows != nullptr ? static_cast<int>(rows->shape.at(0)) : 0,
+                         replay_.buffer());
   }
-  if (state_has_replay_) {
-    state.push_back({"trainer.rng", &rng_state_});
-    replay_state_.Append(&state, "trainer.replay.");
-  }
+  state.push_back(nn::NamedTensor::Uint64("trainer.rng", &rng_state_));
+  replay_state_.Append(&state, "trainer.replay.");
   return state;
 }
 
-bool BayesianTrainer::LoadedState() {
-  const std::vector<double> obs_state = nn::UnpackDoubles(obs_norm_state_);
-  const std::vector<double> goal_state = nn::UnpackDoubles(goal_norm_state_);
-  const std::vector<uint64_t> counts = nn::UnpackWords(counts_state_);
-  if (counts.size() != 2) throw std::runtime_error("BayesianTrainer: bad counts tensor");
+void BayesianTrainer::LoadedState() {
+  const std::vector<double> obs_state = nn::DoublesFromBits(obs_norm_state_);
+  const std::vector<double> goal_state = nn::DoublesFromBits(goal_norm_state_);
   nn::Rng rng;
-  if (state_has_replay_) nn::UnpackRng(rng_state_, &rng);
+  nn::SetRngState(rng_state_, &rng);
   obs_norm_.SetState(obs_state);
   goal_norm_.SetState(goal_state);
-  episodes_ = static_cast<int64_t>(counts[0]);
-  updates_ = static_cast<int64_t>(counts[1]);
-  adam_.LoadedState();
-  if (state_has_replay_) {
-    rng_ = rng;
-    replay_state_.StoreInto(&replay_.buffer());
-    replay_state_.Release();
-  }
-  return state_has_replay_;
+  episodes_ = episodes_state_;
+  updates_ = updates_state_;
+  rng_ = rng;
+  replay_state_.StoreInto(&replay_.buffer());
+  replay_state_.Release();
 }
 
 TrainStats BayesianTrainer::Update() {

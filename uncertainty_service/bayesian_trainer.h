@@ -67,12 +67,11 @@ class BayesianTrainer {
   /// Adam's moments, the random stream and the replay, so a restarted or resumed service draws
   /// the batches it would have drawn. `file` null: this trainer's state, to save (refreshed by
   /// this call; ReleaseState frees the replay's copy afterwards). Otherwise the layout of that
-  /// file, to load: files from before the replay was kept have neither replay nor stream.
+  /// file, to load (it sizes the replay).
   std::vector<nn::NamedTensor> State(const std::vector<nn::TensorInfo>* file = nullptr);
-  /// Call after LoadTensors filled State(file)'s tensors; true when the replay and the stream
-  /// were restored. Decodes everything before applying any of it.
-  /// @throws std::runtime_error or std::invalid_argument on bad values or sizes.
-  bool LoadedState();
+  /// Call after LoadTensors filled State(file)'s entries. Decodes everything before applying
+  /// any of it. @throws std::runtime_error or std::invalid_argument on bad values or sizes.
+  void LoadedState();
   void ReleaseState() { replay_state_.Release(); }
 
  private:
@@ -88,10 +87,10 @@ class BayesianTrainer {
   nn::Workspace x_, weights_, grad_mu_, grad_log_var_, grad_raw_, head_in_, targets_, grad_logits_,
       grad_features_;
   int64_t episodes_ = 0, updates_ = 0;
-  // State()'s tensors.
-  nn::Matrix obs_norm_state_, goal_norm_state_, counts_state_, rng_state_;
+  // State()'s entries.
+  std::vector<uint64_t> obs_norm_state_, goal_norm_state_, rng_state_;  // doubles as bits
+  int64_t episodes_state_ = 0, updates_state_ = 0;
   agent::ReplayTensors replay_state_;
-  bool state_has_replay_ = true;
 };
 
 }  // namespace bdrl::uncertainty

@@ -71,18 +71,7 @@ void LoadInitialState(UncertaintyServer& server, const ShellOptions& shell) {
     path = shell.init_from;
   }
   if (path.empty()) return;
-  const UncertaintyServer::Loaded loaded = server.LoadCheckpoint(path);
-  if (loaded == UncertaintyServer::Loaded::kWeightsOnly) {
-    spdlog::warn(
-        "bdrl-uncertainty: {} holds weights only (an older file): warming up again "
-        "on {} episodes before the selector acts",
-        path, server.config().warmup_episodes);
-  } else if (loaded == UncertaintyServer::Loaded::kNoReplay) {
-    spdlog::warn(
-        "bdrl-uncertainty: {} has no replay (an older file): training waits for new "
-        "episodes and sees only those",
-        path);
-  }
+  server.LoadCheckpoint(path);
   spdlog::info("bdrl-uncertainty: loaded {} ({} episodes, {} in the replay, {} updates, {})", path,
                server.episodes(), server.replay_episodes(), server.updates(),
                server.warm() ? "warm" : "warming up");

@@ -112,12 +112,10 @@ std::vector<nn::NamedTensor> UncertaintyServer::CheckpointTensors(
   const int od = config_.network.state_dim - config_.goal_dim, gd = config_.goal_dim;
   const int k = config_.network.action_dim;
   int rows = static_cast<int>(reference_goal_.size()) / gd;
-  reference_state_present_ = true;
   if (file != nullptr) {
+    // A file without them has another layout, which LoadTensors then rejects.
     const nn::TensorInfo* saved = nn::FindTensor(*file, "server.reference_obs");
-    reference_state_present_ = saved != nullptr;
-    if (!reference_state_present_) return tensors;
-    rows = static_cast<int>(saved->rows);
+    rows = saved != nullptr ? static_cast<int>(saved->shape.at(0)) : 0;
   }
   reference_obs_state_.resize(rows, od);
   reference_goal_state_.resize(rows, gd);
@@ -127,11 +125,11 @@ std::vector<nn::NamedTensor> UncertaintyServer::CheckpointTensors(
     std::copy(reference_goal_.begin(), reference_goal_.end(), reference_goal_state_.data());
     std::copy(reference_prev_.begin(), reference_prev_.end(), reference_prev_state_.data());
   }
-  reference_rng_state_ = nn::PackRng(reference_rng_);
+  reference_rng_state_ = nn::RngState(reference_rng_);
   tensors.push_back({"server.reference_obs", &reference_obs_state_});
   tensors.push_back({"server.reference_goal", &reference_goal_state_});
   tensors.push_back({"server.reference_prev", &reference_prev_state_});
-  tensors.push_back({"server.reference_rng", &reference_rng_state_});
+  tensors.push_back(nn::NamedTensor::Uint64("server.reference_rng", &reference_rng_state_));
   return tensors;
 }
 
@@ -141,31 +139,23 @@ void UncertaintyServer::SaveCheckpoint(const std::string& path) {
   trainer_.ReleaseState();  // the replay's copy: as large as the replay itself
 }
 
-UncertaintyServer::Loaded UncertaintyServer::LoadCheckpoint(const std::string& path) {
+void UncertaintyServer::LoadCheckpoint(const std::string& path) {
   std::lock_guard<std::mutex> lock(train_mutex_);
   const std::vector<nn::TensorInfo> file = nn::ReadTensorInfo(path);
-  Loaded loaded = Loaded::kWeightsOnly;
-  if (file.size() == params_.size()) {
-    nn::LoadTensors(path, nn::ValuesOf(params_));
-  } else {
-    nn::LoadTensors(path, CheckpointTensors(&file));  // all or nothing
-    nn::Rng reference_rng;
-    if (reference_state_present_) nn::UnpackRng(reference_rng_state_, &reference_rng);
-    loaded = trainer_.LoadedState() ? Loaded::kFull : Loaded::kNoReplay;
-    if (reference_state_present_) {
-      const auto assign = [](const nn::Matrix& m, std::vector<float>* v) {
-        v->assign(m.data(), m.data() + m.size());
-      };
-      assign(reference_obs_state_, &reference_obs_);
-      assign(reference_goal_state_, &reference_goal_);
-      assign(reference_prev_state_, &reference_prev_);
-      reference_rng_ = reference_rng;
-    }
-    episodes_ = trainer_.episodes();
-    updates_done_ = trainer_.updates();
-  }
+  nn::LoadTensors(path, CheckpointTensors(&file));  // all or nothing
+  nn::Rng reference_rng;
+  nn::SetRngState(reference_rng_state_, &reference_rng);
+  trainer_.LoadedState();
+  const auto assign = [](const nn::Matrix& m, std::vector<float>* v) {
+    v->assign(m.data(), m.data() + m.size());
+  };
+  assign(reference_obs_state_, &reference_obs_);
+  assign(reference_goal_state_, &reference_goal_);
+  assign(reference_prev_state_, &reference_prev_);
+  reference_rng_ = reference_rng;
+  episodes_ = trainer_.episodes();
+  updates_done_ = trainer_.updates();
   SyncServingWeights();
-  return loaded;
 }
 
 void UncertaintyServer::SyncServingWeights() {

@@ -109,15 +109,12 @@ class UncertaintyServer {
   /// Writes B_phi's weights, the trainer's State() (normalisers, counts, Adam, random stream,
   /// replay) and the reference states to `path` atomically, under the training lock.
   void SaveCheckpoint(const std::string& path);
-  enum class Loaded { kFull, kNoReplay, kWeightsOnly };
   /// Reads SaveCheckpoint's file: the loaded service is warm again if it was when saved, so a
   /// resumed or evaluated run executes the selector's actions at once, and it trains on the
-  /// saved replay as the saved service would have (kFull). Older files: one without the replay
-  /// (kNoReplay) restores the rest and trains on the episodes that arrive from then on; one of
-  /// weights only (kWeightsOnly) loads the weights, and the service warms up again on new
-  /// episodes. @throws std::runtime_error as LoadTensors (nothing is changed then), or on state
-  /// that does not decode.
-  Loaded LoadCheckpoint(const std::string& path);
+  /// saved replay as the saved service would have.
+  /// @throws std::runtime_error as LoadTensors (nothing is changed then; also for files of an
+  /// older format), or on state that does not decode.
+  void LoadCheckpoint(const std::string& path);
   /// The estimator of the last answered request (scores, proposals; for diagnostics; the
   /// caller must not answer requests on another thread meanwhile).
   const UncertaintyEstimator& estimator() const { return estimator_; }
@@ -145,9 +142,8 @@ class UncertaintyServer {
   std::vector<float> reference_obs_, reference_goal_, reference_prev_;  // raw rows
   nn::Matrix reference_x_, reference_rows_, reference_mean_;
   nn::Rng reference_rng_;
-  nn::Matrix reference_obs_state_, reference_goal_state_, reference_prev_state_,
-      reference_rng_state_;  // CheckpointTensors' copies
-  bool reference_state_present_ = true;
+  nn::Matrix reference_obs_state_, reference_goal_state_, reference_prev_state_;  // copies
+  std::vector<uint64_t> reference_rng_state_;  // for CheckpointTensors
   agent::Episode episode_;
   std::string last_run_id_;  // counters lock
   mutable std::mutex train_mutex_, serve_mutex_, counters_mutex_;

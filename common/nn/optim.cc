@@ -70,16 +70,13 @@ void Adam::ZeroGrad() {
 }
 
 std::vector<NamedTensor> Adam::state(const std::string& prefix) {
-  step_tensor_(0, 0) = static_cast<float>(step_);
-  std::vector<NamedTensor> out{{prefix + "step", &step_tensor_}};
+  std::vector<NamedTensor> out{NamedTensor::Int64(prefix + "step", &step_)};
   for (std::size_t i = 0; i < params_.size(); ++i) {
     out.push_back({prefix + params_[i].name + ".m", &m_[i]});
     out.push_back({prefix + params_[i].name + ".v", &v_[i]});
   }
   return out;
 }
-
-void Adam::LoadedState() { step_ = static_cast<std::int64_t>(step_tensor_(0, 0)); }
 
 double GradNorm(const std::vector<Parameter>& params) {
   double sum = 0.0;

@@ -32,13 +32,9 @@ class Adam {
   const AdamConfig& config() const { return config_; }
   std::int64_t step_count() const { return step_; }
 
-  /// Optimiser state for checkpoints: "<prefix>step" (1x1; exact up to 2^24 steps, after which
-  /// the bias corrections are 1 in float anyway) and "<prefix><param>.m" / ".v".
-  /// The step tensor is refreshed by this call and read back by LoadedState().
+  /// Optimiser state for checkpoints: "<prefix>step" (an int64 entry of shape [1]) and
+  /// "<prefix><param>.m" / ".v". The entries point at this optimiser's own state.
   std::vector<NamedTensor> state(const std::string& prefix = "adam.");
-
-  /// Call after LoadTensors filled the tensors returned by state(): restores the step count.
-  void LoadedState();
 
  private:
   std::vector<Parameter> params_;
@@ -46,7 +42,6 @@ class Adam {
   std::vector<Matrix> m_;
   std::vector<Matrix> v_;
   std::int64_t step_ = 0;
-  Matrix step_tensor_ = Matrix::Zero(1, 1);
 };
 
 /// Scales all gradients so that their joint L2 norm is at most max_norm (as

@@ -5,7 +5,6 @@
 
 #include <array>
 #include <cerrno>
-#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -14,8 +13,8 @@
 namespace bdrl::nn {
 namespace {
 
-constexpr char kMagic[8] = {'B', 'D', 'R', 'L', 'N', 'N', '0', '1'};
-constexpr std::uint32_t kVersion = 1;
+constexpr char kMagic[8] = {'B', 'D', 'R', 'L', 'N', 'N', '0', '2'};
+constexpr std::size_t kMagicPrefix = 6;  // "BDRLNN": any format version of these files
 
 // ---------------------------------------------------------------------------------------------
 // Encoding
@@ -24,25 +23,51 @@ void PutU32(std::string& out, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
 }
 
+void PutU64(std::string& out, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
+}
+
 void PutFloat(std::string& out, float f) {
   std::uint32_t bits = 0;
   std::memcpy(&bits, &f, sizeof bits);
   PutU32(out, bits);
 }
 
+void CheckEntry(const NamedTensor& t) {
+  const bool ok = t.dtype == DType::kFloat32  ? t.tensor != nullptr
+                  : t.dtype == DType::kInt64  ? t.i64 != nullptr || t.count == 0
+                  : t.dtype == DType::kUint64 ? t.u64 != nullptr || t.count == 0
+                                              : false;
+  if (!ok) throw std::logic_error("tensor entry '" + t.name + "' has no values");
+}
+
 std::string Encode(const std::vector<NamedTensor>& tensors) {
   std::string out(kMagic, sizeof kMagic);
-  PutU32(out, kVersion);
+  PutU32(out, kTensorFormatVersion);
   PutU32(out, static_cast<std::uint32_t>(tensors.size()));
   for (const NamedTensor& t : tensors) {
+    CheckEntry(t);
     PutU32(out, static_cast<std::uint32_t>(t.name.size()));
     out += t.name;
-    PutU32(out, static_cast<std::uint32_t>(t.tensor->rows()));
-    PutU32(out, static_cast<std::uint32_t>(t.tensor->cols()));
+    PutU32(out, static_cast<std::uint32_t>(t.dtype));
+    if (t.dtype == DType::kFloat32) {
+      PutU32(out, 2);
+      PutU32(out, static_cast<std::uint32_t>(t.tensor->rows()));
+      PutU32(out, static_cast<std::uint32_t>(t.tensor->cols()));
+    } else {
+      PutU32(out, 1);
+      PutU32(out, static_cast<std::uint32_t>(t.count));
+    }
   }
   for (const NamedTensor& t : tensors) {
-    const float* p = t.tensor->data();
-    for (Index i = 0; i < t.tensor->size(); ++i) PutFloat(out, p[i]);
+    if (t.dtype == DType::kFloat32) {
+      const float* p = t.tensor->data();
+      for (Index i = 0; i < t.tensor->size(); ++i) PutFloat(out, p[i]);
+    } else if (t.dtype == DType::kInt64) {
+      for (std::size_t i = 0; i < t.count; ++i) PutU64(out, static_cast<std::uint64_t>(t.i64[i]));
+    } else {
+      for (std::size_t i = 0; i < t.count; ++i) PutU64(out, t.u64[i]);
+    }
   }
   PutU32(out, Crc32(out.data(), out.size()));
   return out;
@@ -65,8 +90,17 @@ class Reader {
     pos_ += 4;
     return v;
   }
+  std::uint64_t U64() {
+    Need(8, "entry data");
+    std::uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) {
+      v |= static_cast<std::uint64_t>(static_cast<unsigned char>(bytes_[pos_ + i])) << (8 * i);
+    }
+    pos_ += 8;
+    return v;
+  }
   float Float() {
-    const std::uint32_t bits = U32("tensor data");
+    const std::uint32_t bits = U32("entry data");
     float f = 0.0f;
     std::memcpy(&f, &bits, sizeof f);
     return f;
@@ -104,9 +138,23 @@ std::string ReadFile(const std::string& path) {
   return bytes;
 }
 
-std::string Shape(std::uint64_t rows, std::uint64_t cols) {
-  return std::to_string(rows) + "x" + std::to_string(cols);
+std::string Shape(const std::vector<std::uint32_t>& shape) {
+  std::string s = shape.size() == 1 ? "[" : "";
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    s += (i == 0 ? "" : "x") + std::to_string(shape[i]);
+  }
+  return shape.size() == 1 ? s + "]" : s;
 }
+
+std::vector<std::uint32_t> ShapeOf(const NamedTensor& t) {
+  if (t.dtype == DType::kFloat32) {
+    return {static_cast<std::uint32_t>(t.tensor->rows()),
+            static_cast<std::uint32_t>(t.tensor->cols())};
+  }
+  return {static_cast<std::uint32_t>(t.count)};
+}
+
+std::size_t ElementBytes(DType dtype) { return dtype == DType::kFloat32 ? 4 : 8; }
 
 // ---------------------------------------------------------------------------------------------
 // Atomic write
@@ -174,17 +222,16 @@ namespace {
 // A validated file: magic, version, header, payload size and checksum all checked.
 struct ParsedFile {
   std::string bytes;
-  std::vector<std::string> names;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> shapes;
-  std::size_t payload_pos = 0;  // offset of the first payload float
+  std::vector<TensorInfo> info;
+  std::size_t payload_pos = 0;  // offset of the first payload element
 };
 
 ParsedFile ParseFile(const std::string& path) {
   ParsedFile f;
   f.bytes = ReadFile(path);
   const std::string& bytes = f.bytes;
-  if (bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
-    throw std::runtime_error(path + ": bad magic (not a BDRLNN01 tensor file)");
+  if (bytes.size() >= sizeof kMagic && std::memcmp(bytes.data(), kMagic, kMagicPrefix) != 0) {
+    throw std::runtime_error(path + ": bad magic (not a BDRLNN tensor file)");
   }
   if (bytes.size() < sizeof kMagic + 12) {
     throw std::runtime_error(path + ": truncated file (" + std::to_string(bytes.size()) +
@@ -193,21 +240,39 @@ ParsedFile ParseFile(const std::string& path) {
   Reader reader(path, bytes, bytes.size() - 4);
   reader.Bytes(sizeof kMagic, "magic");
   const std::uint32_t version = reader.U32("version");
-  if (version != kVersion) reader.Fail("unsupported version " + std::to_string(version));
-  const std::uint32_t count = reader.U32("tensor count");
-  std::uint64_t payload_floats = 0;
-  for (std::uint32_t i = 0; i < count; ++i) {
-    const std::uint32_t name_len = reader.U32("tensor header");
-    if (name_len > reader.remaining()) reader.Fail("truncated or corrupt file (tensor header)");
-    f.names.push_back(reader.Bytes(name_len, "tensor name"));
-    const std::uint32_t rows = reader.U32("tensor shape");
-    const std::uint32_t cols = reader.U32("tensor shape");
-    f.shapes.emplace_back(rows, cols);
-    payload_floats += static_cast<std::uint64_t>(rows) * cols;
+  if (version != kTensorFormatVersion) {
+    reader.Fail("checkpoint format v" + std::to_string(version) + "; this build reads v" +
+                std::to_string(kTensorFormatVersion));
   }
-  if (payload_floats * 4 != reader.remaining()) {
+  if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+    reader.Fail("bad magic (not a BDRLNN02 tensor file)");
+  }
+  const std::uint32_t count = reader.U32("entry count");
+  std::uint64_t payload_bytes = 0;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    TensorInfo t;
+    const std::uint32_t name_len = reader.U32("entry header");
+    if (name_len > reader.remaining()) reader.Fail("truncated or corrupt file (entry header)");
+    t.name = reader.Bytes(name_len, "entry name");
+    const std::uint32_t dtype = reader.U32("entry dtype");
+    if (dtype < static_cast<std::uint32_t>(DType::kFloat32) ||
+        dtype > static_cast<std::uint32_t>(DType::kUint64)) {
+      reader.Fail("corrupt file (entry '" + t.name + "' has unknown dtype " +
+                  std::to_string(dtype) + ")");
+    }
+    t.dtype = static_cast<DType>(dtype);
+    const std::uint32_t rank = reader.U32("entry rank");
+    if (rank != (t.dtype == DType::kFloat32 ? 2u : 1u)) {
+      reader.Fail("corrupt file (entry '" + t.name + "' of dtype " + DTypeName(t.dtype) +
+                  " has rank " + std::to_string(rank) + ")");
+    }
+    for (std::uint32_t d = 0; d < rank; ++d) t.shape.push_back(reader.U32("entry shape"));
+    payload_bytes += t.size() * ElementBytes(t.dtype);
+    f.info.push_back(std::move(t));
+  }
+  if (payload_bytes != reader.remaining()) {
     reader.Fail("truncated or corrupt file (" + std::to_string(reader.remaining()) +
-                " payload bytes, header declares " + std::to_string(payload_floats * 4) + ")");
+                " payload bytes, header declares " + std::to_string(payload_bytes) + ")");
   }
   f.payload_pos = reader.pos();
   const std::size_t crc_pos = bytes.size() - 4;
@@ -222,6 +287,12 @@ ParsedFile ParseFile(const std::string& path) {
 
 }  // namespace
 
+std::uint64_t TensorInfo::size() const {
+  std::uint64_t n = 1;
+  for (std::uint32_t d : shape) n *= d;
+  return n;
+}
+
 const TensorInfo* FindTensor(const std::vector<TensorInfo>& info, const std::string& name) {
   for (const TensorInfo& i : info) {
     if (i.name == name) return &i;
@@ -229,115 +300,107 @@ const TensorInfo* FindTensor(const std::vector<TensorInfo>& info, const std::str
   return nullptr;
 }
 
-std::vector<TensorInfo> ReadTensorInfo(const std::string& path) {
-  const ParsedFile f = ParseFile(path);
-  std::vector<TensorInfo> info;
-  for (std::size_t i = 0; i < f.names.size(); ++i) {
-    info.push_back({f.names[i], f.shapes[i].first, f.shapes[i].second});
+const TensorInfo& RequireTensor(const std::string& path, const std::vector<TensorInfo>& info,
+                                const std::string& name, DType dtype) {
+  const TensorInfo* t = FindTensor(info, name);
+  if (t == nullptr) throw std::runtime_error(path + ": no entry '" + name + "'");
+  if (t->dtype != dtype) {
+    throw std::runtime_error(path + ": entry '" + name + "' is " + DTypeName(t->dtype) +
+                             ", expected " + DTypeName(dtype));
   }
-  return info;
+  return *t;
 }
+
+std::vector<TensorInfo> ReadTensorInfo(const std::string& path) { return ParseFile(path).info; }
 
 void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensors) {
   const ParsedFile f = ParseFile(path);
-  const std::vector<std::string>& names = f.names;
-  const auto& shapes = f.shapes;
-  const std::uint32_t count = static_cast<std::uint32_t>(names.size());
+  const std::vector<TensorInfo>& info = f.info;
   Reader reader(path, f.bytes, f.bytes.size() - 4, f.payload_pos);
   // Match against the destinations before decoding any value.
-  if (count != tensors.size()) {
-    reader.Fail("file holds " + std::to_string(count) + " tensors, expected " +
+  if (info.size() != tensors.size()) {
+    reader.Fail("file holds " + std::to_string(info.size()) + " tensors, expected " +
                 std::to_string(tensors.size()));
   }
   for (std::size_t i = 0; i < tensors.size(); ++i) {
-    const Matrix& dst = *tensors[i].tensor;
-    if (names[i] != tensors[i].name) {
-      reader.Fail("tensor " + std::to_string(i) + " is '" + names[i] + "', expected '" +
-                  tensors[i].name + "'");
+    const NamedTensor& dst = tensors[i];
+    CheckEntry(dst);
+    if (info[i].name != dst.name) {
+      reader.Fail("tensor " + std::to_string(i) + " is '" + info[i].name + "', expected '" +
+                  dst.name + "'");
     }
-    if (shapes[i].first != dst.rows() || shapes[i].second != dst.cols()) {
-      reader.Fail(
-          "shape mismatch for '" + names[i] + "': file " +
-          Shape(shapes[i].first, shapes[i].second) + ", expected " +
-          Shape(static_cast<std::uint64_t>(dst.rows()), static_cast<std::uint64_t>(dst.cols())));
+    if (info[i].dtype != dst.dtype) {
+      reader.Fail("dtype mismatch for '" + dst.name + "': file " + DTypeName(info[i].dtype) +
+                  ", expected " + DTypeName(dst.dtype));
     }
-  }
-  std::vector<Matrix> staged;
-  staged.reserve(tensors.size());
-  for (std::size_t i = 0; i < tensors.size(); ++i) {
-    Matrix m(shapes[i].first, shapes[i].second);
-    for (Index j = 0; j < m.size(); ++j) m.data()[j] = reader.Float();
-    staged.push_back(std::move(m));
-  }
-  for (std::size_t i = 0; i < tensors.size(); ++i) *tensors[i].tensor = staged[i];
-}
-
-Matrix PackWords(const std::vector<std::uint64_t>& words) {
-  Matrix m(1, static_cast<Index>(4 * words.size()));
-  for (std::size_t i = 0; i < words.size(); ++i) {
-    for (int k = 0; k < 4; ++k) {
-      m(0, static_cast<Index>(4 * i + k)) = static_cast<float>((words[i] >> (16 * k)) & 0xffffu);
+    if (info[i].shape != ShapeOf(dst)) {
+      reader.Fail("shape mismatch for '" + dst.name + "': file " + Shape(info[i].shape) +
+                  ", expected " + Shape(ShapeOf(dst)));
     }
   }
-  return m;
-}
-
-std::vector<std::uint64_t> UnpackWords(const Matrix& packed) {
-  if (packed.rows() != 1 || packed.cols() % 4 != 0) {
-    throw std::runtime_error("packed words: shape " +
-                             Shape(static_cast<std::uint64_t>(packed.rows()),
-                                   static_cast<std::uint64_t>(packed.cols())) +
-                             " is not 1 x 4n");
+  std::vector<Matrix> floats;
+  std::vector<std::vector<std::uint64_t>> words;  // int64 and uint64 entries, as bits
+  for (const TensorInfo& t : info) {
+    if (t.dtype == DType::kFloat32) {
+      Matrix m(t.shape[0], t.shape[1]);
+      for (Index j = 0; j < m.size(); ++j) m.data()[j] = reader.Float();
+      floats.push_back(std::move(m));
+    } else {
+      std::vector<std::uint64_t> w(t.shape[0]);
+      for (std::uint64_t& v : w) v = reader.U64();
+      words.push_back(std::move(w));
+    }
   }
-  std::vector<std::uint64_t> words(static_cast<std::size_t>(packed.cols() / 4));
-  for (std::size_t i = 0; i < words.size(); ++i) {
-    for (int k = 0; k < 4; ++k) {
-      const float piece = packed(0, static_cast<Index>(4 * i + k));
-      if (!(piece >= 0.0f && piece <= 65535.0f) || piece != std::floor(piece)) {
-        throw std::runtime_error("packed words: entry " + std::to_string(4 * i + k) +
-                                 " is not a 16-bit piece");
+  std::size_t next_float = 0, next_words = 0;
+  for (const NamedTensor& dst : tensors) {
+    if (dst.dtype == DType::kFloat32) {
+      *dst.tensor = floats[next_float++];
+      continue;
+    }
+    const std::vector<std::uint64_t>& w = words[next_words++];
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      if (dst.dtype == DType::kInt64) {
+        dst.i64[j] = static_cast<std::int64_t>(w[j]);  // two's complement, as written
+      } else {
+        dst.u64[j] = w[j];
       }
-      words[i] |= static_cast<std::uint64_t>(piece) << (16 * k);
     }
   }
-  return words;
 }
 
-Matrix PackDoubles(const std::vector<double>& values) {
-  std::vector<std::uint64_t> words(values.size());
-  std::memcpy(words.data(), values.data(), sizeof(double) * values.size());
-  return PackWords(words);
+std::vector<std::uint64_t> DoubleBits(const std::vector<double>& values) {
+  std::vector<std::uint64_t> bits(values.size());
+  std::memcpy(bits.data(), values.data(), sizeof(double) * values.size());
+  return bits;
 }
 
-std::vector<double> UnpackDoubles(const Matrix& packed) {
-  const std::vector<std::uint64_t> words = UnpackWords(packed);
-  std::vector<double> values(words.size());
-  std::memcpy(values.data(), words.data(), sizeof(double) * words.size());
+std::vector<double> DoublesFromBits(const std::vector<std::uint64_t>& bits) {
+  std::vector<double> values(bits.size());
+  std::memcpy(values.data(), bits.data(), sizeof(double) * bits.size());
   return values;
 }
 
-Matrix PackRng(const Rng& rng) {
+std::vector<std::uint64_t> RngState(const Rng& rng) {
   std::ostringstream out;
   out << rng;  // the standard's textual state: 312 words, then the position
   std::istringstream in(out.str());
   std::vector<std::uint64_t> words;
   std::uint64_t w = 0;
   while (in >> w) words.push_back(w);
-  if (words.size() != static_cast<std::size_t>(kRngStateWords)) {
-    throw std::logic_error("PackRng: unexpected mt19937_64 state of " +
+  if (words.size() != kRngStateWords) {
+    throw std::logic_error("RngState: unexpected mt19937_64 state of " +
                            std::to_string(words.size()) + " words");
   }
-  return PackWords(words);
+  return words;
 }
 
-void UnpackRng(const Matrix& packed, Rng* rng) {
-  const std::vector<std::uint64_t> words = UnpackWords(packed);
-  if (words.size() != static_cast<std::size_t>(kRngStateWords)) {
-    throw std::runtime_error("RNG state of " + std::to_string(words.size()) + " words, expected " +
+void SetRngState(const std::vector<std::uint64_t>& state, Rng* rng) {
+  if (state.size() != kRngStateWords) {
+    throw std::runtime_error("RNG state of " + std::to_string(state.size()) + " words, expected " +
                              std::to_string(kRngStateWords));
   }
   std::ostringstream text;
-  for (std::uint64_t w : words) text << w << ' ';
+  for (std::uint64_t w : state) text << w << ' ';
   std::istringstream in(text.str());
   Rng restored;
   in >> restored;

@@ -1,17 +1,20 @@
 #pragma once
 
-// Named-tensor files (networks, optimiser state, checkpoints).
+// Named-tensor files (networks, optimiser state, checkpoints) of typed entries.
 //
-// Layout, all integers and floats little-endian:
-//   "BDRLNN01"                      8-byte magic
-//   u32 version (1), u32 count
-//   count x { u32 name_len, name bytes, u32 rows, u32 cols }
-//   count x { rows * cols float32, row-major }
+// Layout (format v2), all integers and floats little-endian:
+//   "BDRLNN02"                      8-byte magic
+//   u32 version (2), u32 count
+//   count x { u32 name_len, name bytes, u32 dtype (DType), u32 rank (1 or 2), rank x u32 dim }
+//   count x { the entry's elements, row-major: float32 4 bytes, int64 / uint64 8 bytes }
 //   u32 CRC-32 (IEEE 802.3) of every byte before it
+// Float32 entries are matrices (rank 2), int64 / uint64 entries arrays (rank 1): counters,
+// random-stream states, and doubles as their IEEE-754 bits. Files of format v1 (float32 only)
+// are rejected with the version in the message.
 //
 // Files are written atomically: a temporary file in the same directory, fsync, rename, fsync of
-// the directory. Loading validates everything (magic, version, sizes, checksum, names, shapes)
-// before touching a destination tensor, so a failed load leaves them all unchanged.
+// the directory. Loading validates everything (magic, version, sizes, checksum, names, dtypes,
+// shapes) before touching a destination, so a failed load leaves them all unchanged.
 
 #include <cstdint>
 #include <string>
@@ -22,37 +25,43 @@
 
 namespace bdrl::nn {
 
-/// Writes the tensors to `path` atomically.
+constexpr std::uint32_t kTensorFormatVersion = 2;
+
+/// Writes the entries to `path` atomically.
 /// @throws std::runtime_error if the file cannot be written.
 void SaveTensors(const std::string& path, const std::vector<NamedTensor>& tensors);
 
-/// Reads `path` into the tensors; names, order and shapes must match the file exactly.
+/// Reads `path` into the entries; names, order, dtypes and shapes must match the file exactly.
 /// @throws std::runtime_error (message starts with the path) on a missing, truncated or corrupt
-/// file, a wrong magic or version, or a name or shape mismatch; no tensor is modified then.
+/// file, a wrong magic or format version, or a name, dtype or shape mismatch; nothing is
+/// modified then.
 void LoadTensors(const std::string& path, const std::vector<NamedTensor>& tensors);
 
 struct TensorInfo {
   std::string name;
-  std::uint32_t rows = 0, cols = 0;
+  DType dtype = DType::kFloat32;
+  std::vector<std::uint32_t> shape;  // [rows, cols] for float32, [count] for int64 / uint64
+  std::uint64_t size() const;        // number of elements
 };
-/// The names and shapes in `path`, in order, after validating the whole file as LoadTensors
-/// does (for tensors whose size the file decides, such as a replay buffer's).
+/// The entries of `path`, in order, after validating the whole file as LoadTensors does (for
+/// entries whose size the file decides, such as a replay buffer's).
 /// @throws std::runtime_error as LoadTensors.
 std::vector<TensorInfo> ReadTensorInfo(const std::string& path);
-/// The entry of `info` named `name`, or null (which tensors an older file lacks).
+/// The entry of `info` named `name`, or null.
 const TensorInfo* FindTensor(const std::vector<TensorInfo>& info, const std::string& name);
+/// The entry of `info` named `name`, which must have `dtype` (and rank 2 for float32, else 1).
+/// @throws std::runtime_error starting with `path` when it is missing or of another dtype.
+const TensorInfo& RequireTensor(const std::string& path, const std::vector<TensorInfo>& info,
+                                const std::string& name, DType dtype);
 
-/// Exact encodings of 64-bit state as tensors (1 x 4n): each word as four 16-bit pieces, whole
-/// numbers that float32 holds exactly, so checkpoints restore doubles and RNG states bit for bit.
-Matrix PackWords(const std::vector<std::uint64_t>& words);
-/// @throws std::runtime_error when an entry is not a 16-bit piece or the size is not 4n.
-std::vector<std::uint64_t> UnpackWords(const Matrix& packed);
-Matrix PackDoubles(const std::vector<double>& values);
-std::vector<double> UnpackDoubles(const Matrix& packed);
+/// Doubles as their IEEE-754 bits, for uint64 entries: exact, NaN payloads included.
+std::vector<std::uint64_t> DoubleBits(const std::vector<double>& values);
+std::vector<double> DoublesFromBits(const std::vector<std::uint64_t>& bits);
 /// The full std::mt19937_64 state (312 words and the position): kRngStateWords words.
-constexpr int kRngStateWords = 313;
-Matrix PackRng(const Rng& rng);
-void UnpackRng(const Matrix& packed, Rng* rng);  // throws std::runtime_error on a bad state
+constexpr std::size_t kRngStateWords = 313;
+std::vector<std::uint64_t> RngState(const Rng& rng);
+/// @throws std::runtime_error on a state of the wrong size or one that does not parse.
+void SetRngState(const std::vector<std::uint64_t>& state, Rng* rng);
 
 /// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320) of `size` bytes, continuing from crc.
 std::uint32_t Crc32(const void* data, std::size_t size, std::uint32_t crc = 0);

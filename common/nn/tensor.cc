@@ -6,6 +6,36 @@
 
 namespace bdrl::nn {
 
+const char* DTypeName(DType dtype) {
+  switch (dtype) {
+    case DType::kFloat32:
+      return "float32";
+    case DType::kInt64:
+      return "int64";
+    case DType::kUint64:
+      return "uint64";
+  }
+  return "unknown";
+}
+
+NamedTensor NamedTensor::Int64(std::string entry_name, std::int64_t* values, std::size_t n) {
+  NamedTensor t;
+  t.name = std::move(entry_name);
+  t.dtype = DType::kInt64;
+  t.i64 = values;
+  t.count = n;
+  return t;
+}
+
+NamedTensor NamedTensor::Uint64(std::string entry_name, std::uint64_t* values, std::size_t n) {
+  NamedTensor t;
+  t.name = std::move(entry_name);
+  t.dtype = DType::kUint64;
+  t.u64 = values;
+  t.count = n;
+  return t;
+}
+
 std::vector<NamedTensor> ValuesOf(const std::vector<Parameter>& params) {
   std::vector<NamedTensor> out;
   out.reserve(params.size());

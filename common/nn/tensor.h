@@ -12,7 +12,9 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bdrl::nn {
@@ -32,10 +34,32 @@ struct Parameter {
   Matrix* grad = nullptr;
 };
 
-/// A named tensor for serialization.
+/// Element type of a tensor-file entry (the values are written to files: never renumber).
+enum class DType : std::uint32_t { kFloat32 = 1, kInt64 = 2, kUint64 = 3 };
+const char* DTypeName(DType dtype);  // "float32", "int64", "uint64"
+
+/// A named entry for serialization: a float32 matrix (shape rows x cols), or `count` integers
+/// (shape [count]) made by Int64 / Uint64. The values are not owned; a vector given to Int64 or
+/// Uint64 must keep its size while the entry is in use.
 struct NamedTensor {
+  NamedTensor() = default;
+  NamedTensor(std::string entry_name, Matrix* matrix)
+      : name(std::move(entry_name)), tensor(matrix) {}
+  static NamedTensor Int64(std::string entry_name, std::int64_t* values, std::size_t n = 1);
+  static NamedTensor Int64(std::string entry_name, std::vector<std::int64_t>* values) {
+    return Int64(std::move(entry_name), values->data(), values->size());
+  }
+  static NamedTensor Uint64(std::string entry_name, std::uint64_t* values, std::size_t n = 1);
+  static NamedTensor Uint64(std::string entry_name, std::vector<std::uint64_t>* values) {
+    return Uint64(std::move(entry_name), values->data(), values->size());
+  }
+
   std::string name;
-  Matrix* tensor = nullptr;
+  DType dtype = DType::kFloat32;
+  Matrix* tensor = nullptr;      // kFloat32
+  std::int64_t* i64 = nullptr;   // kInt64
+  std::uint64_t* u64 = nullptr;  // kUint64
+  std::size_t count = 0;         // integer entries: number of values
 };
 
 /// The values of `params` as named tensors (for SaveTensors/LoadTensors).

@@ -95,10 +95,17 @@ TEST(OffPolicyTest, TargetsAreClippedToTheReturnRange) {
   }
 }
 
+// A checkpoint entry's values, comparable across dtypes (the int64 ones are small counts,
+// exact as doubles).
+std::vector<double> Values(const nn::NamedTensor& t) {
+  if (t.tensor != nullptr) return {t.tensor->data(), t.tensor->data() + t.tensor->size()};
+  return {static_cast<double>(*t.i64)};
+}
+
 // Actions taken while training on the point-mass task, and the final state.
 struct TrainingRun {
   std::vector<float> actions;
-  std::vector<nn::Matrix> state;
+  std::vector<std::vector<double>> state;
 };
 
 TrainingRun Train(const Factory& make, uint64_t seed) {
@@ -107,7 +114,7 @@ TrainingRun Train(const Factory& make, uint64_t seed) {
   testing::OffPolicyLoop loop(env, *algo, {32, 0.8, 1, seed});
   for (int i = 0; i < 5; ++i) loop.TrainEpisodes();  // 200 env steps and updates
   TrainingRun run{loop.actions_taken(), {}};
-  for (const nn::NamedTensor& t : algo->State()) run.state.push_back(*t.tensor);
+  for (const nn::NamedTensor& t : algo->State()) run.state.push_back(Values(t));
   return run;
 }
 
@@ -133,7 +140,6 @@ TEST(OffPolicyTest, CheckpointRestoresTheAgent) {
     nn::SaveTensors(path, trained->State());
     auto restored = make(true, 1e-3f, 99);  // other initial weights
     nn::LoadTensors(path, restored->State());
-    restored->LoadedState();
     const std::string name = trained->name();
     EXPECT_EQ(restored->stats().updates, 7) << name;
     std::vector<float> a(8 * kAct), b(8 * kAct);
@@ -141,19 +147,19 @@ TEST(OffPolicyTest, CheckpointRestoresTheAgent) {
     restored->Act(batch.inputs.data(), 8, false, b.data());
     EXPECT_EQ(a, b) << name;
     const auto sa = trained->State(), sb = restored->State();
-    for (size_t i = 0; i < sa.size(); ++i) EXPECT_EQ(*sa[i].tensor, *sb[i].tensor) << sa[i].name;
+    for (size_t i = 0; i < sa.size(); ++i) EXPECT_EQ(Values(sa[i]), Values(sb[i])) << sa[i].name;
   }
   std::remove(path.c_str());
 }
 
 // Whether any tensor whose name contains "target" changed across one update.
 bool TargetsMoved(OffPolicyAlgorithm& algo, const NormalizedBatch& batch) {
-  std::vector<nn::Matrix> before;
-  for (const nn::NamedTensor& t : algo.State()) before.push_back(*t.tensor);
+  std::vector<std::vector<double>> before;
+  for (const nn::NamedTensor& t : algo.State()) before.push_back(Values(t));
   algo.Update(batch);
   const auto after = algo.State();
   for (size_t i = 0; i < after.size(); ++i) {
-    if (after[i].name.find("_target.") != std::string::npos && *after[i].tensor != before[i]) {
+    if (after[i].name.find("_target.") != std::string::npos && Values(after[i]) != before[i]) {
       return true;
     }
   }

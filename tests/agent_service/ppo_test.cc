@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -98,7 +99,11 @@ std::vector<nn::Matrix> TrainedState(uint64_t seed) {
   testing::OnPolicyLoop loop(env, ppo);
   for (int i = 0; i < 3; ++i) loop.TrainRollout(i * task.num_envs);
   std::vector<nn::Matrix> state;
-  for (const nn::NamedTensor& t : ppo.State()) state.push_back(*t.tensor);
+  for (const nn::NamedTensor& t : ppo.State()) {
+    // Integer entries (the update counts) as a matrix: small whole numbers, exact in float.
+    state.push_back(t.tensor != nullptr ? *t.tensor
+                                        : nn::Matrix::Constant(1, 1, static_cast<float>(*t.i64)));
+  }
   return state;
 }
 
@@ -131,9 +136,13 @@ TEST(PpoTest, CheckpointRestoresTheAgent) {
   ASSERT_EQ(from.size(), to.size());
   for (size_t i = 0; i < from.size(); ++i) {
     ASSERT_EQ(from[i].name, to[i].name);
-    *to[i].tensor = *from[i].tensor;  // as nn::LoadTensors would
+    ASSERT_EQ(from[i].dtype, to[i].dtype);
+    if (from[i].tensor != nullptr) {
+      *to[i].tensor = *from[i].tensor;  // as nn::LoadTensors would
+    } else {
+      std::copy(from[i].i64, from[i].i64 + from[i].count, to[i].i64);
+    }
   }
-  restored.LoadedState();
   EXPECT_EQ(restored.stats().updates, trained.stats().updates);
   std::vector<float> a(2), b(2), lp(1), v(1), lp2(1), v2(1);
   trained.Act(inputs.data(), 1, false, a.data(), lp.data(), v.data());

@@ -40,7 +40,9 @@ TEST(Td3Test, TargetSmoothingClipsNoiseThenAction) {
 
 std::map<std::string, nn::Matrix> Snapshot(Td3& td3) {
   std::map<std::string, nn::Matrix> out;
-  for (const nn::NamedTensor& t : td3.State()) out[t.name] = *t.tensor;
+  for (const nn::NamedTensor& t : td3.State()) {
+    if (t.tensor != nullptr) out[t.name] = *t.tensor;  // float32 entries: the networks
+  }
   return out;
 }
 

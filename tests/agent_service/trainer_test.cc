@@ -141,35 +141,27 @@ TEST(TrainerTest, ResumedRunContinuesBitForBit) {
   EXPECT_EQ(ra.mean_return, rb.mean_return);
 }
 
-TEST(TrainerTest, CheckpointFromBeforeTheExactFormatStillLoads) {
-  // The session-2 layout: algorithm tensors plus three (hi, lo)-packed trainer tensors.
-  const std::string path = ::testing::TempDir() + "/trainer_legacy.bnn";
-  PointMassEnv env_a({}), env_b({});
-  const int in = env_a.spec().obs_dim + env_a.spec().goal_dim;
-  Sac sac(in, env_a.spec().action_dim, SmallSac(), 3);
-  std::vector<nn::NamedTensor> tensors = sac.State();
-  nn::Matrix obs = nn::Matrix::Zero(1, 2 * 9), goal = nn::Matrix::Zero(1, 2 * 5);
-  nn::Matrix counters(1, 8);
-  counters << 12.0f, 0.0f, 600.0f, 0.0f, 30.0f, 0.0f, 6.0f, 0.0f;
-  tensors.push_back({"trainer.obs_normalizer", &obs});
-  tensors.push_back({"trainer.goal_normalizer", &goal});
-  tensors.push_back({"trainer.counters", &counters});
-  auto b = MakeTrainer(env_b, nullptr);
-  {  // normaliser states of the right length for this env, from a current checkpoint
-    PointMassEnv env_c({});
-    auto c = MakeTrainer(env_c, nullptr);
-    c->SaveCheckpoint(path);
-    for (const auto& t : nn::ReadTensorInfo(path)) {
-      if (t.name == "trainer.obs_normalizer_exact") obs = nn::Matrix::Zero(1, t.cols / 2);
-      if (t.name == "trainer.goal_normalizer_exact") goal = nn::Matrix::Zero(1, t.cols / 2);
-    }
+TEST(TrainerTest, CheckpointOfAnOlderFormatIsRejected) {
+  // An empty file of format v1 (float32 entries only), checksum and all.
+  const std::string path = ::testing::TempDir() + "/trainer_v1.bnn";
+  std::string bytes = "BDRLNN01";
+  for (std::uint32_t v : {1u, 0u}) {
+    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
   }
-  nn::SaveTensors(path, tensors);
-  b->LoadCheckpoint(path);
-  EXPECT_EQ(b->episodes_done(), 12);
-  EXPECT_EQ(b->env_steps(), 600);
-  b->Train(1);  // trains on with an empty replay
-  EXPECT_EQ(b->episodes_done(), 14);
+  const std::uint32_t crc = nn::Crc32(bytes.data(), bytes.size());
+  for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<char>((crc >> (8 * i)) & 0xffu));
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  PointMassEnv env({});
+  auto trainer = MakeTrainer(env, nullptr);
+  try {
+    trainer->LoadCheckpoint(path);
+    FAIL() << "a v1 checkpoint loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": checkpoint format v1; this build reads v2"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(trainer->episodes_done(), 0);
 }
 
 TEST(TrainerTest, CorruptCheckpointThrowsAndLeavesTrainerUnchanged) {

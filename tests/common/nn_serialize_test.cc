@@ -1,5 +1,6 @@
-// Tensor files: bit-exact round trips, optimiser resume, and every corruption rejected with a
-// clear message while the destination stays unchanged.
+// Tensor files: bit-exact round trips of every dtype, optimiser resume, and every corruption,
+// dtype mismatch or older format rejected with a clear message while the destination stays
+// unchanged.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -162,7 +163,6 @@ TEST_F(NnSerializeTest, AdamResumeIsBitIdentical) {
   std::vector<NamedTensor> dst = ValuesOf(resumed.parameters());
   for (const NamedTensor& t : resumed_adam.state()) dst.push_back(t);
   LoadTensors(path_, dst);
-  resumed_adam.LoadedState();
   EXPECT_EQ(resumed_adam.step_count(), 3);
   train(resumed, resumed_adam, 2);
   for (int l = 0; l < net_.num_layers(); ++l) {
@@ -181,8 +181,10 @@ TEST_F(NnSerializeTest, ReadTensorInfoListsNamesAndShapesAndRejectsCorruption) {
   ASSERT_EQ(info.size(), params.size());
   for (std::size_t i = 0; i < info.size(); ++i) {
     EXPECT_EQ(info[i].name, params[i].name);
-    EXPECT_EQ(info[i].rows, static_cast<std::uint32_t>(params[i].value->rows()));
-    EXPECT_EQ(info[i].cols, static_cast<std::uint32_t>(params[i].value->cols()));
+    EXPECT_EQ(info[i].dtype, DType::kFloat32);
+    EXPECT_EQ(info[i].shape,
+              (std::vector<std::uint32_t>{static_cast<std::uint32_t>(params[i].value->rows()),
+                                          static_cast<std::uint32_t>(params[i].value->cols())}));
   }
   std::string bytes = ReadBytes();
   bytes[bytes.size() - 9] ^= 0x10;
@@ -190,26 +192,148 @@ TEST_F(NnSerializeTest, ReadTensorInfoListsNamesAndShapesAndRejectsCorruption) {
   EXPECT_THROW(ReadTensorInfo(path_), std::runtime_error);
 }
 
-TEST(NnExactPacking, WordsDoublesAndRngRoundTripBitForBit) {
-  const std::vector<std::uint64_t> words = {0, 1, 0xFFFFFFFFFFFFFFFFull, 0x0123456789ABCDEFull};
-  EXPECT_EQ(UnpackWords(PackWords(words)), words);
+TEST(NnExactPacking, DoublesAndRngRoundTripBitForBit) {
   const std::vector<double> doubles = {0.1, -1e300, 5e-324, std::nan(""), 1.0 / 3.0};
-  const std::vector<double> back = UnpackDoubles(PackDoubles(doubles));
+  const std::vector<double> back = DoublesFromBits(DoubleBits(doubles));
   ASSERT_EQ(back.size(), doubles.size());
   EXPECT_EQ(std::memcmp(back.data(), doubles.data(), sizeof(double) * doubles.size()), 0);
 
   Rng rng(42);
   for (int i = 0; i < 1000; ++i) rng();  // mid-stream, not at a block boundary
-  const Matrix packed = PackRng(rng);
-  EXPECT_EQ(packed.cols(), 4 * kRngStateWords);
+  const std::vector<std::uint64_t> state = RngState(rng);
+  EXPECT_EQ(state.size(), kRngStateWords);
   Rng restored(7);
-  UnpackRng(packed, &restored);
+  SetRngState(state, &restored);
   for (int i = 0; i < 2000; ++i) ASSERT_EQ(restored(), rng()) << "draw " << i;
+  EXPECT_THROW(SetRngState({1, 2, 3}, &restored), std::runtime_error);
+}
 
-  Matrix bad = packed;
-  bad(0, 3) = 0.5f;  // not a whole 16-bit piece
-  EXPECT_THROW(UnpackWords(bad), std::runtime_error);
-  EXPECT_THROW(UnpackRng(PackWords({1, 2, 3}), &restored), std::runtime_error);
+// A file of one entry of each dtype: float32 matrix, int64 scalar and array, uint64 array.
+class NnTypedEntriesTest : public NnSerializeTest {
+ protected:
+  void SetUp() override {
+    NnSerializeTest::SetUp();
+    matrix_ << 1.5f, -0.0f, std::numeric_limits<float>::quiet_NaN(), 3.0f, -2.0f, 1e-40f;
+    SaveTensors(path_, Entries(&matrix_, &counter_, &signed_, &words_));
+  }
+  static std::vector<NamedTensor> Entries(Matrix* m, std::int64_t* counter,
+                                          std::vector<std::int64_t>* s,
+                                          std::vector<std::uint64_t>* w) {
+    return {{"matrix", m},
+            NamedTensor::Int64("counter", counter),
+            NamedTensor::Int64("signed", s),
+            NamedTensor::Uint64("words", w)};
+  }
+  // Expects `load` to throw a std::runtime_error whose message contains `message`.
+  template <typename F>
+  static void ExpectThrowContaining(F load, const std::string& message) {
+    try {
+      load();
+      ADD_FAILURE() << "no exception, expected '" << message << "'";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+
+  Matrix matrix_{2, 3};
+  std::int64_t counter_ = (std::int64_t{1} << 40) + 3;  // beyond float32's whole numbers
+  std::vector<std::int64_t> signed_ = {std::numeric_limits<std::int64_t>::min(), -1, 0,
+                                       std::numeric_limits<std::int64_t>::max()};
+  std::vector<std::uint64_t> words_ = {0, 1, 0xFFFFFFFFFFFFFFFFull, 0x0123456789ABCDEFull};
+};
+
+TEST_F(NnTypedEntriesTest, EveryDtypeRoundTripsBitForBit) {
+  Matrix m = Matrix::Zero(2, 3);
+  std::int64_t counter = 0;
+  std::vector<std::int64_t> s(4);
+  std::vector<std::uint64_t> w(4);
+  LoadTensors(path_, Entries(&m, &counter, &s, &w));
+  EXPECT_EQ(std::memcmp(m.data(), matrix_.data(), sizeof(float) * 6), 0);
+  EXPECT_EQ(counter, counter_);
+  EXPECT_EQ(s, signed_);
+  EXPECT_EQ(w, words_);
+
+  const std::vector<TensorInfo> info = ReadTensorInfo(path_);
+  ASSERT_EQ(info.size(), 4u);
+  EXPECT_EQ(info[0].dtype, DType::kFloat32);
+  EXPECT_EQ(info[0].shape, (std::vector<std::uint32_t>{2, 3}));
+  EXPECT_EQ(info[1].dtype, DType::kInt64);
+  EXPECT_EQ(info[1].shape, std::vector<std::uint32_t>{1});
+  EXPECT_EQ(info[2].dtype, DType::kInt64);
+  EXPECT_EQ(info[2].size(), 4u);
+  EXPECT_EQ(info[3].dtype, DType::kUint64);
+  EXPECT_EQ(&RequireTensor(path_, info, "words", DType::kUint64), &info[3]);
+  EXPECT_EQ(FindTensor(info, "absent"), nullptr);
+}
+
+TEST_F(NnTypedEntriesTest, WrongDtypeIsAClearError) {
+  Matrix m = Matrix::Zero(2, 3), counter_as_float = Matrix::Zero(1, 1);
+  std::vector<std::int64_t> s(4);
+  std::vector<std::uint64_t> w(4);
+  std::int64_t counter = 7;
+  const std::vector<NamedTensor> as_float = {{"matrix", &m},
+                                             {"counter", &counter_as_float},
+                                             NamedTensor::Int64("signed", &s),
+                                             NamedTensor::Uint64("words", &w)};
+  ExpectThrowContaining([&] { LoadTensors(path_, as_float); },
+                        path_ + ": dtype mismatch for 'counter': file int64, expected float32");
+  EXPECT_EQ(m, Matrix::Zero(2, 3));  // nothing loaded
+  std::vector<NamedTensor> as_signed = Entries(&m, &counter, &s, &w);
+  as_signed[3] = NamedTensor::Int64("words", &s);
+  ExpectThrowContaining([&] { LoadTensors(path_, as_signed); },
+                        "dtype mismatch for 'words': file uint64, expected int64");
+  EXPECT_EQ(counter, 7);
+
+  const std::vector<TensorInfo> info = ReadTensorInfo(path_);
+  ExpectThrowContaining([&] { RequireTensor(path_, info, "words", DType::kInt64); },
+                        path_ + ": entry 'words' is uint64, expected int64");
+  ExpectThrowContaining([&] { RequireTensor(path_, info, "absent", DType::kInt64); },
+                        path_ + ": no entry 'absent'");
+}
+
+TEST_F(NnTypedEntriesTest, IntegerShapeMismatchIsRejected) {
+  Matrix m(2, 3);
+  std::int64_t counter = 0;
+  std::vector<std::int64_t> s(3);
+  std::vector<std::uint64_t> w(4);
+  ExpectThrowContaining([&] { LoadTensors(path_, Entries(&m, &counter, &s, &w)); },
+                        "shape mismatch for 'signed': file [4], expected [3]");
+  EXPECT_EQ(counter, 0);
+}
+
+TEST_F(NnTypedEntriesTest, TruncatedOrCorruptFileIsRejected) {
+  const std::string bytes = ReadBytes();
+  for (std::size_t keep :
+       {std::size_t{10}, std::size_t{30}, bytes.size() - 12, bytes.size() - 4, bytes.size() - 1}) {
+    WriteBytes(bytes.substr(0, keep));
+    ExpectThrowContaining([&] { ReadTensorInfo(path_); }, "truncated");
+  }
+  // An unknown dtype code under a valid checksum: rejected by name, not as a checksum error.
+  std::string bad = bytes.substr(0, bytes.size() - 4);
+  const std::size_t dtype_pos = 16 + 4 + std::string("matrix").size();  // after the name
+  ASSERT_EQ(bad[dtype_pos], static_cast<char>(DType::kFloat32));
+  bad[dtype_pos] = 9;
+  const std::uint32_t crc = Crc32(bad.data(), bad.size());
+  for (int i = 0; i < 4; ++i) bad.push_back(static_cast<char>((crc >> (8 * i)) & 0xffu));
+  WriteBytes(bad);
+  ExpectThrowContaining([&] { ReadTensorInfo(path_); }, "unknown dtype 9");
+  // A flipped payload byte of the uint64 entry.
+  std::string flipped = bytes;
+  flipped[bytes.size() - 10] = static_cast<char>(flipped[bytes.size() - 10] ^ 0x01);
+  WriteBytes(flipped);
+  ExpectThrowContaining([&] { ReadTensorInfo(path_); }, "checksum mismatch");
+}
+
+TEST_F(NnSerializeTest, OlderFormatNamesBothVersions) {
+  // A complete file of format v1 (float32 only): magic, version, no tensors, checksum.
+  std::string bytes = "BDRLNN01";
+  for (std::uint32_t v : {1u, 0u}) {
+    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
+  }
+  const std::uint32_t crc = Crc32(bytes.data(), bytes.size());
+  for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<char>((crc >> (8 * i)) & 0xffu));
+  WriteBytes(bytes);
+  ExpectRejected("checkpoint format v1; this build reads v2");
 }
 
 }  // namespace

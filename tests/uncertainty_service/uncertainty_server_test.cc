@@ -159,7 +159,7 @@ TEST(UncertaintyServerTest, CheckpointRestoresAWarmServiceThatAnswersAsTheSavedO
 
   // Same seed (same dropout masks per seq), untrained: the loaded one must answer as `trained`.
   UncertaintyServer loaded(SmallConfig()), untrained(SmallConfig());
-  EXPECT_EQ(loaded.LoadCheckpoint(path), UncertaintyServer::Loaded::kFull);
+  loaded.LoadCheckpoint(path);
   EXPECT_TRUE(loaded.warm());
   EXPECT_EQ(loaded.episodes(), 3);
   EXPECT_EQ(loaded.updates(), 8);
@@ -178,26 +178,6 @@ TEST(UncertaintyServerTest, CheckpointRestoresAWarmServiceThatAnswersAsTheSavedO
     EXPECT_EQ(cold.status, uncertainty_reply_t::STATUS_WARMING_UP);
     EXPECT_NE(cold.u_model, want.u_model);
   }
-  // The file before the replay was kept: the same tensors less the replay, the trainer's
-  // random stream and the reference states.
-  const std::string older = path + ".older";
-  {
-    std::vector<bdrl::nn::Matrix> values;
-    std::vector<bdrl::nn::NamedTensor> all, kept;
-    const std::vector<bdrl::nn::TensorInfo> info = bdrl::nn::ReadTensorInfo(path);
-    values.reserve(info.size());
-    for (const bdrl::nn::TensorInfo& i : info) {
-      values.emplace_back(i.rows, i.cols);
-      all.push_back({i.name, &values.back()});
-      const bool replay = i.name.rfind("trainer.replay.", 0) == 0 ||
-                          i.name.rfind("server.", 0) == 0 || i.name == "trainer.rng";
-      if (!replay) kept.push_back(all.back());
-    }
-    bdrl::nn::LoadTensors(path, all);
-    ASSERT_EQ(all.size(), kept.size() + 9);  // 4 replay tensors, the stream, 4 reference ones
-    bdrl::nn::SaveTensors(older, kept);
-  }
-
   // Replay, random stream and reference states came back too: training goes on exactly as in
   // the saved service, new episodes and all.
   Feed(trained, 1, 5, 9);
@@ -211,24 +191,12 @@ TEST(UncertaintyServerTest, CheckpointRestoresAWarmServiceThatAnswersAsTheSavedO
   }
   EXPECT_EQ(loaded.ReferenceModelUncertainty(), trained.ReferenceModelUncertainty());
 
-  // The older file: warm, the counts, no replay; training starts again on new episodes.
-  UncertaintyServer no_replay(SmallConfig());
-  EXPECT_EQ(no_replay.LoadCheckpoint(older), UncertaintyServer::Loaded::kNoReplay);
-  EXPECT_TRUE(no_replay.warm());
-  EXPECT_EQ(no_replay.episodes(), 3);
-  EXPECT_FALSE(no_replay.CanTrain());
-  Feed(no_replay, 1, 1, 9);
-  EXPECT_EQ(no_replay.episodes(), 4);
-  EXPECT_EQ(no_replay.updates(), 9);
-  std::remove(older.c_str());
-
-  // A weights-only file (the format before the counts were kept): weights, then warm-up again.
+  // A file of weights only (what the first format held) has another layout: rejected, and the
+  // service keeps its state.
   bdrl::nn::SaveTensors(path, bdrl::nn::ValuesOf(trained.parameters()));
-  UncertaintyServer legacy(SmallConfig());
-  EXPECT_EQ(legacy.LoadCheckpoint(path), UncertaintyServer::Loaded::kWeightsOnly);
-  EXPECT_FALSE(legacy.warm());
-  const uncertainty_request_t request = synthetic::MakeRequest("run", 13, 2, kState);
-  EXPECT_EQ(Ask(legacy, request).u_model, Ask(trained, request).u_model);
+  EXPECT_THROW(loaded.LoadCheckpoint(path), std::runtime_error);
+  EXPECT_TRUE(loaded.warm());
+  EXPECT_EQ(loaded.updates(), 13);
   std::remove(path.c_str());
 }
 
