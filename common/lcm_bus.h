@@ -1,6 +1,7 @@
 // LcmBus: the project's one LCM wrapper (Drake's DrakeLcm in miniature). Only lcm_bus.cc
-// includes lcm.h. Typed Publish/Subscribe encode and decode the generated types; a decode
-// failure goes to an error callback and is counted, never thrown through LCM's C frames.
+// includes lcm.h. Typed Publish/Subscribe encode and decode the generated types; received bytes
+// are validated against the type's layout first (lcmtypes/lcm_validate.h), and a message that
+// fails goes to an error callback and is counted, never thrown through LCM's C frames.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "lcmtypes/lcm_validate.h"
 
 namespace bdrl {
 
@@ -50,7 +53,8 @@ class LcmBus {
   // Returns an id for Unsubscribe.
   int SubscribeRaw(const std::string& channel, RawHandler handler, int queue_capacity = 30);
 
-  // on_error(channel, reason) is called for a message that does not decode as Msg.
+  // on_error(channel, reason) is called for a message that fails validation as Msg (reason
+  // "<type> fails validation: <what>"); the handler never sees it. Counted in rejected().
   template <typename Msg>
   int Subscribe(
       const std::string& channel,
@@ -60,10 +64,15 @@ class LcmBus {
     auto decoded = std::make_shared<Msg>();
     return SubscribeRaw(
         channel,
-        [decoded, handler = std::move(handler), on_error = std::move(on_error)](
+        [this, decoded, handler = std::move(handler), on_error = std::move(on_error)](
             const std::string& ch, const void* data, int size) {
-          if (decoded->decode(data, 0, size) < 0) {
-            if (on_error) on_error(ch, std::string("does not decode as ") + Msg::getTypeName());
+          const LcmCheck check = DecodeLcm(data, static_cast<size_t>(size), decoded.get());
+          if (!check.ok()) {
+            ++rejected_;
+            if (on_error) {
+              on_error(ch,
+                       std::string(Msg::getTypeName()) + " fails validation: " + check.Describe());
+            }
             return;
           }
           handler(ch, *decoded);
@@ -80,6 +89,8 @@ class LcmBus {
   int Handle(int timeout_ms);
 
   int64_t handler_errors() const { return handler_errors_; }
+  // Messages of typed subscriptions dropped because they failed validation.
+  int64_t rejected() const { return rejected_; }
   const std::string& last_handler_error() const { return last_handler_error_; }
 
  private:
@@ -87,6 +98,7 @@ class LcmBus {
   std::unique_ptr<Impl> impl_;
   std::vector<uint8_t> publish_buffer_;
   int64_t handler_errors_ = 0;
+  int64_t rejected_ = 0;
   std::string last_handler_error_;
 };
 

@@ -20,12 +20,26 @@ add_custom_command(
   DEPENDS ${BDRL_LCM_FILES}
   COMMENT "lcm-gen: C++ types"
   VERBATIM)
-add_custom_target(bdrl_lcmtypes_cpp DEPENDS ${BDRL_LCM_HEADERS})
+
+# The wire-layout walkers that lcmtypes/lcm_validate.h runs before every decode of received
+# bytes, generated from the same .lcm files.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(BDRL_LCM_LAYOUTS "${BDRL_LCM_CPP_DIR}/bdrl/lcm_layouts.hpp")
+add_custom_command(
+  OUTPUT "${BDRL_LCM_LAYOUTS}"
+  COMMAND Python3::Interpreter "${CMAKE_CURRENT_SOURCE_DIR}/gen_lcm_layouts.py"
+          "${BDRL_LCM_LAYOUTS}" ${BDRL_LCM_FILES}
+  DEPENDS ${BDRL_LCM_FILES} "${CMAKE_CURRENT_SOURCE_DIR}/gen_lcm_layouts.py"
+  COMMENT "gen_lcm_layouts: wire validators"
+  VERBATIM)
+add_custom_target(bdrl_lcmtypes_cpp DEPENDS ${BDRL_LCM_HEADERS} "${BDRL_LCM_LAYOUTS}")
 
 add_library(bdrl_lcmtypes INTERFACE)
 add_dependencies(bdrl_lcmtypes bdrl_lcmtypes_cpp)
 # -isystem: the generated code is not warning-clean under -Wold-style-cast and friends.
 target_include_directories(bdrl_lcmtypes SYSTEM INTERFACE "${BDRL_LCM_CPP_DIR}" ${LCM_INCLUDE_DIRS})
+# "lcmtypes/lcm_validate.h" is project code: not -isystem, so its warnings count.
+target_include_directories(bdrl_lcmtypes INTERFACE "${CMAKE_SOURCE_DIR}")
 
 pkg_get_variable(LCM_JAVA_CLASSPATH lcm-java classpath)
 if(NOT LCM_JAVA_CLASSPATH)

@@ -4,6 +4,7 @@
 #include <numeric>
 
 #include "common/heartbeat.h"
+#include "lcmtypes/lcm_validate.h"
 #include "logger/run_filter.h"
 
 namespace bdrl::logger {
@@ -16,9 +17,10 @@ void Append(std::vector<double>* series, double value) {
   series->push_back(value);
 }
 
+// Validates against the type's layout, then decodes: the dashboard replays logs from disk too.
 template <typename Msg>
 bool Decode(const void* data, size_t size, Msg* msg) {
-  return msg->decode(data, 0, static_cast<int>(size)) >= 0;
+  return DecodeLcm(data, size, msg).ok();
 }
 
 }  // namespace

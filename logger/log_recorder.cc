@@ -10,6 +10,7 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/training_stats_t.hpp"
+#include "lcmtypes/lcm_validate.h"
 #include "logger/run_filter.h"
 
 namespace bdrl::logger {
@@ -21,10 +22,10 @@ void MakeDirectory(const std::string& path) {
   }
 }
 
-// Decodes `msg` from the bytes; false when they are not a whole Msg.
+// Decodes `msg` from the bytes; false when they are not exactly one valid Msg.
 template <typename Msg>
 bool Decode(const void* data, size_t size, Msg* msg) {
-  return msg->decode(data, 0, static_cast<int>(size)) >= 0;
+  return DecodeLcm(data, size, msg).ok();
 }
 
 }  // namespace
@@ -45,9 +46,15 @@ LogRecorder::LogRecorder(LogRecorderOptions options) : options_(std::move(option
 void LogRecorder::OnMessage(const std::string& channel, const void* data, size_t size,
                             int64_t receive_utime, double now_s) {
   if (channel == kSelfTestChannel) return;
-  if (!BelongsToRun(options_.run_id, channel, data, size)) {
-    counters_.Add(filtered_);
-    return;
+  switch (MatchRun(options_.run_id, channel, data, size)) {
+    case RunMatch::kThisRun:
+      break;
+    case RunMatch::kOtherRun:
+      counters_.Add(filtered_);
+      return;
+    case RunMatch::kUnreadable:  // a corrupt or hostile bdrl message: not even logged
+      counters_.Add(decode_error_);
+      return;
   }
   if (!log_->Write(receive_utime, channel, data, size)) counters_.Add(dropped_);
   DecodeMetrics(channel, data, size, now_s);

@@ -4,8 +4,8 @@
 //
 // Run folder: <run_dir>/log.lcmlog.00, .01, ... (EventLogWriter rotation) and the CSVs of
 // logger/csv_writer.h. Counters (heartbeat): events, bytes, dropped (not written: write
-// error), filtered (another run's), rotations, decode_error (a known channel that does not
-// decode as its type).
+// error), filtered (another run's), rotations, decode_error (a bdrl message that fails
+// validation, dropped unlogged, or a known channel that does not decode as its type).
 #pragma once
 
 #include <cstdint>

@@ -18,12 +18,24 @@ inline constexpr const char* kVideoChannel = "RENDER_VIDEO";
 inline constexpr const char* kSelfTestChannel = "LCM_SELF_TEST";
 
 // The run id of an encoded bdrl message, or nullopt when the fingerprint is not a bdrl type
-// or the bytes are too short.
+// or the bytes fail validation as that type (lcmtypes/lcm_validate.h).
 std::optional<std::string> PeekRunId(const void* data, size_t size);
 
-// True when a message on `channel` with these bytes may belong to `run_id`: its run id is
+enum class RunMatch {
+  kThisRun,     // keep
+  kOtherRun,    // another run's: drop (counter filtered)
+  kUnreadable,  // a bdrl fingerprint on bytes that fail validation: drop (decode_error)
+};
+
+// kThisRun when a message on `channel` with these bytes may belong to `run_id`: its run id is
 // `run_id` or "" (a shared service), or the channel ends with "_" + run_id, or it is not a
-// bdrl type (it cannot be attributed, so it is kept). An empty `run_id` accepts everything.
+// bdrl type (it cannot be attributed, so it is kept). An empty `run_id` accepts every
+// readable message. A bdrl message whose bytes are not a valid encoding is kUnreadable
+// whatever the run id or channel: its run id cannot be trusted, nor can a decoder be.
+RunMatch MatchRun(const std::string& run_id, const std::string& channel, const void* data,
+                  size_t size);
+
+// MatchRun(...) == RunMatch::kThisRun.
 bool BelongsToRun(const std::string& run_id, const std::string& channel, const void* data,
                   size_t size);
 

@@ -6,6 +6,7 @@
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
 #include "common/heartbeat.h"
+#include "lcmtypes/lcm_validate.h"
 #include "sim_service/fetch_env.h"
 #include "sim_service/sim_server.h"
 
@@ -64,10 +65,13 @@ void SimClient::OnReply(const sim_observation_t& reply) {
 }
 
 void SimClient::OnBatchReply(const void* data, int size) {
-  // The count is checked before decoding, which would size the array from it. An undecodable
-  // reply is dropped, as on SIM_OBSERVATION: the retransmission recovers.
+  // Validated before decoding, which would size the arrays from the counts in the bytes. An
+  // invalid reply is dropped, as on SIM_OBSERVATION: the retransmission recovers.
   const int count = PeekBatchObservationCount(data, size);
-  if (count < 1 || count > kMaxBatchCommands || batch_reply_.decode(data, 0, size) < 0) return;
+  if (count < 1 || count > kMaxBatchCommands ||
+      !DecodeLcm(data, static_cast<size_t>(size), &batch_reply_).ok()) {
+    return;
+  }
   if (batch_reply_.run_id != run_id_) return;  // another run on the same network
   for (const sim_observation_t& reply : batch_reply_.observations) OnReply(reply);
 }

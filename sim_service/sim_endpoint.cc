@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "lcmtypes/lcm_validate.h"
+
 namespace bdrl::sim {
 
 SimEndpoint::SimEndpoint(SimServer& server, LcmBus& bus) : server_(server), bus_(bus) {
@@ -29,7 +31,7 @@ void SimEndpoint::Drop(const char* counter, const char* channel, int size) {
 void SimEndpoint::OnCommand(const void* data, int size) {
   const WireStatus status = CheckCommandWire(data, size);
   if (status == WireStatus::kOversized) return Drop("oversized", kSimCommandChannel, size);
-  if (status != WireStatus::kOk || command_.decode(data, 0, size) < 0) {
+  if (status != WireStatus::kOk || !DecodeLcm(data, static_cast<size_t>(size), &command_).ok()) {
     return Drop("decode_error", kSimCommandChannel, size);
   }
   if (!server_.Serves(command_.env_id)) {
@@ -49,7 +51,7 @@ void SimEndpoint::OnBatch(const void* data, int size) {
   const WireStatus status = CheckBatchCommandWire(data, size);
   if (status == WireStatus::kOversized) return Drop("oversized", kSimCommandBatchChannel, size);
   if (status == WireStatus::kWrongType) return Drop("decode_error", kSimCommandBatchChannel, size);
-  if (status != WireStatus::kOk || batch_.decode(data, 0, size) < 0) {
+  if (status != WireStatus::kOk || !DecodeLcm(data, static_cast<size_t>(size), &batch_).ok()) {
     return Drop("bad_batch", kSimCommandBatchChannel, size);
   }
   int num_states = 0;

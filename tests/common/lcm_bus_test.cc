@@ -7,8 +7,10 @@
 #include <stdexcept>
 
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/uncertainty_request_t.hpp"
 #include "common/counters.h"
 #include "common/heartbeat.h"
+#include "lcmtypes/sample_messages.h"
 
 namespace bdrl {
 namespace {
@@ -46,6 +48,48 @@ TEST(LcmBusTest, UndecodableMessageGoesToErrorCallback) {
   bus.Handle(100);
   EXPECT_EQ(good, 0);
   EXPECT_NE(reason.find("heartbeat_t"), std::string::npos);
+}
+
+// The raw bytes that killed bdrl-uncertainty (a run_id length of INT32_MIN; num_envs 2^28)
+// are dropped before the decoder, reported, and the next valid request is handled.
+TEST(LcmBusTest, HostileRequestsNeverReachTheDecoderOrTheHandler) {
+  LcmBus bus("memq://");
+  std::vector<int64_t> handled;
+  std::vector<std::string> errors;
+  bus.Subscribe<uncertainty_request_t>(
+      "BAYES_REQUEST",
+      [&](const std::string&, const uncertainty_request_t& msg) { handled.push_back(msg.seq); },
+      [&](const std::string&, const std::string& why) { errors.push_back(why); });
+  for (const auto& bytes :
+       {samples::HostileRequestStringLength(), samples::HostileRequestNumEnvs()}) {
+    bus.PublishRaw("BAYES_REQUEST", bytes.data(), static_cast<int>(bytes.size()));
+  }
+  bus.Handle(100);
+  EXPECT_TRUE(handled.empty());
+  ASSERT_EQ(errors.size(), 2u);
+  EXPECT_NE(errors[0].find("uncertainty_request_t fails validation"), std::string::npos)
+      << errors[0];
+  EXPECT_NE(errors[0].find("run_id"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[1].find("num_envs"), std::string::npos) << errors[1];
+  bus.Publish("BAYES_REQUEST", samples::Request("run", 2, 13, 4));
+  bus.Handle(100);
+  EXPECT_EQ(handled, (std::vector<int64_t>{42}));
+}
+
+TEST(LcmBusTest, RejectionsAreCountedWithoutAnErrorCallback) {
+  LcmBus bus("memq://");
+  int handled = 0;
+  bus.Subscribe<heartbeat_t>("HB", [&](const std::string&, const heartbeat_t&) { ++handled; });
+  auto bytes = testing::Encode(samples::Heartbeat());
+  samples::PutInt32(bytes, 16, INT32_MIN);  // run_id length
+  bus.PublishRaw("HB", bytes.data(), static_cast<int>(bytes.size()));
+  bytes = testing::Encode(samples::Heartbeat());
+  bytes.push_back(0);  // trailing byte
+  bus.PublishRaw("HB", bytes.data(), static_cast<int>(bytes.size()));
+  bus.Publish("HB", samples::Heartbeat());
+  bus.Handle(100);
+  EXPECT_EQ(handled, 1);
+  EXPECT_EQ(bus.rejected(), 2);
 }
 
 TEST(LcmBusTest, HandlerExceptionIsCountedNotPropagated) {
