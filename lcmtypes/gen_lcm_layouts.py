@@ -276,7 +276,8 @@ def walker(struct, by_name, memo):
         if m.name in dim_names:
             size = PRIMITIVE_SIZES[m.type_name]
             lines.append(f"int64_t n_{m.name} = 0;")
-            lines.append(f"if (!in.Count({field}, {size}, {struct.name}::MAX_{m.name.upper()}, "
+            lines.append(f"if (!in.Count({field}, {size}, "
+                         f"{struct.package}::{struct.name}::MAX_{m.name.upper()}, "
                          f"&n_{m.name})) return false;")
             continue
         if m.type_name in PRIMITIVE_SIZES:
@@ -294,7 +295,7 @@ def walker(struct, by_name, memo):
         if m.type_name == "string":
             step, least = f"in.String({field})", STRING_MIN_BYTES
         else:
-            step = f"LcmLayout<{m.type_name}>::Walk(in)"
+            step = f"LcmLayout<{struct.package}::{m.type_name}>::Walk(in)"
             least = max(1, min_size(by_name[m.type_name], by_name, memo))
         if not m.dims:
             lines.append(f"if (!{step}) return false;")
@@ -350,13 +351,13 @@ def generate(structs, sources):
     for s in sorted(structs, key=lambda s: s.name):
         out.append(f'#include "{package}/{s.name}.hpp"')
     out.append("")
-    out.append(f"namespace {package} {{")
+    out.append("namespace bdrl {")
     out.append("")
     for s in ordered:
         out.append(f"// {s.name}: at least {min_size(s, by_name, memo)} bytes after the "
                    "fingerprint.")
         out.append("template <>")
-        out.append(f"struct LcmLayout<{s.name}> {{")
+        out.append(f"struct LcmLayout<{package}::{s.name}> {{")
         out.append(f"  static constexpr size_t kMinBytes = {min_size(s, by_name, memo)};")
         out.append("  static bool Walk(lcm_wire::Reader& in) {")
         for line in walker(s, by_name, memo):
@@ -367,7 +368,7 @@ def generate(structs, sources):
     out.append("// The type name of a bdrl fingerprint, or nullptr for another one.")
     out.append("inline const char* LcmTypeNameOf(uint64_t fingerprint) {")
     for s in sorted(structs, key=lambda s: s.name):
-        out.append(f"  if (fingerprint == static_cast<uint64_t>({s.name}::getHash())) "
+        out.append(f"  if (fingerprint == static_cast<uint64_t>({package}::{s.name}::getHash())) "
                    f'return "{s.name}";')
     out.append("  return nullptr;")
     out.append("}")
@@ -378,14 +379,14 @@ def generate(structs, sources):
     out.append("  *known = true;")
     out.append("  const uint64_t fingerprint = lcm_wire::PeekFingerprint(data, size);")
     for s in sorted(structs, key=lambda s: s.name):
-        out.append(f"  if (fingerprint == static_cast<uint64_t>({s.name}::getHash())) "
-                   f"return ValidateLcm<{s.name}>(data, size);")
+        out.append(f"  if (fingerprint == static_cast<uint64_t>({package}::{s.name}::getHash())) "
+                   f"return ValidateLcm<{package}::{s.name}>(data, size);")
     out.append("  *known = false;")
     out.append('  return lcm_wire::Reader(data, size).Failure("message", "unknown fingerprint", '
                "static_cast<int64_t>(fingerprint), 0);")
     out.append("}")
     out.append("")
-    out.append(f"}}  // namespace {package}")
+    out.append("}  // namespace bdrl")
     return "\n".join(out) + "\n"
 
 
@@ -403,13 +404,6 @@ def main(argv):
         sys.stderr.write(f"gen_lcm_layouts: {e}\n")
         return 1
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
-    # Rewrite only on change, so an unrelated .lcm edit does not rebuild every includer.
-    try:
-        with open(output, encoding="utf-8") as f:
-            if f.read() == text:
-                return 0
-    except FileNotFoundError:
-        pass
     with open(output + ".tmp", "w", encoding="utf-8") as f:
         f.write(text)
     os.replace(output + ".tmp", output)

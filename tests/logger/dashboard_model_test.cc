@@ -143,6 +143,12 @@ TEST(DashboardModelTest, FeedDecodesByChannelAndCountsBadBytes) {
   EXPECT_EQ(model.decode_errors(), 1);
   EXPECT_EQ(model.current_run()->episodes, 5);
   EXPECT_EQ(model.Services(0.0).size(), 1u);
+  // A heartbeat whose first string length is INT32_MIN is counted, never decoded.
+  auto hostile = beat;
+  hostile[16] = 0x80;
+  hostile[17] = hostile[18] = hostile[19] = 0;
+  EXPECT_FALSE(model.Feed("HEARTBEAT", hostile.data(), hostile.size(), 0.0));
+  EXPECT_EQ(model.decode_errors(), 2);
 }
 
 TEST(DashboardLayoutTest, FitsEightyByTwentyFourAndGrowsWithTheTerminal) {

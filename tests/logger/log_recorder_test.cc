@@ -2,6 +2,7 @@
 // decode errors, and the flush at every episode end.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -144,6 +145,39 @@ TEST(RunFilterTest, PeeksTheRunIdOfEveryBdrlType) {
   const std::vector<uint8_t> other(64, 1);
   EXPECT_FALSE(PeekRunId(other.data(), other.size()));
   EXPECT_FALSE(PeekRunId(video.data(), 10));
+}
+
+// A bdrl message whose run id cannot be read (its length is INT32_MIN) is not this run's: it
+// is dropped unlogged and counted, and never reaches a decoder.
+TEST(RunFilterTest, UnreadableRunIdIsDroppedNotKept) {
+  auto bytes = Encode(testing::Episode("mine", 0));
+  const uint8_t hostile[4] = {0x80, 0, 0, 0};  // the run_id length at byte 16: INT32_MIN
+  std::copy(hostile, hostile + 4, bytes.begin() + 16);
+  EXPECT_FALSE(PeekRunId(bytes.data(), bytes.size()));
+  EXPECT_EQ(MatchRun("mine", kEpisodeChannel, bytes.data(), bytes.size()), RunMatch::kUnreadable);
+  EXPECT_EQ(MatchRun("", kEpisodeChannel, bytes.data(), bytes.size()), RunMatch::kUnreadable);
+  EXPECT_EQ(MatchRun("mine", "X_mine", bytes.data(), bytes.size()), RunMatch::kUnreadable);
+  EXPECT_FALSE(BelongsToRun("mine", kEpisodeChannel, bytes.data(), bytes.size()));
+  auto trailing = Encode(testing::Episode("mine", 0));
+  trailing.push_back(0);
+  EXPECT_EQ(MatchRun("mine", kEpisodeChannel, trailing.data(), trailing.size()),
+            RunMatch::kUnreadable);
+  const auto other = Encode(testing::Episode("other", 0));
+  EXPECT_EQ(MatchRun("mine", kEpisodeChannel, other.data(), other.size()), RunMatch::kOtherRun);
+
+  TempDir dir;
+  LogRecorderOptions options;
+  options.run_dir = dir / "run";
+  options.run_id = "mine";
+  LogRecorder recorder(options);
+  recorder.OnMessage(kEpisodeChannel, bytes.data(), bytes.size(), 0, 0.0);
+  recorder.OnMessage(kAgentTrainChannel, bytes.data(), bytes.size(), 0, 0.0);
+  Send(recorder, kEpisodeChannel, testing::Episode("mine", 1), 0.0);
+  recorder.Close(1.0);
+  EXPECT_EQ(recorder.counters().Get("decode_error"), 2);
+  EXPECT_EQ(recorder.counters().Get("filtered"), 0);
+  EXPECT_EQ(ReadEventLog(recorder.log().current_path()).size(), 1u);
+  EXPECT_EQ(ReadLines(dir / "run/episodes.csv").size(), 2u);
 }
 
 }  // namespace
