@@ -73,18 +73,18 @@ TEST_F(GeneratorTest, WalksMultiDimensionalNestedAndStringArrays) {
                                  (dir_ / "inner_t.lcm").string());
   ASSERT_EQ(run.status, 0) << run.output;
   const std::string& out = run.output;
-  EXPECT_NE(out.find("in.Count(\"outer_t.rows\", 1, outer_t::MAX_ROWS, &n_rows)"),
+  EXPECT_NE(out.find("in.Count(\"outer_t.rows\", 1, t::outer_t::MAX_ROWS, &n_rows)"),
             std::string::npos)
       << out;
   EXPECT_NE(out.find("{n_rows, n_cols}"), std::string::npos);
   EXPECT_NE(out.find("in.Array(\"outer_t.m\", 4, dims, 2)"), std::string::npos);
   EXPECT_NE(out.find("in.Skip(\"outer_t.fixed\", 48)"), std::string::npos);  // 2 x 3 doubles
   EXPECT_NE(out.find("in.String(\"outer_t.names\")"), std::string::npos);
-  EXPECT_NE(out.find("LcmLayout<inner_t>::Walk(in)"), std::string::npos);
+  EXPECT_NE(out.find("LcmLayout<t::inner_t>::Walk(in)"), std::string::npos);
   EXPECT_NE(out.find("{n_cols, 2}"), std::string::npos);
   EXPECT_NE(out.find("in.Elements(\"outer_t.many\", 7, dims, 2, &count)"), std::string::npos);
   // The nested type's walker comes first.
-  EXPECT_LT(out.find("struct LcmLayout<inner_t>"), out.find("struct LcmLayout<outer_t>"));
+  EXPECT_LT(out.find("struct LcmLayout<t::inner_t>"), out.find("struct LcmLayout<t::outer_t>"));
 }
 
 TEST_F(GeneratorTest, RejectsWhatItCannotCheck) {
