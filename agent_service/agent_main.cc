@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -15,11 +16,14 @@
 #include "agent_service/agent_options.h"
 #include "agent_service/bayes_client.h"
 #include "agent_service/env_adapters.h"
+#include "agent_service/run_summary.h"
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "common/run_identity.h"
 #include "common/signals.h"
+#include "uncertainty_service/uncertainty_options.h"
 
 namespace bdrl::agent {
 namespace {
@@ -53,28 +57,28 @@ class LcmObserver : public TrainerObserver {
   LcmBus& bus_;
 };
 
-// runs/<run>/summary.json: the numbers scripts/learning_runs.sh reports, both conventions.
-void WriteSummary(const std::filesystem::path& path, const Trainer& t,
+// runs/<run>/summary.json: the run's identity and numbers (run_summary.h).
+void WriteSummary(const std::filesystem::path& path, const AgentOptions& o,
+                  const std::string& config_yaml, const Trainer& t,
                   const evaluation_result_t& eval) {
-  const auto& r = t.returns();
-  const auto& s = t.successes();
-  const size_t n = r.size(), last = std::min<size_t>(100, n);
-  double all = 0, tail = 0, tail_success = 0;
-  for (size_t i = 0; i < n; ++i) all += r[i];
-  for (size_t i = n - last; i < n; ++i) {
-    tail += r[i];
-    tail_success += s[i];
-  }
-  std::ofstream out(path);
-  // Training returns are those of standard starts; grasped starts (grasp_start) are counted.
-  out << "{\"episodes\": " << t.episodes_done() << ", \"env_steps\": " << t.env_steps()
-      << ", \"grasped_episodes\": " << t.grasped_episodes()
-      << ", \"mean_return_all\": " << (n ? all / n : 0.0)
-      << ", \"mean_return_last100\": " << (last ? tail / last : 0.0)
-      << ", \"success_last100\": " << (last ? tail_success / last : 0.0)
-      << ", \"eval_episodes\": " << eval.num_episodes << ", \"eval_success\": " << eval.success_rate
-      << ", \"eval_return\": " << eval.mean_return << ", \"wall_s\": " << t.elapsed_s()
-      << ", \"env_steps_per_s\": " << t.env_steps() / std::max(1e-9, t.elapsed_s()) << "}\n";
+  RunSummary s;
+  s.run_name = o.run_name;
+  s.task = o.task;
+  s.algorithm = o.trainer.algorithm;
+  s.bayes = o.trainer.bayes;
+  s.seed = o.trainer.seed;
+  s.config_fnv1a64 = Fnv1a64Hex(config_yaml);
+  s.git_revision = GitRevision();
+  s.episodes = t.episodes_done();
+  s.env_steps = t.env_steps();
+  s.grasped_episodes = t.grasped_episodes();
+  SummarizeReturns(t.returns(), t.successes(), &s);
+  s.eval_episodes = eval.num_episodes;
+  s.eval_success = eval.success_rate;
+  s.eval_return = eval.mean_return;
+  s.wall_s = t.elapsed_s();
+  s.env_steps_per_s = static_cast<double>(t.env_steps()) / std::max(1e-9, t.elapsed_s());
+  WriteRunSummary(path.string(), s);
 }
 
 // A progress line in the agent's log every kProgressEvery training episodes.
@@ -95,11 +99,6 @@ void LogProgress(const Trainer& t) {
       static_cast<double>(t.env_steps()) / std::max(1e-9, t.elapsed_s()));
 }
 
-std::string DefaultRunName(const AgentOptions& o) {
-  return o.task + "__" + o.trainer.algorithm + (o.trainer.bayes ? "_bayes" : "") + "__" +
-         std::to_string(o.trainer.seed) + "__" + std::to_string(WallMicros() / 1000000);
-}
-
 struct Cli {
   std::string config, resume, url;
   std::vector<std::string> sets;
@@ -108,7 +107,7 @@ struct Cli {
 };
 
 AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSchema* schema,
-                          AgentOptions* options) {
+                          AgentOptions* options, const uncertainty::UncertaintyOptions& u) {
   FlatConfig flat;
   if (!cli.resume.empty()) flat = LoadConfigFile(cli.resume + "/config.yaml");
   if (!cli.config.empty()) {
@@ -118,16 +117,21 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema->Apply(flat);
   ValidateAgentOptions(*options);
+  uncertainty::ValidateUncertaintyOptions(*options, u);
   return *options;
 }
 
 int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
   const sim::TaskId task = RequireTask(o.task);
-  if (o.run_name.empty()) o.run_name = DefaultRunName(o);
+  if (o.run_name.empty()) {
+    o.run_name = MakeRunName(o.task, o.trainer.algorithm, o.trainer.bayes, o.trainer.seed,
+                             RunStamp(std::time(nullptr)));
+  }
   o.trainer.run_id = o.run_name;
   const std::filesystem::path run_dir = std::filesystem::path(o.runs_dir) / o.run_name;
   std::filesystem::create_directories(run_dir);
-  std::ofstream(run_dir / "config.yaml") << schema.ToYaml();
+  const std::string config_yaml = schema.ToYaml();
+  WriteFileAtomically((run_dir / "config.yaml").string(), config_yaml);
   const std::string checkpoint = (run_dir / "checkpoint.bnn").string();
 
   LcmBus bus(cli.url);
@@ -216,7 +220,9 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
       }
       trainer.SaveCheckpoint(checkpoint);
       const auto r = trainer.Evaluate(o.trainer.eval_episodes);
-      if (!StopRequested()) WriteSummary(run_dir / "summary.json", trainer, r);
+      if (!StopRequested()) {
+        WriteSummary(run_dir / "summary.json", o, config_yaml, trainer, r);
+      }
       std::printf(
           "%s: %lld episodes, %lld env steps; final evaluation success %.1f %% over %d "
           "episodes, return %.2f; run folder %s\n",
@@ -274,9 +280,10 @@ int main(int argc, char** argv) {
   if (envs > 0) shortcuts["envs"] = std::to_string(envs);
 
   AgentOptions options;
-  ConfigSchema schema = MakeAgentSchema(&options);
+  bdrl::uncertainty::UncertaintyOptions uncertainty;  // only written to the run's config.yaml
+  ConfigSchema schema = bdrl::uncertainty::MakeRunSchema(&options, &uncertainty);
   try {
-    BuildOptions(cli, shortcuts, &schema, &options);
+    BuildOptions(cli, shortcuts, &schema, &options, uncertainty);
     if (cli.print_config) {
       std::printf("%s", schema.ToYaml().c_str());
       return 0;

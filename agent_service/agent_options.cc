@@ -29,7 +29,7 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("envs", &o->envs, "envs stepped in lockstep");
   s.Add("env_id_offset", &o->env_id_offset, "first env id on the sim network");
   s.Add("runs_dir", &o->runs_dir, "parent folder of run folders");
-  s.Add("run_name", &o->run_name, "empty: task__algorithm__seed__time");
+  s.Add("run_name", &o->run_name, "empty: task__algorithm[_bayes]__seed__<UTC start time>");
   s.Add("checkpoint_every", &o->checkpoint_every, "training episodes between checkpoints");
   s.Add("sim_timeout_ms", &o->sim_timeout_ms, "wait per attempt for a bdrl-sim reply");
   s.Add("sim_attempts", &o->sim_attempts, "attempts before giving up on an env");

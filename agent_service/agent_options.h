@@ -20,7 +20,7 @@ struct AgentOptions {
   int envs = 2;                     // envs driven in lockstep (ids env_id_offset..+envs-1)
   int env_id_offset = 0;            // first env id used on the sim network
   std::string runs_dir = "runs";    // runs/<run_name>/ holds config, checkpoints, logs
-  std::string run_name;             // "" = <task>__<algorithm>__<seed>__<unix time>
+  std::string run_name;             // "": MakeRunName(..., RunStamp(start)), run_identity.h
   int checkpoint_every = 100;       // training episodes between checkpoints (and at exit)
   int sim_timeout_ms = 100;         // wait per attempt for a bdrl-sim reply
   int sim_attempts = 30;            // attempts before the run stops naming the env id

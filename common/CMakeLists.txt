@@ -1,8 +1,20 @@
 # bdrl_common: plain helpers with no LCM (clock, counters, heartbeat model, signals, logging).
 # bdrl_transport: the one LCM wrapper; the only code that includes lcm.h.
-add_library(bdrl_common clock.cc counters.cc cpu_list.cc heartbeat.cc signals.cc)
+add_library(bdrl_common clock.cc counters.cc cpu_list.cc heartbeat.cc run_identity.cc signals.cc)
 target_include_directories(bdrl_common PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_common PUBLIC bdrl_lcmtypes spdlog::spdlog PRIVATE bdrl_warnings)
+target_link_libraries(bdrl_common PUBLIC bdrl_lcmtypes spdlog::spdlog bdrl_git_revision
+                      PRIVATE bdrl_warnings)
+
+# bdrl::GitRevision(): the source tree's commit, looked up at every build (not only at configure
+# time) so a summary.json names the code that actually ran.
+set(BDRL_GIT_REVISION_CC "${CMAKE_CURRENT_BINARY_DIR}/git_revision.cc")
+add_custom_target(bdrl_git_revision_file
+  COMMAND "${CMAKE_COMMAND}" -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${BDRL_GIT_REVISION_CC}
+          -P "${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake"
+  BYPRODUCTS "${BDRL_GIT_REVISION_CC}"
+  COMMENT "git revision" VERBATIM)
+add_library(bdrl_git_revision STATIC "${BDRL_GIT_REVISION_CC}")
+add_dependencies(bdrl_git_revision bdrl_git_revision_file)
 
 add_library(bdrl_transport lcm_bus.cc lcm_log.cc)
 target_link_libraries(bdrl_transport PUBLIC bdrl_common bdrl_lcmtypes PRIVATE bdrl::lcm bdrl_warnings)

@@ -19,6 +19,7 @@
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "common/run_identity.h"
 #include "common/signals.h"
 #include "launcher/cpu_placement.h"
 #include "launcher/run_plan.h"
@@ -34,7 +35,8 @@ using Kind = bdrl::launcher::SupervisorEvent::Kind;
 
 struct Cli {
   bdrl::launcher::LaunchOptions launch;
-  std::string run_name, run_dir_file;
+  std::string run_name, run_tag, run_dir_file;
+  bool run_tag_set = false, print_run_name = false;
   bool no_dashboard = false, force_dashboard = false, no_render = false;
   double heartbeat_timeout_s = 60.0, drain_timeout_s = 60.0, progress_s = 10.0;
 };
@@ -104,12 +106,33 @@ int Launch(Cli& cli) {
     return WIFEXITED(probe_status) ? WEXITSTATUS(probe_status) : 1;
   }
   auto settings = bdrl::launcher::ParseEffectiveConfig(yaml);
-  if (!cli.run_name.empty()) settings.run_name = cli.run_name;
-  if (settings.run_name.empty())
-    settings.run_name = bdrl::launcher::MakeRunName(settings, time(nullptr));
+  // --run-name, else a name with --run-tag, else the config's run_name (a resumed run keeps
+  // its own), else a name tagged with the start time.
+  if (!cli.run_name.empty()) {
+    settings.run_name = cli.run_name;
+  } else if (cli.run_tag_set || settings.run_name.empty()) {
+    settings.run_name =
+        bdrl::MakeRunName(settings.task, settings.algorithm, settings.bayes, settings.seed,
+                          cli.run_tag_set ? cli.run_tag : bdrl::RunStamp(time(nullptr)));
+  }
+  if (cli.print_run_name) {
+    std::printf("%s\n", settings.run_name.c_str());
+    return 0;
+  }
   const RunPlan plan = bdrl::launcher::MakeRunPlan(o, settings);
   std::filesystem::create_directories(plan.logs_dir);
   if (!cli.run_dir_file.empty()) std::ofstream(cli.run_dir_file) << plan.run_dir << "\n";
+  // The run's config.yaml before any service starts: the agent's effective configuration under
+  // the run's name (the agent writes the same bytes again), which bdrl-uncertainty reads.
+  std::vector<std::string> named(plan.agent.argv);
+  named.push_back("--print-config");
+  std::string run_yaml;
+  const int named_status = bdrl::launcher::RunCapture(named, &run_yaml);
+  if (!WIFEXITED(named_status) || WEXITSTATUS(named_status) != 0) {
+    spdlog::error("bdrl-agent rejected the options ({})", DescribeStatus(named_status));
+    return WIFEXITED(named_status) ? WEXITSTATUS(named_status) : 1;
+  }
+  bdrl::WriteFileAtomically(plan.run_dir + "/config.yaml", run_yaml);
 
   auto console = std::make_shared<spdlog::sinks::stderr_sink_mt>();
   auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>(plan.logs_dir + "/launch.log");
@@ -245,7 +268,11 @@ int main(int argc, char** argv) {
   app.allow_extras();
   app.add_option("--build-dir", o.build_dir, "folder holding the bdrl-* programs")
       ->capture_default_str();
-  app.add_option("--run-name", cli.run_name, "run name (default task__algo__seed__time)");
+  app.add_option("--run-name", cli.run_name,
+                 "run name (default task__algo[_bayes]__seed__<UTC start time>)");
+  app.add_option("--run-tag", cli.run_tag,
+                 "last field of the run name instead of the start time (\"\": none)");
+  app.add_flag("--print-run-name", cli.print_run_name, "print the run's name and exit");
   app.add_option("--run-dir-file", cli.run_dir_file, "write the run folder's path to this file");
   app.add_option("--sims", o.sims, "bdrl-sim processes sharing the envs")->check(CLI::Range(1, 64));
   app.add_option("--max-restarts", o.max_restarts, "restarts per service over the run")
@@ -268,6 +295,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--lcm-url", o.lcm_url, "LCM URL for every process (default $LCM_DEFAULT_URL)");
   CLI11_PARSE(app, argc, argv);
+  cli.run_tag_set = app.count("--run-tag") > 0;
   o.agent_args = app.remaining();
   o.render = !cli.no_render;
   o.allowed_cpus = bdrl::launcher::AllowedCpus();

@@ -51,28 +51,14 @@ RunSettings ParseEffectiveConfig(const std::string& yaml) {
   s.runs_dir = Get<std::string>(root, "runs_dir", "runs");
   s.run_name = Get<std::string>(root, "run_name", "");
   s.bayes = Get<bool>(root, "bayes", false);
-  s.bayes_lockstep = Get<bool>(root, "bayes_lockstep", true);
   s.her = Get<bool>(root, "her", false);
   s.seed = Get<long long>(root, "seed", 1);
   s.episodes = Get<long long>(root, "episodes", 0);
   s.envs = Get<int>(root, "envs", 1);
   s.env_id_offset = Get<int>(root, "env_id_offset", 0);
-  s.her_k = Get<int>(root, "her_k", 0);
-  s.checkpoint_every = Get<int>(root, "checkpoint_every", 100);
-  s.energy_priority = Get<double>(root, "energy_priority", 0.0);
-  s.energy_clip = Get<double>(root, "energy_clip", 0.5);
   s.record = Get<int>(root, "record_every", 0) > 0 || Get<bool>(root, "record_eval", false);
   if (s.runs_dir.empty()) s.runs_dir = ".";
   return s;
-}
-
-std::string MakeRunName(const RunSettings& s, std::time_t now) {
-  char stamp[32];
-  std::tm local{};
-  localtime_r(&now, &local);
-  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", &local);
-  return s.task + "__" + s.algorithm + (s.bayes ? "_bayes" : "") + "__" + std::to_string(s.seed) +
-         "__" + stamp;
 }
 
 RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
@@ -115,21 +101,16 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     plan.services.back().cpus = cpus.lockstep;
   }
   if (s.bayes) {
+    // Every setting but the run's files and CPUs comes from the run's config.yaml, as the
+    // agent sees it (task, seed, HER, EBP, checkpoint_every, bayes_lockstep, uncertainty.*).
     plan.services.push_back(service(
         "bdrl-uncertainty", "bdrl-uncertainty",
-        {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--task", s.task, "--run-id", id, "--seed",
-         std::to_string(s.seed), "--her-k", std::to_string(s.her ? s.her_k : 0), "--checkpoint",
-         plan.run_dir + "/bayes.bnn", "--checkpoint-every", std::to_string(s.checkpoint_every)}));
-    if (s.bayes_lockstep) plan.services.back().argv.push_back("--lockstep");
+        {Bin(o, "uncertainty_service/bdrl-uncertainty"), "--config", plan.run_dir + "/config.yaml",
+         "--run-id", id, "--checkpoint", plan.run_dir + "/bayes.bnn"}));
     // A resumed or evaluated run starts from the trained B_phi of the run it continues.
     if (const std::string resumed = ResumeDir(o.agent_args); !resumed.empty()) {
       plan.services.back().argv.insert(plan.services.back().argv.end(),
                                        {"--init-from", resumed + "/bayes.bnn"});
-    }
-    if (s.her && s.energy_priority > 0.0) {
-      plan.services.back().argv.insert(plan.services.back().argv.end(),
-                                       {"--energy-priority", std::to_string(s.energy_priority),
-                                        "--energy-clip", std::to_string(s.energy_clip)});
     }
     // Replies on the agent's CPU (it waits for them: no idle core to wake), updates elsewhere.
     if (!cpus.lockstep.empty() && !cpus.others.empty()) {

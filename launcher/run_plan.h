@@ -1,10 +1,10 @@
 // RunPlan: what one run consists of, with no LCM and no processes. The run's settings come from
 // the agent's effective configuration (bdrl-agent ... --print-config), so the config file,
 // --task/--algo/--bayes/--seed/--episodes and --set all count exactly as the agent sees them;
-// the plan then names the run and gives every service the same run id and run folder.
+// the plan then gives every service the same run id and run folder, and bdrl-uncertainty the
+// run's config.yaml (which bdrl-launch writes before starting it).
 #pragma once
 
-#include <ctime>
 #include <string>
 #include <vector>
 
@@ -16,18 +16,12 @@ namespace bdrl::launcher {
 struct RunSettings {
   std::string task, algorithm, runs_dir = "runs", run_name;
   bool bayes = false, her = false, record = false;
-  bool bayes_lockstep = true;  // bdrl-uncertainty --lockstep (the agent's key)
   long long seed = 1, episodes = 0;
-  int envs = 1, env_id_offset = 0, her_k = 0;
-  int checkpoint_every = 100;                       // the agent's, for bdrl-uncertainty too
-  double energy_priority = 0.0, energy_clip = 0.5;  // the agent's EBP, for bdrl-uncertainty
+  int envs = 1, env_id_offset = 0;
 };
 
 // Parses the YAML printed by bdrl-agent --print-config; throws std::runtime_error.
 RunSettings ParseEffectiveConfig(const std::string& yaml);
-
-// <task>__<algorithm>[_bayes]__<seed>__<YYYYMMDD-HHMMSS>, as bdrl-agent's own default.
-std::string MakeRunName(const RunSettings& s, std::time_t now);
 
 struct LaunchOptions {
   std::string build_dir;                // holds sim_service/, agent_service/, ...
@@ -51,9 +45,10 @@ struct RunPlan {
 };
 
 // The services of the run (logger, sims, uncertainty when Bayes is on, render), the agent and
-// the dashboard (with the agent's --resume DIR, bdrl-uncertainty gets --init-from
-// DIR/bayes.bnn), placed on CPUs by PlaceCpus(options.cpus, ...). `settings.run_name` must be
-// set; throws std::invalid_argument for a bad CPU list.
+// the dashboard, placed on CPUs by PlaceCpus(options.cpus, ...). bdrl-uncertainty reads its
+// settings from <run_dir>/config.yaml (--config); with the agent's --resume DIR it also gets
+// --init-from DIR/bayes.bnn. `settings.run_name` must be set; throws std::invalid_argument for
+// a bad CPU list.
 RunPlan MakeRunPlan(const LaunchOptions& options, const RunSettings& settings);
 
 }  // namespace bdrl::launcher

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Prints the learning-run table from <dir>/*/summary.json for every directory given."""
+"""Prints the learning-run table from <dir>/*/summary.json for every directory given. A run's
+task and algorithm are its summary's (older summaries without them: the folder name's)."""
 import json, os, statistics, sys, platform, subprocess
 
 runs = {}
@@ -9,10 +10,14 @@ for out in sys.argv[1:]:
         path = os.path.join(out, name, "summary.json")
         if not os.path.exists(path):
             continue
-        task, algo, seed = name.split("__")
+        r = json.load(open(path))
+        if "task" in r and "algorithm" in r:
+            task, algo = r["task"], r["algorithm"] + ("_bayes" if r.get("bayes") else "")
+        else:
+            task, algo = name.split("__")[:2]
         if label != "learning":
             algo += f" ({label})"
-        runs.setdefault((task, algo), []).append(json.load(open(path)))
+        runs.setdefault((task, algo), []).append(r)
 
 def cell(values, fmt="{:.1f}"):
     if not values:

@@ -49,47 +49,64 @@ mkdir -p "$out" "$results"
 source "$root/scripts/cpu_slots.sh"
 launch="$build/launcher/bdrl-launch"
 
-suffix() { if [ "$1" = bayes ]; then echo _bayes; fi; }  # variant -> run-name suffix
 url() { echo "udpm://239.255.76.67:$1?ttl=0&recv_buf_size=4194304"; }
 
-run_one() {  # task algo variant seed port cpu (the run's agent and sim)
-  local task=$1 algo=$2 variant=$3 seed=$4 p=$5 cpu=$6 bayes=off name
+cell_args() {  # task algo variant seed -> cell: the run's settings, as bdrl-launch takes them
+  local bayes=off
+  if [ "$3" = bayes ]; then bayes=on; fi
+  cell=(--config "$config" --task "$1" --algo "$2" --bayes "$bayes" --seed "$4"
+        --episodes "$episodes" --set runs_dir="$out" --set record_every=0 --set record_eval=false
+        "${extra[@]}")
+}
+
+# Run names come from bdrl-launch, the one run-name format; without the time tag, so a second
+# call finds the finished runs.
+run_name_of() {  # task algo variant seed
+  cell_args "$@"
+  "$launch" --print-run-name --run-tag "" "${cell[@]}"
+}
+
+run_one() {  # name task algo variant seed port cpu (the run's agent and sim)
+  local name=$1 algo=$3 p=$6 cpu=$7
   # One run at a time: bdrl-launch's own placement (--cpus auto); several: one CPU each.
   local cpus=auto
   if [ "$jobs" -gt 1 ]; then cpus=$cpu; fi
-  if [ "$variant" = bayes ]; then bayes=on; fi
-  name="${task}__${algo}$(suffix "$variant")__${seed}"
+  cell_args "$2" "$3" "$4" "$5"
   local dir="$out/$name" log="$out/$name.log"
   if [ ! -f "$dir/summary.json" ]; then
     rm -rf "$dir"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$name" \
-      --cpus "$cpus" --progress 60 --config "$config" --task "$task" --algo "$algo" --bayes "$bayes" \
-      --seed "$seed" --episodes "$episodes" --set runs_dir="$out" --set record_every=0 \
-      --set record_eval=false "${extra[@]}" >> "$log" 2>&1 || {
+      --cpus "$cpus" --progress 60 "${cell[@]}" >> "$log" 2>&1 || {
         echo "FAILED $name (see $log)"; return 0; }
   fi
   case " $eval_algos " in *" $algo "*) ;; *) return 0 ;; esac
-  local eval_name="${name}__eval${eval_episodes}"
+  local eval_args=(--resume "$dir" --eval "$eval_episodes" --set runs_dir="$out") eval_name
+  eval_name=$("$launch" --print-run-name --run-tag "eval$eval_episodes" "${eval_args[@]}")
   if [ ! -s "$out/$eval_name/evaluation.csv" ] || [ "$(wc -l < "$out/$eval_name/evaluation.csv")" -lt 2 ]; then
     rm -rf "${out:?}/$eval_name"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$eval_name" \
-      --cpus "$cpus" --progress 60 --resume "$dir" --eval "$eval_episodes" --set runs_dir="$out" \
-      >> "$log" 2>&1 || echo "FAILED evaluation of $name (see $log)"
+      --cpus "$cpus" --progress 60 "${eval_args[@]}" >> "$log" 2>&1 ||
+      echo "FAILED evaluation of $name (see $log)"
   fi
 }
 
 grid=()
+names=()
 for seed in $seeds; do for task in $tasks; do for algo in $algos; do for v in $variants; do
   grid+=("$task $algo $v $seed")
+  if [ "$report_only" = 0 ]; then
+    name=$(run_name_of "$task" "$algo" "$v" "$seed") || {
+      echo "reproduce.sh: bdrl-launch rejected the settings of $task $algo $v $seed" >&2; exit 2; }
+    names+=("$name")
+  fi
 done; done; done; done
 total=${#grid[@]}
 started=$(date +%s)
 
 progress() {  # prints done/total, the running runs' latest episode, an estimate of the time left
-  local done=0 line="" g t a v s n dir eps running=0
-  for g in "${grid[@]}"; do
-    read -r t a v s <<< "$g"
-    n="${t}__${a}$(suffix "$v")__${s}"
+  local done=0 line="" i n dir eps running=0
+  for i in "${!grid[@]}"; do
+    n="${names[$i]}"
     dir="$out/$n"
     if [ -f "$dir/summary.json" ]; then done=$((done + 1))
     elif [ -f "$dir/episodes.csv" ]; then
@@ -109,19 +126,18 @@ progress() {  # prints done/total, the running runs' latest episode, an estimate
 
 if [ "$report_only" = 0 ]; then
   skipped=0
-  for g in "${grid[@]}"; do
-    read -r t a v s <<< "$g"
-    if [ -f "$out/${t}__${a}$(suffix "$v")__${s}/summary.json" ]; then skipped=$((skipped + 1)); fi
+  for n in "${names[@]}"; do
+    if [ -f "$out/$n/summary.json" ]; then skipped=$((skipped + 1)); fi
   done
   echo "reproduce.sh: $total runs ($skipped finished already), $episodes episodes each, $jobs at once; logs in $out/<run>.log"
   last=0
-  for g in "${grid[@]}"; do
+  for i in "${!grid[@]}"; do
     while [ -z "$(slot_free "$jobs")" ]; do
       sleep 2
       if [ $(( $(date +%s) - last )) -ge 30 ]; then progress; last=$(date +%s); fi
     done
     # shellcheck disable=SC2086
-    slot_start "$jobs" run_one $g "$port"
+    slot_start "$jobs" run_one "${names[$i]}" ${grid[$i]} "$port"
     port=$((port + 1))
   done
   while [ "$(jobs -rp | wc -l)" -gt 0 ]; do

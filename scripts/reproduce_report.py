@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Report of scripts/reproduce.sh: results/table2.md (Table II beside the paper's numbers),
 Fig. 4-style learning curves and Fig. 5-style success bars, drawn with gnuplot (pngcairo).
-Inputs: <runs>/<task>__<algo>[_bayes]__<seed>/{summary.json,episodes.csv} and the SAC runs'
-test evaluations <runs>/<run>__eval<N>/evaluation.csv."""
+Inputs: <runs>/<run>/{summary.json,episodes.csv} (task, algorithm, Bayes and seed are the
+summary's) and the test evaluations <runs>/<run>__eval<N>/evaluation.csv (whose run is named by
+their config.yaml)."""
 import argparse, csv, json, os, statistics, subprocess, sys
 
 TASKS = ["FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide"]
@@ -24,13 +25,53 @@ PAPER = {
 WINDOW = 20  # moving average of each seed's curve before mean ± std over seeds
 
 
-def parse_name(name):
+def parse_name(name):  # summaries written before they carried the run's identity
     parts = name.split("__")
     if len(parts) != 3:
         return None
     task, algo, seed = parts
     bayes = algo.endswith("_bayes")
     return task, algo[:-6] if bayes else algo, bayes, seed
+
+
+def identity(summary, name):
+    """(task, algorithm, bayes, seed) of a finished run, from its summary.json."""
+    if all(k in summary for k in ("task", "algorithm", "bayes", "seed")):
+        return summary["task"], summary["algorithm"], bool(summary["bayes"]), str(summary["seed"])
+    return parse_name(name)
+
+
+def read_config(path):
+    """The flat `key: value  # help` lines of a run's config.yaml (bdrl-agent writes it)."""
+    out = {}
+    for line in open(path):
+        if line.startswith("#") or ": " not in line:
+            continue
+        key, value = line.rstrip("\n").split(": ", 1)
+        value = value.split("  # ", 1)[0].strip()
+        out[key] = value[1:-1] if len(value) >= 2 and value[0] == value[-1] == '"' else value
+    return out
+
+
+def test_runs(root):
+    """(task, algo, bayes, seed) -> (success rate, episodes) of the test evaluations in root:
+    the runs named with the tag eval<N> (scripts/reproduce.sh, bdrl-agent --eval N)."""
+    out = {}
+    for d in sorted(os.listdir(root)):
+        parts = d.split("__")
+        config, path = os.path.join(root, d, "config.yaml"), os.path.join(root, d, "evaluation.csv")
+        if len(parts) != 4 or not parts[3].startswith("eval") or not os.path.exists(path):
+            continue
+        rows = list(csv.DictReader(open(path)))
+        if not rows:
+            continue
+        if os.path.exists(config):
+            c = read_config(config)
+            key = (c.get("task"), c.get("algorithm"), c.get("bayes") == "true", c.get("seed"))
+        else:
+            key = parse_name("__".join(parts[:3]))
+        out.setdefault(key, (float(rows[-1]["success_rate"]), int(rows[-1]["num_episodes"])))
+    return out
 
 
 def cell(values, fmt="{:.2f}"):
@@ -57,17 +98,6 @@ def returns_of(path):
     return out
 
 
-def test_success(runs, name):
-    for d in sorted(os.listdir(runs)):
-        if d.startswith(name + "__eval"):
-            path = os.path.join(runs, d, "evaluation.csv")
-            if os.path.exists(path):
-                rows = list(csv.DictReader(open(path)))
-                if rows:
-                    return float(rows[-1]["success_rate"]), int(rows[-1]["num_episodes"])
-    return None
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", required=True, nargs="+",
@@ -78,17 +108,20 @@ def main():
     os.makedirs(a.results, exist_ok=True)
     runs = {}  # (task, algo, bayes) -> list of dicts
     for root in a.runs:
+        tests = test_runs(root)
         for name in sorted(os.listdir(root)):
-            key = parse_name(name)
             summary = os.path.join(root, name, "summary.json")
-            if not key or not os.path.exists(summary):
+            if not os.path.exists(summary):
+                continue
+            r = json.load(open(summary))
+            key = identity(r, name)
+            if not key:
                 continue
             task, algo, bayes, seed = key
-            r = json.load(open(summary))
             r["seed"], r["name"] = seed, name
             csv_path = os.path.join(root, name, "episodes.csv")
             r["curve"] = returns_of(csv_path) if os.path.exists(csv_path) else []
-            r["test"] = test_success(root, name)
+            r["test"] = tests.get((task, algo, bayes, seed))
             runs.setdefault((task, algo, bayes), []).append(r)
     if not runs:
         print("reproduce_report.py: no finished runs in " + " ".join(a.runs), file=sys.stderr)

@@ -10,3 +10,9 @@ target_link_libraries(bdrl_uncertainty PUBLIC bdrl_nn bdrl_agent bdrl_common bdr
 add_executable(bdrl-uncertainty uncertainty_main.cc)
 target_link_libraries(bdrl-uncertainty PRIVATE bdrl_uncertainty bdrl_transport CLI11::CLI11 Threads::Threads
                       bdrl_warnings)
+
+# The uncertainty.* keys of a run's config.yaml, for bdrl-agent (which writes them) and
+# bdrl-uncertainty --config (which reads them); headers only from bdrl_uncertainty.
+add_library(bdrl_uncertainty_options uncertainty_options.cc)
+target_link_libraries(bdrl_uncertainty_options PUBLIC bdrl_agent PRIVATE bdrl_warnings)
+target_link_libraries(bdrl-uncertainty PRIVATE bdrl_uncertainty_options)

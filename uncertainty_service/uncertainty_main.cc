@@ -26,6 +26,7 @@
 #include "common/nn/serialize.h"
 #include "common/signals.h"
 #include "uncertainty_service/lockstep.h"
+#include "uncertainty_service/uncertainty_options.h"
 #include "uncertainty_service/uncertainty_server.h"
 
 namespace {
@@ -286,6 +287,18 @@ int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOpt
   return 0;
 }
 
+// The value of --config FILE or --config=FILE, looked for before the flags are parsed: the
+// file's settings become the flags' defaults, so a flag given overrides them.
+std::string ConfigArgument(int argc, char** argv) {
+  std::string path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--config" && i + 1 < argc) path = argv[i + 1];
+    if (a.rfind("--config=", 0) == 0) path = a.substr(9);
+  }
+  return path;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -295,6 +308,38 @@ int main(int argc, char** argv) {
   std::string task;
   int state_dim = 0;
   uint64_t seed = 1;
+  bool fixed_dropout = false;
+  std::string config_path = ConfigArgument(argc, argv);
+  if (!config_path.empty()) {
+    try {
+      bdrl::agent::AgentOptions run;
+      bdrl::uncertainty::UncertaintyOptions u;
+      const bdrl::agent::ConfigSchema schema = bdrl::uncertainty::MakeRunSchema(&run, &u);
+      schema.Apply(bdrl::agent::LoadConfigFile(config_path));
+      bdrl::agent::ValidateAgentOptions(run);
+      bdrl::uncertainty::ValidateUncertaintyOptions(run, u);
+      const bdrl::uncertainty::UncertaintySettings r =
+          bdrl::uncertainty::ResolveUncertainty(run, u);
+      config = r.server;
+      shell.checkpoint = r.checkpoint;
+      shell.checkpoint_every = r.checkpoint_every;
+      shell.stats_every = r.stats_every;
+      shell.updates_per_episode = r.updates_per_episode;
+      shell.lockstep = r.lockstep;
+      shell.lockstep_config = r.lockstep_config;
+      task = run.task;
+      state_dim = config.network.state_dim;
+      seed = config.seed;
+      fixed_dropout = !config.network.concrete_dropout;
+    } catch (const bdrl::agent::ConfigError& e) {
+      spdlog::error("config: {}", e.what());
+      return 2;
+    }
+  }
+  app.add_option("--config", config_path,
+                 "a run's config.yaml (or any config of bdrl-agent): its task, seed, her/her_k, "
+                 "energy_priority, checkpoint_every, bayes_lockstep, run_name and uncertainty.* "
+                 "keys; the flags below override them");
   app.add_option("--task", task, "derive --state-dim: FetchReach 13, the others 28");
   app.add_option("--state-dim", state_dim, "normalised [observation, goal] length")
       ->check(CLI::Range(4, 4096));
@@ -303,7 +348,6 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "network init, training draws and dropout masks");
   app.add_option("--mc-samples", config.estimator.mc_samples, "T dropout samples")
       ->check(CLI::Range(1, 1000));
-  bool fixed_dropout = false;
   app.add_flag("--fixed-dropout", fixed_dropout,
                "keep p fixed (the spec) instead of learning it (concrete dropout)");
   app.add_option("--dropout", config.network.dropout, "dropout rate p (initial, if learned)")
@@ -348,6 +392,8 @@ int main(int argc, char** argv) {
                  "state file to start from while --checkpoint does not exist (bdrl-launch "
                  "--resume: the resumed run's bayes.bnn)");
   CLI11_PARSE(app, argc, argv);
+  // A --task flag over a config's task derives the state length again.
+  if (app.count("--task") > 0 && app.count("--state-dim") == 0) state_dim = 0;
   config.network.concrete_dropout = !fixed_dropout;
   if (shell.lockstep && shell.updates_per_episode <= 0) {
     spdlog::error("--updates-per-episode: --lockstep needs a budget > 0");

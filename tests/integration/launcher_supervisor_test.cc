@@ -211,19 +211,8 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   RunSettings s = ParseEffectiveConfig(yaml);
   EXPECT_EQ(s.task, "FetchPush");
   EXPECT_TRUE(s.bayes && s.her && s.record);
-  EXPECT_TRUE(s.bayes_lockstep);  // the agent's default when the key is absent
-  EXPECT_FALSE(ParseEffectiveConfig(yaml + "bayes_lockstep: false\n").bayes_lockstep);
   EXPECT_EQ(s.seed, 7);
-  std::tm t{};
-  t.tm_year = 124;
-  t.tm_mon = 0;
-  t.tm_mday = 2;
-  t.tm_hour = 3;
-  t.tm_min = 4;
-  t.tm_sec = 5;
-  t.tm_isdst = -1;
-  s.run_name = MakeRunName(s, std::mktime(&t));
-  EXPECT_EQ(s.run_name, "FetchPush__sac_bayes__7__20240102-030405");
+  s.run_name = "FetchPush__sac_bayes__7__20240102-030405";
   LaunchOptions o;
   o.build_dir = "/b";
   o.sims = 2;
@@ -248,22 +237,18 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   EXPECT_EQ(plan.services[2].argv,
             (std::vector<std::string>{"/b/sim_service/bdrl-sim", "--task", "FetchPush", "--envs",
                                       "2", "--id-offset", "4", "--run-id", s.run_name}));
-  // bdrl-uncertainty replays as the agent does: HER's k and the energy prioritisation.
+  // bdrl-uncertainty takes its settings from the run's config.yaml, its files from the plan.
   const std::vector<std::string>& u = plan.services[3].argv;
   const auto after = [&](const std::string& flag) {
     const auto it = std::find(u.begin(), u.end(), flag);
     return it == u.end() || it + 1 == u.end() ? std::string() : *(it + 1);
   };
-  EXPECT_EQ(after("--her-k"), "4");
-  EXPECT_EQ(after("--energy-priority"), "0.800000");
-  EXPECT_EQ(after("--init-from"), "");           // not a resumed run
-  EXPECT_EQ(after("--checkpoint-every"), "25");  // both checkpoint at the agent's cadence
-  // Deterministic replies unless the config asks for the asynchronous service.
-  EXPECT_NE(std::find(u.begin(), u.end(), "--lockstep"), u.end());
-  RunSettings async = s;
-  async.bayes_lockstep = false;
-  const std::vector<std::string> ua = MakeRunPlan(o, async).services[3].argv;
-  EXPECT_EQ(std::find(ua.begin(), ua.end(), "--lockstep"), ua.end());
+  EXPECT_EQ(after("--config"), plan.run_dir + "/config.yaml");
+  EXPECT_EQ(after("--checkpoint"), plan.run_dir + "/bayes.bnn");
+  EXPECT_EQ(after("--init-from"), "");  // not a resumed run
+  for (const char* flag : {"--her-k", "--seed", "--lockstep", "--energy-priority", "--task"}) {
+    EXPECT_EQ(std::find(u.begin(), u.end(), flag), u.end()) << flag << " is the config's";
+  }
   EXPECT_EQ(plan.agent.argv.back(), "run_name=" + s.run_name);
   EXPECT_FALSE(plan.agent.restart);
   EXPECT_TRUE(plan.dashboard.argv.empty());

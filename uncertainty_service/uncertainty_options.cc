@@ -1,0 +1,94 @@
+#include "uncertainty_service/uncertainty_options.h"
+
+namespace bdrl::uncertainty {
+
+void AddUncertaintyKeys(agent::ConfigSchema* s, UncertaintyOptions* o) {
+  s->Add("uncertainty.state_dim", &o->state_dim, "[observation, goal] length; 0: from the task");
+  s->Add("uncertainty.mc_samples", &o->mc_samples, "T dropout samples per estimate");
+  s->Add("uncertainty.fixed_dropout", &o->fixed_dropout,
+         "keep the dropout rate fixed instead of learning it (concrete dropout)");
+  s->Add("uncertainty.dropout", &o->dropout, "dropout rate p (initial, if learned)");
+  s->Add("uncertainty.warmup_episodes", &o->warmup_episodes,
+         "N_warm: policy actions until trained on this many episodes");
+  s->Add("uncertainty.warmup_updates", &o->warmup_updates, "updates before the selector acts");
+  s->Add("uncertainty.hidden", &o->hidden, "B_phi trunk hidden sizes");
+  s->Add("uncertainty.return_hidden", &o->return_hidden, "return head hidden units");
+  s->Add("uncertainty.batch_size", &o->batch_size, "transitions per B_phi update");
+  s->Add("uncertainty.updates_per_episode", &o->updates_per_episode,
+         "B_phi update budget per episode seen (0: unlimited, not with bayes_lockstep)");
+  s->Add("uncertainty.lockstep_gap", &o->lockstep_gap,
+         "seconds to wait for a missing episode before skipping it (bayes_lockstep)");
+  s->Add("uncertainty.lockstep_wait", &o->lockstep_wait,
+         "seconds a request waits for its snapshot (bayes_lockstep)");
+  s->Add("uncertainty.stats_every", &o->stats_every, "episodes between BAYES_TRAIN messages");
+}
+
+agent::ConfigSchema MakeRunSchema(agent::AgentOptions* agent, UncertaintyOptions* uncertainty) {
+  agent::ConfigSchema s = agent::MakeAgentSchema(agent);
+  AddUncertaintyKeys(&s, uncertainty);
+  return s;
+}
+
+void ValidateUncertaintyOptions(const agent::AgentOptions& a, const UncertaintyOptions& u) {
+  const auto require = [](bool ok, const std::string& key, const std::string& why) {
+    if (!ok) throw agent::ConfigError("bad value for key 'uncertainty." + key + "': " + why);
+  };
+  require(u.state_dim == 0 || (u.state_dim >= 4 && u.state_dim <= 4096), "state_dim",
+          "must be 0 or in 4..4096");
+  require(u.mc_samples >= 1 && u.mc_samples <= 1000, "mc_samples", "must be in 1..1000");
+  require(u.dropout >= 0.0f && u.dropout <= 0.95f, "dropout", "must be in [0, 0.95]");
+  require(u.warmup_episodes >= 0, "warmup_episodes", "must be >= 0");
+  require(u.warmup_updates >= 0, "warmup_updates", "must be >= 0");
+  require(!u.hidden.empty() && u.hidden.size() <= 8, "hidden", "must have 1..8 sizes");
+  require(u.return_hidden >= 1 && u.return_hidden <= 4096, "return_hidden", "must be in 1..4096");
+  require(u.batch_size >= 1 && u.batch_size <= 65536, "batch_size", "must be in 1..65536");
+  require(u.updates_per_episode >= 0, "updates_per_episode", "must be >= 0");
+  require(u.updates_per_episode > 0 || !(a.trainer.bayes && a.bayes_lockstep),
+          "updates_per_episode", "bayes_lockstep needs a budget > 0");
+  require(u.lockstep_gap >= 0 && u.lockstep_gap <= 60, "lockstep_gap", "must be in [0, 60]");
+  require(u.lockstep_wait >= 0 && u.lockstep_wait <= 60, "lockstep_wait", "must be in [0, 60]");
+  require(u.stats_every >= 1, "stats_every", "must be >= 1");
+}
+
+int TaskStateDim(const std::string& task) {
+  if (task == "FetchReach") return 13;
+  if (task == "FetchPush" || task == "FetchPickAndPlace" || task == "FetchSlide") return 28;
+  return 0;
+}
+
+UncertaintySettings ResolveUncertainty(const agent::AgentOptions& a, const UncertaintyOptions& u) {
+  UncertaintySettings r;
+  UncertaintyServerConfig& c = r.server;
+  c.network.state_dim = u.state_dim != 0 ? u.state_dim : TaskStateDim(a.task);
+  if (c.network.state_dim == 0) {
+    throw agent::ConfigError("bad value for key 'task': no state length known for '" + a.task +
+                             "' (set uncertainty.state_dim)");
+  }
+  c.estimator.mc_samples = u.mc_samples;
+  c.network.concrete_dropout = !u.fixed_dropout;
+  c.network.dropout = u.dropout;
+  c.warmup_episodes = u.warmup_episodes;
+  c.warmup_updates = u.warmup_updates;
+  c.network.hidden = u.hidden;
+  c.network.return_hidden = u.return_hidden;
+  c.trainer.batch_size = u.batch_size;
+  // B_phi replays as the agent does: HER's k (0 without HER) and, with HER, the EBP draws.
+  c.trainer.her_k = a.trainer.her ? a.trainer.her_k : 0;
+  if (a.trainer.her && a.trainer.energy_priority.fraction > 0.0) {
+    c.trainer.energy_priority.fraction = a.trainer.energy_priority.fraction;
+    c.trainer.energy_priority.clip = a.trainer.energy_priority.clip;
+  }
+  c.seed = static_cast<uint64_t>(a.trainer.seed);
+  c.run_id = a.run_name;
+  if (!a.run_name.empty()) r.checkpoint = a.runs_dir + "/" + a.run_name + "/bayes.bnn";
+  r.checkpoint_every = a.checkpoint_every;
+  r.stats_every = u.stats_every;
+  r.updates_per_episode = u.updates_per_episode;
+  r.lockstep = a.bayes_lockstep;
+  r.lockstep_config.gap_s = u.lockstep_gap;
+  r.lockstep_config.wait_s = u.lockstep_wait;
+  r.lockstep_config.updates_per_episode = u.updates_per_episode;
+  return r;
+}
+
+}  // namespace bdrl::uncertainty
