@@ -81,7 +81,8 @@ run_one() {  # name task algo variant seed port cpu (the run's agent and sim)
   fi
   case " $eval_algos " in *" $algo "*) ;; *) return 0 ;; esac
   local eval_args=(--resume "$dir" --eval "$eval_episodes" --set runs_dir="$out") eval_name
-  eval_name=$("$launch" --print-run-name --run-tag "eval$eval_episodes" "${eval_args[@]}")
+  eval_name=$("$launch" --print-run-name --run-tag "eval$eval_episodes" "${eval_args[@]}") || {
+    echo "FAILED evaluation of $name: no run name (see $log)"; return 0; }
   if [ ! -s "$out/$eval_name/evaluation.csv" ] || [ "$(wc -l < "$out/$eval_name/evaluation.csv")" -lt 2 ]; then
     rm -rf "${out:?}/$eval_name"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$eval_name" \
