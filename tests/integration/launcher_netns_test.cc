@@ -1,7 +1,8 @@
 // bdrl-launch end to end in a private network namespace: a tiny Bayes-on FetchReach run leaves
 // a complete run folder; a service killed mid-run is restarted (a new heartbeat pid and a
 // launch.log line), and a restarted bdrl-uncertainty goes on from its checkpoint, replay
-// included; SIGTERM to the launcher stops every child it started.
+// included; summary.json names the run (task, algorithm, Bayes, seed, config hash, revision) and
+// config.yaml holds bdrl-uncertainty's section; SIGTERM to the launcher stops every child.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -10,12 +11,14 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
 #include "common/lcm_bus.h"
+#include "common/run_identity.h"
 #include "support/child_process.h"
 
 namespace bdrl {
@@ -106,6 +109,18 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   }
   EXPECT_NE(Read(dir + "/logs/launch.log").find("restarted bdrl-render"), std::string::npos);
   EXPECT_NE(Read(dir + "/summary.json").find("\"episodes\": 24"), std::string::npos);
+  const nlohmann::json summary = nlohmann::json::parse(Read(dir + "/summary.json"));
+  EXPECT_EQ(summary.at("run_name"), "tiny");
+  EXPECT_EQ(summary.at("task"), "FetchReach");
+  EXPECT_EQ(summary.at("algorithm"), "sac");
+  EXPECT_EQ(summary.at("bayes"), true);
+  EXPECT_EQ(summary.at("seed"), 1);
+  EXPECT_EQ(summary.at("git_revision"), GitRevision());
+  const std::string config = Read(dir + "/config.yaml");
+  EXPECT_EQ(summary.at("config_fnv1a64"), Fnv1a64Hex(config));
+  // bdrl-uncertainty started from this file (the launcher passes --config, not its keys).
+  EXPECT_NE(config.find("\nuncertainty.mc_samples: 20"), std::string::npos) << config;
+  EXPECT_NE(Read(dir + "/logs/bdrl-uncertainty.log").find("state_dim 13, T 20"), std::string::npos);
   // 24 training + 2 evaluation episodes, one CSV row each, below the header.
   const std::string csv = Read(dir + "/episodes.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 27);
