@@ -19,5 +19,6 @@ endif()
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/experiment_main.cc")
   add_executable(bdrl-experiment experiment_main.cc)
-  target_link_libraries(bdrl-experiment PRIVATE bdrl_agent_envs CLI11::CLI11 bdrl_warnings)
+  target_link_libraries(bdrl-experiment PRIVATE bdrl_agent_envs bdrl_uncertainty_options
+                        CLI11::CLI11 bdrl_warnings)
 endif()

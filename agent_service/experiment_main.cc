@@ -14,6 +14,7 @@
 #include "agent_service/env_adapters.h"
 #include "common/clock.h"
 #include "sim_service/scripted_push.h"
+#include "uncertainty_service/uncertainty_options.h"
 
 namespace bdrl::agent {
 namespace {
@@ -149,13 +150,16 @@ int main(int argc, char** argv) {
   app.add_option("--demo-noise", demo_noise, "probability of a random action in a demonstration");
   CLI11_PARSE(app, argc, argv);
   AgentOptions o;
-  ConfigSchema schema = MakeAgentSchema(&o);
+  // A run's config.yaml holds uncertainty.* too; accepted (and checked), unused in process.
+  bdrl::uncertainty::UncertaintyOptions uncertainty;
+  ConfigSchema schema = bdrl::uncertainty::MakeRunSchema(&o, &uncertainty);
   try {
     FlatConfig flat;
     if (!config.empty()) flat = LoadConfigFile(config);
     for (const auto& s : sets) ApplyOverride(s, &flat);
     schema.Apply(flat);
     ValidateAgentOptions(o);
+    bdrl::uncertainty::ValidateUncertaintyOptions(o, uncertainty);
     const bdrl::sim::TaskId task = RequireTask(o.task);
     FetchVectorEnv env(task, o.envs);
     const VectorEnvSpec& spec = env.spec();
