@@ -2,7 +2,8 @@
 # without LCM. bdrl-uncertainty: the thin LCM shell around it.
 add_library(bdrl_uncertainty bayesian_network.cc bayesian_trainer.cc hindsight_return_replay.cc
             in_process_selector.cc metropolis_hastings_selector.cc return_distribution.cc
-            lockstep.cc uncertainty_estimator.cc uncertainty_server.cc)
+            lockstep.cc reference_tracker.cc reply_cache.cc uncertainty_estimator.cc
+            uncertainty_server.cc)
 target_include_directories(bdrl_uncertainty PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_uncertainty PUBLIC bdrl_nn bdrl_agent bdrl_common bdrl_lcmtypes
                       PRIVATE bdrl_warnings)

@@ -43,4 +43,27 @@ ChainResult MetropolisHastingsSelector::RunChain(float initial_score, const floa
   return result;
 }
 
+ActionChoice MetropolisHastingsSelector::Choose(const CandidateScores& s, bool active,
+                                                bool evaluation, float tau, nn::Rng& rng) const {
+  ActionChoice choice;
+  if (!active) return choice;
+  const bool advantage = config_.advantage_score;
+  const float margin = config_.advantage_margin;
+  if (evaluation) {
+    // Greedy between a_pi and a_hat: by g (a_hat only if confidently better), or by f.
+    if (advantage ? s.mean_advantage > margin : s.mean_score > s.policy_score) {
+      choice.candidate = ActionChoice::kMean;
+    }
+    return choice;
+  }
+  const ChainResult chain =
+      advantage ? RunChain(margin, s.proposal_advantages, s.num_proposals, tau, rng)
+                : RunChain(s.policy_score, s.proposal_scores, s.num_proposals, tau, rng);
+  if (chain.state >= 0) choice.candidate = chain.state;
+  choice.acceptance = static_cast<float>(chain.acceptance_rate());
+  choice.accepted = chain.accepted;
+  choice.proposals = chain.proposals;
+  return choice;
+}
+
 }  // namespace bdrl::uncertainty

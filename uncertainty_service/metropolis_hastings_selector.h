@@ -6,6 +6,8 @@
 // With advantage_score (the default) the server scores the initial state a_pi as the margin m
 // and each proposal by g(a'), the lower confidence bound of its advantage over a_pi, so a'
 // replaces a_pi with probability min(1, exp((g(a') - m) / tau)).
+// Choose() is the whole per-step rule: a_pi while warming up, greedy a_hat-or-a_pi in
+// evaluation, the chain otherwise.
 #pragma once
 
 #include <cstdint>
@@ -40,6 +42,26 @@ struct ChainResult {
   }
 };
 
+// One env step's candidate scores (UncertaintyEstimator's).
+struct CandidateScores {
+  float policy_score = 0.0f;                   // f(a_pi)
+  float mean_score = 0.0f;                     // f(a_hat)
+  float mean_advantage = 0.0f;                 // g(a_hat)
+  const float* proposal_scores = nullptr;      // f(a'_j), J values
+  const float* proposal_advantages = nullptr;  // g(a'_j), J values
+  int num_proposals = 0;                       // J
+};
+
+// What the selector executes for one env step.
+struct ActionChoice {
+  static constexpr int kPolicy = -1;  // a_pi
+  static constexpr int kMean = -2;    // a_hat (evaluation)
+  int candidate = kPolicy;            // kPolicy, kMean or proposal j >= 0
+  float acceptance = 0.0f;            // the chain's acceptance rate (0 without a chain)
+  int accepted = 0, proposals = 0;    // the chain's counts
+  bool bayes() const { return candidate != kPolicy; }
+};
+
 class MetropolisHastingsSelector {
  public:
   /// @throws std::invalid_argument on J < 1 or a non-positive temperature.
@@ -52,6 +74,12 @@ class MetropolisHastingsSelector {
   /// Runs the chain from the initial state's score over the J proposal scores.
   static ChainResult RunChain(float initial_score, const float* proposal_scores, int num_proposals,
                               float tau, nn::Rng& rng);
+
+  /// The executed action. Not `active` (warming up): a_pi. Evaluation: a_hat if it scores
+  /// better (g(a_hat) > m, or f(a_hat) > f(a_pi)), else a_pi. Otherwise the chain from a_pi
+  /// over the J proposals, scored by g - m or f. Only the chain draws from `rng`.
+  ActionChoice Choose(const CandidateScores& scores, bool active, bool evaluation, float tau,
+                      nn::Rng& rng) const;
 
   /// Probability that the chain moves from score f_cur to f_new.
   static double AcceptanceProbability(float f_cur, float f_new, float tau);

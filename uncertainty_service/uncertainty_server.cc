@@ -55,53 +55,62 @@ void Flatten(const Rows& rows, std::vector<float>* out) {
   for (const auto& row : rows) out->insert(out->end(), row.begin(), row.end());
 }
 
-}  // namespace
-
-UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
-    : config_(config),
-      net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
-      serve_net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
-      params_(net_->parameters()),
-      serve_params_(serve_net_->parameters()),
-      trainer_(*net_, config.network.state_dim - config.goal_dim, config.goal_dim, config.trainer,
-               config.seed),
-      estimator_(*serve_net_, config.estimator),
-      selector_(config.selector),
-      reference_rng_(Mix(config.seed ^ 0x5EED)) {
+int CheckedCacheSize(const UncertaintyServerConfig& config) {
   if (config.max_envs < 1 || config.reply_cache < 1) {
     throw std::invalid_argument("UncertaintyServer: max_envs and reply_cache must be >= 1");
   }
-  cache_.resize(static_cast<size_t>(config.reply_cache));
-  cache_valid_.assign(cache_.size(), false);
-  requests_ = counters_.Register("requests");
-  replies_ = counters_.Register("replies");
-  duplicates_ = counters_.Register("duplicates");
-  bad_request_ = counters_.Register("bad_request");
-  decode_error_ = counters_.Register("decode_error");
-  episodes_seen_ = counters_.Register("episodes_seen");
-  updates_ = counters_.Register("updates");
-  bad_episode_ = counters_.Register("bad_episode");
-  foreign_ = counters_.Register("foreign");
+  return config.reply_cache;
+}
+
+ReferenceTrackerConfig ReferenceConfig(const UncertaintyServerConfig& config) {
+  ReferenceTrackerConfig r;
+  r.obs_dim = config.network.state_dim - config.goal_dim;
+  r.goal_dim = config.goal_dim;
+  r.action_dim = config.network.action_dim;
+  r.capacity = config.reference_states;
+  r.stride = config.reference_stride;
+  r.mc_samples = config.estimator.mc_samples;
+  return r;
+}
+
+}  // namespace
+
+// Both copies of B_phi start from the same draw of the initial weights.
+UncertaintyServer::Serving::Serving(const UncertaintyServerConfig& config, uint64_t init_seed)
+    : net(std::make_unique<BayesianNetwork>(config.network, init_seed)),
+      params(net->parameters()),
+      estimator(*net, config.estimator),
+      cache(CheckedCacheSize(config)) {}
+
+UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
+    : config_(config),
+      selector_(config.selector),
+      net_(std::make_unique<BayesianNetwork>(config.network, Mix(config.seed))),
+      params_(net_->parameters()),
+      trainer_(*net_, config.network.state_dim - config.goal_dim, config.goal_dim, config.trainer,
+               config.seed),
+      reference_(ReferenceConfig(config), Mix(config.seed ^ 0x5EED)),
+      serving_(config, Mix(config.seed)) {
+  ids_.requests = counters_.Register("requests");
+  ids_.replies = counters_.Register("replies");
+  ids_.duplicates = counters_.Register("duplicates");
+  ids_.bad_request = counters_.Register("bad_request");
+  ids_.decode_error = counters_.Register("decode_error");
+  ids_.episodes_seen = counters_.Register("episodes_seen");
+  ids_.updates = counters_.Register("updates");
+  ids_.bad_episode = counters_.Register("bad_episode");
+  ids_.foreign = counters_.Register("foreign");
 }
 
 bool UncertaintyServer::warm() const {
   return episodes_ >= config_.warmup_episodes && updates_done_ >= config_.warmup_updates;
 }
 
-int UncertaintyServer::RegisterCounter(const std::string& name) {
-  std::lock_guard<std::mutex> lock(counters_mutex_);
-  return counters_.Register(name);
-}
+int UncertaintyServer::RegisterCounter(const std::string& name) { return counters_.Register(name); }
 
-void UncertaintyServer::Count(int index, int64_t amount) {
-  std::lock_guard<std::mutex> lock(counters_mutex_);
-  counters_.Add(index, amount);
-}
+void UncertaintyServer::Count(int index, int64_t amount) { counters_.Add(index, amount); }
 
-CounterSet UncertaintyServer::counters() const {
-  std::lock_guard<std::mutex> lock(counters_mutex_);
-  return counters_;
-}
+CounterSet UncertaintyServer::counters() const { return counters_.Snapshot(); }
 
 std::vector<nn::Parameter> UncertaintyServer::parameters() { return params_; }
 
@@ -109,29 +118,7 @@ std::vector<nn::NamedTensor> UncertaintyServer::CheckpointTensors(
     const std::vector<nn::TensorInfo>* file) {
   std::vector<nn::NamedTensor> tensors = nn::ValuesOf(params_);
   for (const nn::NamedTensor& t : trainer_.State(file)) tensors.push_back(t);
-  const int od = config_.network.state_dim - config_.goal_dim, gd = config_.goal_dim;
-  const int k = config_.network.action_dim;
-  int rows = static_cast<int>(reference_goal_.size()) / gd;
-  reference_state_present_ = true;
-  if (file != nullptr) {
-    const nn::TensorInfo* saved = nn::FindTensor(*file, "server.reference_obs");
-    reference_state_present_ = saved != nullptr;
-    if (!reference_state_present_) return tensors;
-    rows = static_cast<int>(saved->rows);
-  }
-  reference_obs_state_.resize(rows, od);
-  reference_goal_state_.resize(rows, gd);
-  reference_prev_state_.resize(rows, k);
-  if (file == nullptr) {
-    std::copy(reference_obs_.begin(), reference_obs_.end(), reference_obs_state_.data());
-    std::copy(reference_goal_.begin(), reference_goal_.end(), reference_goal_state_.data());
-    std::copy(reference_prev_.begin(), reference_prev_.end(), reference_prev_state_.data());
-  }
-  reference_rng_state_ = nn::PackRng(reference_rng_);
-  tensors.push_back({"server.reference_obs", &reference_obs_state_});
-  tensors.push_back({"server.reference_goal", &reference_goal_state_});
-  tensors.push_back({"server.reference_prev", &reference_prev_state_});
-  tensors.push_back({"server.reference_rng", &reference_rng_state_});
+  reference_.AppendCheckpointTensors(file, &tensors);
   return tensors;
 }
 
@@ -149,18 +136,9 @@ UncertaintyServer::Loaded UncertaintyServer::LoadCheckpoint(const std::string& p
     nn::LoadTensors(path, nn::ValuesOf(params_));
   } else {
     nn::LoadTensors(path, CheckpointTensors(&file));  // all or nothing
-    nn::Rng reference_rng;
-    if (reference_state_present_) nn::UnpackRng(reference_rng_state_, &reference_rng);
+    reference_.DecodeLoaded();
     loaded = trainer_.LoadedState() ? Loaded::kFull : Loaded::kNoReplay;
-    if (reference_state_present_) {
-      const auto assign = [](const nn::Matrix& m, std::vector<float>* v) {
-        v->assign(m.data(), m.data() + m.size());
-      };
-      assign(reference_obs_state_, &reference_obs_);
-      assign(reference_goal_state_, &reference_goal_);
-      assign(reference_prev_state_, &reference_prev_);
-      reference_rng_ = reference_rng;
-    }
+    reference_.ApplyLoaded();
     episodes_ = trainer_.episodes();
     updates_done_ = trainer_.updates();
   }
@@ -169,9 +147,9 @@ UncertaintyServer::Loaded UncertaintyServer::LoadCheckpoint(const std::string& p
 }
 
 void UncertaintyServer::SyncServingWeights() {
-  std::lock_guard<std::mutex> lock(serve_mutex_);
-  for (size_t i = 0; i < params_.size(); ++i) *serve_params_[i].value = *params_[i].value;
-  serving_snapshot_ = false;
+  std::lock_guard<std::mutex> lock(serving_.mutex);
+  for (size_t i = 0; i < params_.size(); ++i) *serving_.params[i].value = *params_[i].value;
+  serving_.snapshot = false;
 }
 
 WeightSnapshot UncertaintyServer::Snapshot(int64_t key) {
@@ -195,32 +173,27 @@ UncertaintyServer::Outcome UncertaintyServer::HandleRequest(const uncertainty_re
                                                             uint64_t mask_stream) {
   *reply = nullptr;
   if (!config_.run_id.empty() && request.run_id != config_.run_id) {
-    Count(foreign_);
+    Count(ids_.foreign);
     return Outcome::kForeign;
   }
-  Count(requests_);
-  Count(replies_);
-  std::lock_guard<std::mutex> lock(serve_mutex_);
-  for (size_t i = 0; i < cache_.size(); ++i) {
-    if (cache_valid_[i] && cache_[i].seq == request.seq && cache_[i].run_id == request.run_id) {
-      Count(duplicates_);
-      *reply = &cache_[i];
-      return Outcome::kDuplicate;
+  Count(ids_.requests);
+  Count(ids_.replies);
+  std::lock_guard<std::mutex> lock(serving_.mutex);
+  if (const uncertainty_reply_t* kept = serving_.cache.Find(request.seq, request.run_id)) {
+    Count(ids_.duplicates);
+    *reply = kept;
+    return Outcome::kDuplicate;
+  }
+  if (weights != nullptr && (!serving_.snapshot || serving_.key != weights->key)) {
+    for (size_t i = 0; i < serving_.params.size(); ++i) {
+      *serving_.params[i].value = weights->values[i];
     }
+    serving_.key = weights->key;
+    serving_.snapshot = true;
   }
-  if (weights != nullptr && (!serving_snapshot_ || serving_key_ != weights->key)) {
-    for (size_t i = 0; i < serve_params_.size(); ++i) *serve_params_[i].value = weights->values[i];
-    serving_key_ = weights->key;
-    serving_snapshot_ = true;
-  }
-  uncertainty_reply_t* slot = &cache_[cache_next_];
-  cache_valid_[cache_next_] = true;
-  cache_next_ = (cache_next_ + 1) % cache_.size();
+  uncertainty_reply_t* slot = serving_.cache.Claim();
   Answer(request, weights != nullptr ? weights->warm : warm(), mask_stream, slot);
-  {
-    std::lock_guard<std::mutex> counters_lock(counters_mutex_);
-    last_run_id_ = request.run_id;
-  }
+  counters_.SetRunId(request.run_id);
   *reply = slot;
   return Outcome::kAnswered;
 }
@@ -253,7 +226,7 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   reply->seq = request.seq;
   std::string error;
   if (!Validate(request, &error)) {
-    Count(bad_request_);
+    Count(ids_.bad_request);
     reply->status = uncertainty_reply_t::STATUS_BAD_REQUEST;
     reply->error = error;
     reply->num_envs = reply->action_dim = 0;
@@ -266,11 +239,13 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
     return;
   }
   const int n = request.num_envs, k = request.action_dim;
-  Flatten(request.state, &state_);
-  Flatten(request.prev_action, &prev_action_);
-  Flatten(request.policy_action, &policy_action_);
+  Serving& s = serving_;
+  Flatten(request.state, &s.state);
+  Flatten(request.prev_action, &s.prev_action);
+  Flatten(request.policy_action, &s.policy_action);
+  // The request's dropout masks and chain draws: one stream per (seed, mask_stream).
   nn::Rng rng(Mix(config_.seed ^ Mix(mask_stream)));
-  estimator_.Estimate(state_.data(), prev_action_.data(), policy_action_.data(), n, rng);
+  s.estimator.Estimate(s.state.data(), s.prev_action.data(), s.policy_action.data(), n, rng);
 
   reply->status = active ? uncertainty_reply_t::STATUS_OK : uncertainty_reply_t::STATUS_WARMING_UP;
   reply->error.clear();
@@ -285,48 +260,34 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   const float tau = selector_.Temperature(request.episode);
   for (int e = 0; e < n; ++e) {
     const auto i = static_cast<size_t>(e);
-    const EnvEstimate& est = estimator_.estimate(e);
-    const float* chosen = &policy_action_[i * static_cast<size_t>(k)];
-    int8_t source = uncertainty_reply_t::SOURCE_POLICY;
-    float acceptance = 0.0f;
-    const bool advantage = config_.selector.advantage_score;
-    const float margin = config_.selector.advantage_margin;
-    if (active && request.evaluation) {
-      // Greedy between a_pi and a_hat: by g (a_hat only if confidently better), or by f.
-      if (advantage ? est.mean_advantage > margin : est.mean_score > est.policy_score) {
-        chosen = estimator_.mean_action(e);
-        source = uncertainty_reply_t::SOURCE_BAYES;
-      }
-    } else if (active) {
-      const ChainResult chain =
-          advantage
-              ? MetropolisHastingsSelector::RunChain(margin, estimator_.proposal_advantages(e),
-                                                     config_.estimator.proposals, tau, rng)
-              : MetropolisHastingsSelector::RunChain(est.policy_score,
-                                                     estimator_.proposal_scores(e),
-                                                     config_.estimator.proposals, tau, rng);
-      if (chain.state >= 0) {
-        chosen = estimator_.proposal(e, chain.state);
-        source = uncertainty_reply_t::SOURCE_BAYES;
-      }
-      acceptance = static_cast<float>(chain.acceptance_rate());
-      window_accepted_ += chain.accepted;
-      window_proposals_ += chain.proposals;
-    }
+    const EnvEstimate& est = s.estimator.estimate(e);
+    CandidateScores scores;
+    scores.policy_score = est.policy_score;
+    scores.mean_score = est.mean_score;
+    scores.mean_advantage = est.mean_advantage;
+    scores.proposal_scores = s.estimator.proposal_scores(e);
+    scores.proposal_advantages = s.estimator.proposal_advantages(e);
+    scores.num_proposals = config_.estimator.proposals;
+    const ActionChoice choice = selector_.Choose(scores, active, request.evaluation, tau, rng);
+    const float* chosen = &s.policy_action[i * static_cast<size_t>(k)];
+    if (choice.candidate == ActionChoice::kMean) chosen = s.estimator.mean_action(e);
+    if (choice.candidate >= 0) chosen = s.estimator.proposal(e, choice.candidate);
+    s.window_accepted += choice.accepted;
+    s.window_proposals += choice.proposals;
     reply->action[i].assign(chosen, chosen + k);
-    reply->source[i] = source;
+    reply->source[i] =
+        choice.bayes() ? uncertainty_reply_t::SOURCE_BAYES : uncertainty_reply_t::SOURCE_POLICY;
     reply->u_model[i] = est.u_model;
     reply->u_aleatoric[i] = est.u_aleatoric;
     reply->u_reward[i] = est.u_reward;
-    reply->acceptance_rate[i] = acceptance;
+    reply->acceptance_rate[i] = choice.acceptance;
   }
-  env_steps_ += n;
 }
 
 bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) {
   error->clear();
   if (!config_.run_id.empty() && d.run_id != config_.run_id) {
-    Count(foreign_);
+    Count(ids_.foreign);
     return false;
   }
   std::lock_guard<std::mutex> lock(train_mutex_);
@@ -358,55 +319,19 @@ bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) 
     }
   }
   if (!error->empty()) {
-    Count(bad_episode_);
+    Count(ids_.bad_episode);
     return false;
   }
-  Count(episodes_seen_);
-  {
-    std::lock_guard<std::mutex> counters_lock(counters_mutex_);
-    last_run_id_ = d.run_id;
-  }
-  KeepReferenceStates(episode_);
+  Count(ids_.episodes_seen);
+  counters_.SetRunId(d.run_id);
+  reference_.Keep(episode_);
   episodes_ = trainer_.episodes();
   return true;
 }
 
-void UncertaintyServer::KeepReferenceStates(const agent::Episode& e) {
-  const int od = config_.network.state_dim - config_.goal_dim, gd = config_.goal_dim;
-  const int k = config_.network.action_dim, stride = std::max(1, config_.reference_stride);
-  for (int t = 0; t < e.num_steps; t += stride) {
-    if (static_cast<int>(reference_goal_.size()) >= config_.reference_states * gd) return;
-    reference_obs_.insert(reference_obs_.end(), e.obs.begin() + t * od,
-                          e.obs.begin() + (t + 1) * od);
-    reference_goal_.insert(reference_goal_.end(), e.goal.begin(), e.goal.end());
-    for (int j = 0; j < k; ++j) {
-      reference_prev_.push_back(t == 0 ? 0.0f : e.action[static_cast<size_t>((t - 1) * k + j)]);
-    }
-  }
-}
-
 double UncertaintyServer::ReferenceModelUncertainty() {
   std::lock_guard<std::mutex> lock(train_mutex_);
-  const int gd = config_.goal_dim, n = static_cast<int>(reference_goal_.size()) / gd;
-  if (n == 0) return 0.0;
-  const int in = net_->input_dim(), samples = config_.estimator.mc_samples;
-  reference_x_.resize(n, in);
-  trainer_.NormalizeInputs(reference_obs_.data(), reference_goal_.data(), reference_prev_.data(), n,
-                           reference_x_.data());
-  // T dropout samples of every state as one batched pass, rows i * T + t (as Estimate).
-  reference_rows_.resize(static_cast<nn::Index>(n) * samples, in);
-  for (int i = 0; i < n; ++i) {
-    reference_rows_.middleRows(static_cast<nn::Index>(i) * samples, samples).rowwise() =
-        reference_x_.row(i);
-  }
-  net_->ForwardPolicy(reference_rows_, reference_rng_);
-  const nn::ConstMatrixMap a = net_->action();
-  double total = 0.0;
-  for (int i = 0; i < n; ++i) {
-    total += ModelUncertainty(a.middleRows(static_cast<nn::Index>(i) * samples, samples),
-                              &reference_mean_);
-  }
-  return total / n;
+  return reference_.ModelUncertainty(*net_, trainer_);
 }
 
 std::vector<float> UncertaintyServer::DropoutRates() const {
@@ -423,17 +348,14 @@ TrainStats UncertaintyServer::Train(bool sync_serving) {
   last_train_ = trainer_.Update();
   if (sync_serving) SyncServingWeights();  // requests see each update as soon as it is done
   updates_done_ = trainer_.updates();
-  Count(updates_);
+  Count(ids_.updates);
   return last_train_;
 }
 
 training_stats_t UncertaintyServer::TakeStats(int64_t utime) {
   training_stats_t s{};
   s.utime = utime;
-  {
-    std::lock_guard<std::mutex> lock(counters_mutex_);
-    s.run_id = config_.run_id.empty() ? last_run_id_ : config_.run_id;
-  }
+  s.run_id = config_.run_id.empty() ? counters_.run_id() : config_.run_id;
   s.source = "uncertainty";
   s.algorithm = "bayes";
   {
@@ -445,11 +367,12 @@ training_stats_t UncertaintyServer::TakeStats(int64_t utime) {
     s.bayes_return_loss = last_train_.return_loss;
   }
   {
-    std::lock_guard<std::mutex> lock(serve_mutex_);
-    s.acceptance_rate = window_proposals_ > 0 ? static_cast<double>(window_accepted_) /
-                                                    static_cast<double>(window_proposals_)
-                                              : 0.0;
-    window_accepted_ = window_proposals_ = 0;
+    std::lock_guard<std::mutex> lock(serving_.mutex);
+    const Serving& w = serving_;
+    s.acceptance_rate = w.window_proposals > 0 ? static_cast<double>(w.window_accepted) /
+                                                     static_cast<double>(w.window_proposals)
+                                               : 0.0;
+    serving_.window_accepted = serving_.window_proposals = 0;
   }
   s.bayes_reference_u_model = ReferenceModelUncertainty();
   return s;

@@ -1,12 +1,19 @@
-// UncertaintyServer: bdrl-uncertainty without LCM. Validates and answers uncertainty requests
-// (uncertainties, selector, warm-up, evaluation, a cache of recent replies for retransmitted
-// seqs), ingests the agent's episodes and runs one training update at a time.
+// UncertaintyServer: bdrl-uncertainty without LCM. A coordinator: it validates requests and
+// answers them with the estimator (Eqs. 7-11) on a serving copy of B_phi, the selector's
+// action choice (MetropolisHastingsSelector::Choose) and a ReplyCache for retransmitted seqs;
+// it hands the agent's episodes to the trainer and the ReferenceTracker, and runs one training
+// update at a time.
 //
-// Threads: requests may be answered on one thread while another trains. Requests read a
-// serving copy of B_phi's weights that Train() refreshes after each update (a short copy under
-// the serving lock), so a reply never waits for an update in progress. AddEpisode, Train,
-// TakeStats and ReferenceModelUncertainty share the training lock; HandleRequest takes only
-// the serving lock.
+// Locking. Requests may be answered on one thread while another trains; there are two locks,
+// never held together except training -> serving (the weight copy below):
+// - the training lock: net_, params_, trainer_, reference_, episode_, last_train_. AddEpisode,
+//   Train, Snapshot, TakeStats, ReferenceModelUncertainty, DropoutRates, Save/LoadCheckpoint.
+// - the serving lock (serving_.mutex): everything in serving_. HandleRequest takes only this
+//   one, so a reply never waits for an update in progress: Train() refreshes the serving copy
+//   after each update (a short copy under both locks), or lockstep swaps in a WeightSnapshot.
+// counters_ locks itself; episodes_ and updates_done_ are atomics, written under the training
+// lock; config_ and selector_ are read-only. CanTrain and replay_episodes read the replay
+// unlocked: call them on the training thread, or while it is not running.
 #pragma once
 
 #include <atomic>
@@ -26,6 +33,9 @@
 #include "uncertainty_service/bayesian_network.h"
 #include "uncertainty_service/bayesian_trainer.h"
 #include "uncertainty_service/metropolis_hastings_selector.h"
+#include "uncertainty_service/reference_tracker.h"
+#include "uncertainty_service/reply_cache.h"
+#include "uncertainty_service/service_counters.h"
 #include "uncertainty_service/uncertainty_estimator.h"
 
 namespace bdrl::uncertainty {
@@ -92,13 +102,13 @@ class UncertaintyServer {
   double ReferenceModelUncertainty();
   /// Dropout rates of the trunk's layers, then the action head's (learned or fixed).
   std::vector<float> DropoutRates() const;
-  void CountDecodeError() { Count(decode_error_); }
+  void CountDecodeError() { Count(ids_.decode_error); }
   /// A counter of the shell's own (shown on the heartbeat with the server's).
   int RegisterCounter(const std::string& name);
   void Count(int index, int64_t amount = 1);
   /// A snapshot of the counters (they change on both threads).
   CounterSet counters() const;
-  int64_t requests() const { return counters().Get(requests_); }
+  int64_t requests() const { return counters().Get(ids_.requests); }
   int64_t episodes() const { return episodes_; }
   int replay_episodes() const { return trainer_.replay().num_episodes(); }
   int64_t updates() const { return updates_done_; }
@@ -120,46 +130,49 @@ class UncertaintyServer {
   Loaded LoadCheckpoint(const std::string& path);
   /// The estimator of the last answered request (scores, proposals; for diagnostics; the
   /// caller must not answer requests on another thread meanwhile).
-  const UncertaintyEstimator& estimator() const { return estimator_; }
+  const UncertaintyEstimator& estimator() const { return serving_.estimator; }
 
  private:
+  // What answers requests, all under its mutex (the serving lock).
+  struct Serving {
+    Serving(const UncertaintyServerConfig& config, uint64_t init_seed);
+    std::mutex mutex;
+    std::unique_ptr<BayesianNetwork> net;  // the serving copy of B_phi
+    std::vector<nn::Parameter> params;
+    UncertaintyEstimator estimator;  // on net
+    ReplyCache cache;
+    std::vector<float> state, prev_action, policy_action;  // the request's rows, flattened
+    // net holds WeightSnapshot `key` if `snapshot`, else the latest update's weights.
+    int64_t key = 0;
+    bool snapshot = false;
+    int64_t window_accepted = 0, window_proposals = 0;  // the chains' since TakeStats
+  };
+  struct CounterIds {
+    int requests, replies, duplicates, bad_request, decode_error, episodes_seen, updates,
+        bad_episode, foreign;
+  };
+
   void Answer(const uncertainty_request_t& request, bool active, uint64_t mask_stream,
-              uncertainty_reply_t* reply);
-  uncertainty_reply_t* CacheSlot(const uncertainty_request_t& request);
-  void KeepReferenceStates(const agent::Episode& episode);
-  void SyncServingWeights();  // training lock held
+              uncertainty_reply_t* reply);  // serving lock held
+  void SyncServingWeights();                // training lock held
   // B_phi's weights, the trainer's State(file), the reference states: the checkpoint file's
   // tensors, in order (file null: ours, to save; else the layout of that file, to load).
   std::vector<nn::NamedTensor> CheckpointTensors(const std::vector<nn::TensorInfo>* file);
 
-  UncertaintyServerConfig config_;
-  std::unique_ptr<BayesianNetwork> net_;        // trained (training lock)
-  std::unique_ptr<BayesianNetwork> serve_net_;  // answers requests (serving lock)
-  std::vector<nn::Parameter> params_, serve_params_;
+  const UncertaintyServerConfig config_;
+  const MetropolisHastingsSelector selector_;
+  // The training side (training lock).
+  mutable std::mutex train_mutex_;
+  std::unique_ptr<BayesianNetwork> net_;  // B_phi as trained
+  std::vector<nn::Parameter> params_;
   BayesianTrainer trainer_;
-  UncertaintyEstimator estimator_;
-  MetropolisHastingsSelector selector_;
-  std::vector<uncertainty_reply_t> cache_;
-  std::vector<bool> cache_valid_;
-  std::vector<float> state_, prev_action_, policy_action_;
-  std::vector<float> reference_obs_, reference_goal_, reference_prev_;  // raw rows
-  nn::Matrix reference_x_, reference_rows_, reference_mean_;
-  nn::Rng reference_rng_;
-  nn::Matrix reference_obs_state_, reference_goal_state_, reference_prev_state_,
-      reference_rng_state_;  // CheckpointTensors' copies
-  bool reference_state_present_ = true;
-  agent::Episode episode_;
-  std::string last_run_id_;  // counters lock
-  mutable std::mutex train_mutex_, serve_mutex_, counters_mutex_;
-  std::atomic<int64_t> episodes_{0}, updates_done_{0};
-  size_t cache_next_ = 0;
-  int64_t serving_key_ = 0;  // key of the snapshot in serve_net_ (serving lock)
-  bool serving_snapshot_ = false;
-  CounterSet counters_;
-  int requests_, replies_, duplicates_, bad_request_, decode_error_, episodes_seen_, updates_,
-      bad_episode_, foreign_;
+  ReferenceTracker reference_;
+  agent::Episode episode_;  // AddEpisode's decoded episode
   TrainStats last_train_;
-  int64_t window_accepted_ = 0, window_proposals_ = 0, env_steps_ = 0;
+  std::atomic<int64_t> episodes_{0}, updates_done_{0};
+  Serving serving_;
+  ServiceCounters counters_;
+  CounterIds ids_;
 };
 
 }  // namespace bdrl::uncertainty

@@ -56,5 +56,74 @@ TEST(MetropolisHastingsSelectorTest, TemperatureAnnealsTowardTauEnd) {
   EXPECT_THROW(MetropolisHastingsSelector{config}, std::invalid_argument);
 }
 
+// Choose(): the whole per-step rule of the server.
+CandidateScores Scores(const float* f, const float* g) {
+  CandidateScores s;
+  s.policy_score = -2.0f;
+  s.mean_score = -1.0f;     // f(a_hat) > f(a_pi)
+  s.mean_advantage = 0.5f;  // g(a_hat) below the default margin 1
+  s.proposal_scores = f;
+  s.proposal_advantages = g;
+  s.num_proposals = 3;
+  return s;
+}
+
+TEST(MetropolisHastingsSelectorTest, ChooseKeepsThePolicyWhileWarmingUpWithoutDraws) {
+  const MetropolisHastingsSelector selector{SelectorConfig{}};
+  const float f[3] = {5.0f, 5.0f, 5.0f}, g[3] = {5.0f, 5.0f, 5.0f};
+  nn::Rng rng(3), untouched(3);
+  for (const bool evaluation : {false, true}) {
+    const ActionChoice c = selector.Choose(Scores(f, g), false, evaluation, 0.1f, rng);
+    EXPECT_EQ(c.candidate, ActionChoice::kPolicy);
+    EXPECT_FALSE(c.bayes());
+    EXPECT_EQ(c.proposals, 0);
+  }
+  EXPECT_EQ(rng, untouched);  // the dropout and chain streams stay where they were
+}
+
+TEST(MetropolisHastingsSelectorTest, ChooseInEvaluationIsGreedyWithoutDraws) {
+  const float f[3] = {5.0f, 5.0f, 5.0f}, g[3] = {5.0f, 5.0f, 5.0f};
+  nn::Rng rng(4), untouched(4);
+  SelectorConfig config;
+  const MetropolisHastingsSelector by_g(config);
+  // g(a_hat) = 0.5 is not above the margin 1: a_pi; with margin 0.25 it is: a_hat.
+  EXPECT_EQ(by_g.Choose(Scores(f, g), true, true, 0.1f, rng).candidate, ActionChoice::kPolicy);
+  config.advantage_margin = 0.25f;
+  EXPECT_EQ(
+      MetropolisHastingsSelector(config).Choose(Scores(f, g), true, true, 0.1f, rng).candidate,
+      ActionChoice::kMean);
+  // By f: f(a_hat) = -1 > f(a_pi) = -2.
+  config.advantage_score = false;
+  config.advantage_margin = 100.0f;
+  const ActionChoice c =
+      MetropolisHastingsSelector(config).Choose(Scores(f, g), true, true, 0.1f, rng);
+  EXPECT_EQ(c.candidate, ActionChoice::kMean);
+  EXPECT_TRUE(c.bayes());
+  EXPECT_EQ(c.acceptance, 0.0f);
+  EXPECT_EQ(rng, untouched);
+}
+
+TEST(MetropolisHastingsSelectorTest, ChooseInTrainingRunsTheChainOnTheConfiguredScore) {
+  SelectorConfig config;
+  config.advantage_margin = 0.5f;
+  // g: proposal 1 far above the margin, the others far below; f: the reverse.
+  const float f[3] = {10.0f, -10.0f, 10.0f}, g[3] = {-10.0f, 10.0f, -10.0f};
+  for (const bool advantage : {true, false}) {
+    config.advantage_score = advantage;
+    const MetropolisHastingsSelector selector(config);
+    nn::Rng rng(11), expected_rng(11);
+    const ChainResult chain =
+        advantage ? MetropolisHastingsSelector::RunChain(0.5f, g, 3, 0.1f, expected_rng)
+                  : MetropolisHastingsSelector::RunChain(-2.0f, f, 3, 0.1f, expected_rng);
+    const ActionChoice c = selector.Choose(Scores(f, g), true, false, 0.1f, rng);
+    EXPECT_EQ(c.candidate, advantage ? 1 : 2) << advantage;
+    EXPECT_EQ(c.candidate, chain.state);
+    EXPECT_EQ(c.accepted, chain.accepted);
+    EXPECT_EQ(c.proposals, 3);
+    EXPECT_FLOAT_EQ(c.acceptance, static_cast<float>(chain.acceptance_rate()));
+    EXPECT_EQ(rng, expected_rng);  // the same draws as the chain alone
+  }
+}
+
 }  // namespace
 }  // namespace bdrl::uncertainty
