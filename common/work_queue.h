@@ -43,6 +43,11 @@ class WorkQueue {
     ready_.notify_one();
     return true;
   }
+  // Push of a copy of `item`.
+  bool Push(const T& item) {
+    T copy(item);
+    return Push(std::move(copy));
+  }
 
   // The oldest item; waits until there is one. Nothing once closed and empty.
   std::optional<T> Pop() {

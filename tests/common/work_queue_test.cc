@@ -46,6 +46,16 @@ TEST(WorkQueueTest, FullQueueRefusesAndCountsWithoutTouchingTheItem) {
   EXPECT_EQ(queue.dropped(), 2);
 }
 
+TEST(WorkQueueTest, PushOfAnLvalueQueuesACopy) {
+  WorkQueue<std::string> queue(1);
+  const std::string item = "x";
+  EXPECT_TRUE(queue.Push(item));
+  EXPECT_FALSE(queue.Push(item));
+  EXPECT_EQ(item, "x");
+  EXPECT_EQ(queue.Pop(), std::optional<std::string>("x"));
+  EXPECT_EQ(queue.dropped(), 1);
+}
+
 TEST(WorkQueueTest, MoveOnlyItems) {
   WorkQueue<std::unique_ptr<int>> queue(1);
   EXPECT_TRUE(queue.Push(std::make_unique<int>(7)));
