@@ -1,297 +1,21 @@
 // bdrl-uncertainty: the Bayesian network service (BAYES_REQUEST -> BAYES_UNCERTAINTY, trains
-// from AGENT_EPISODE_DATA, BAYES_TRAIN statistics, HEARTBEAT at 1 Hz). A thin shell around
-// UncertaintyServer with two threads: the main thread answers requests as they arrive and
-// queues episodes; the training thread ingests the queued episodes and trains within the
-// update budget, so a reply never waits for an update (the server swaps in the new weights
-// between requests). With --lockstep (bdrl-launch's default) the same two threads run the
-// deterministic schedule of lockstep.h instead.
+// from AGENT_EPISODE_DATA, BAYES_TRAIN statistics, HEARTBEAT at 1 Hz). A thin shell: parses the
+// options, then runs an UncertaintyServer behind its UncertaintyEndpoint (the threads, the
+// asynchronous and lockstep modes).
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <atomic>
-#include <condition_variable>
-#include <deque>
-#include <filesystem>
-#include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 
-#include "bdrl/heartbeat_t.hpp"
-#include "common/clock.h"
 #include "common/cpu_list.h"
-#include "common/heartbeat.h"
-#include "common/lcm_bus.h"
-#include "common/nn/serialize.h"
 #include "common/signals.h"
-#include "uncertainty_service/lockstep.h"
+#include "uncertainty_service/uncertainty_endpoint.h"
 #include "uncertainty_service/uncertainty_server.h"
-
-namespace {
-
-using bdrl::uncertainty::LockstepService;
-using bdrl::uncertainty::UncertaintyServer;
-
-struct ShellOptions {
-  std::string url;
-  std::string checkpoint;           // the service's state; loaded at start if present
-  std::string init_from;            // loaded instead while `checkpoint` does not exist yet
-  int stats_every = 5;              // episodes between BAYES_TRAIN messages
-  int checkpoint_every = 100;       // episodes between checkpoints (0: only at exit)
-  double updates_per_episode = 50;  // update budget per episode seen; 0 = unlimited
-  // CPUs of the serving (main) thread and of the training thread; empty: not pinned. bdrl-launch
-  // serves on the agent's CPU: the agent waits for the reply, so the request is answered at
-  // once on a core that is awake, instead of waking an idle vCPU (about 1 ms on this VM), and
-  // the updates run on the other cores. (A training thread at nice 10, tried before, got 816
-  // updates in bayes_netns_test's 120 episodes on a busy machine against 5600 at nice 0.)
-  std::vector<int> serve_cpus, train_cpus;
-  bool lockstep = false;  // deterministic replies (lockstep.h)
-  bdrl::uncertainty::LockstepConfig lockstep_config;
-};
-
-void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
-  if (path.empty()) return;
-  server.SaveCheckpoint(path);
-  spdlog::info("bdrl-uncertainty: saved {}", path);
-}
-
-// The run's own checkpoint if it exists (a restart), else --init-from (the run this one resumes
-// or evaluates, whose network the selector must use), else untrained.
-void LoadInitialState(UncertaintyServer& server, const ShellOptions& shell) {
-  std::string path;
-  if (!shell.checkpoint.empty() && std::filesystem::exists(shell.checkpoint)) {
-    path = shell.checkpoint;
-  } else if (!shell.init_from.empty()) {
-    if (!std::filesystem::exists(shell.init_from)) {
-      spdlog::warn("bdrl-uncertainty: --init-from {} does not exist: starting untrained",
-                   shell.init_from);
-      return;
-    }
-    path = shell.init_from;
-  }
-  if (path.empty()) return;
-  const UncertaintyServer::Loaded loaded = server.LoadCheckpoint(path);
-  if (loaded == UncertaintyServer::Loaded::kWeightsOnly) {
-    spdlog::warn(
-        "bdrl-uncertainty: {} holds weights only (an older file): warming up again "
-        "on {} episodes before the selector acts",
-        path, server.config().warmup_episodes);
-  } else if (loaded == UncertaintyServer::Loaded::kNoReplay) {
-    spdlog::warn(
-        "bdrl-uncertainty: {} has no replay (an older file): training waits for new "
-        "episodes and sees only those",
-        path);
-  }
-  spdlog::info("bdrl-uncertainty: loaded {} ({} episodes, {} in the replay, {} updates, {})", path,
-               server.episodes(), server.replay_episodes(), server.updates(),
-               server.warm() ? "warm" : "warming up");
-}
-
-// Episodes handed from the LCM thread to the training thread.
-class EpisodeQueue {
- public:
-  void Push(const bdrl::episode_data_t& episode) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      episodes_.push_back(episode);
-    }
-    ready_.notify_one();
-  }
-  // Moves every queued episode into *out; waits up to timeout_ms when none is queued and
-  // `wait` is set.
-  void Take(std::deque<bdrl::episode_data_t>* out, bool wait, int timeout_ms) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (wait && episodes_.empty()) {
-      ready_.wait_for(lock, std::chrono::milliseconds(timeout_ms));
-    }
-    out->swap(episodes_);
-    episodes_.clear();
-  }
-  void Wake() { ready_.notify_all(); }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable ready_;
-  std::deque<bdrl::episode_data_t> episodes_;
-};
-
-// The training thread's statistics (on its own LCM handle) and checkpoints, by episodes seen.
-class Reporter {
- public:
-  Reporter(UncertaintyServer& server, const ShellOptions& shell)
-      : server_(server), shell_(shell), bus_(shell.url) {}
-  void Poll() {
-    if (server_.episodes() - last_stats_ >= shell_.stats_every) {
-      last_stats_ = server_.episodes();
-      const bdrl::training_stats_t stats = server_.TakeStats(bdrl::WallMicros());
-      bus_.Publish("BAYES_TRAIN", stats);
-      std::string rates;
-      for (float p : server_.DropoutRates()) rates += fmt::format(" {:.3f}", p);
-      spdlog::info("episode {}: {} updates, reference U_model {:.4f}, dropout rates{}",
-                   stats.episode, stats.updates, stats.bayes_reference_u_model, rates);
-    }
-    if (shell_.checkpoint_every > 0 &&
-        server_.episodes() - last_checkpoint_ >= shell_.checkpoint_every) {
-      last_checkpoint_ = server_.episodes();
-      SaveCheckpoint(server_, shell_.checkpoint);
-    }
-  }
-
- private:
-  UncertaintyServer& server_;
-  const ShellOptions& shell_;
-  bdrl::LcmBus bus_;
-  int64_t last_stats_ = 0, last_checkpoint_ = 0;
-};
-
-void PinTrainingThread(const ShellOptions& shell) {
-  if (!bdrl::PinThisThread(shell.train_cpus)) {
-    spdlog::warn("bdrl-uncertainty: could not pin the training thread to CPUs {}",
-                 bdrl::FormatCpuList(shell.train_cpus));
-  }
-}
-
-// The asynchronous training thread: ingest queued episodes, train within the budget.
-void TrainLoop(UncertaintyServer& server, EpisodeQueue& queue, const ShellOptions& shell,
-               const std::atomic<bool>& stop) {
-  PinTrainingThread(shell);
-  Reporter reporter(server, shell);
-  std::deque<bdrl::episode_data_t> pending;
-  while (!stop && !bdrl::StopRequested()) {
-    const bool budget = shell.updates_per_episode <= 0 ||
-                        static_cast<double>(server.updates()) <
-                            shell.updates_per_episode * static_cast<double>(server.episodes());
-    const bool train = server.CanTrain() && budget;
-    queue.Take(&pending, !train, 50);
-    for (const auto& episode : pending) {
-      std::string error;
-      if (!server.AddEpisode(episode, &error) && !error.empty()) {
-        spdlog::warn("dropped episode data: {}", error);
-      }
-    }
-    pending.clear();
-    if (train) server.Train();
-    reporter.Poll();
-  }
-}
-
-// The lockstep training thread: LockstepService's schedule, checked every 50 ms for gaps.
-void LockstepLoop(UncertaintyServer& server, LockstepService& lockstep, const ShellOptions& shell,
-                  const std::atomic<bool>& stop) {
-  PinTrainingThread(shell);
-  Reporter reporter(server, shell);
-  const bdrl::CounterSet before = server.counters();
-  int64_t gaps = before.Get("lockstep_gaps"), late = before.Get("lockstep_late");
-  double next_check = 0.0;
-  while (!stop && !bdrl::StopRequested()) {
-    if (!lockstep.Work()) lockstep.WaitForWork(0.05);
-    reporter.Poll();
-    // The counters are a locked copy: looked at once a second, not after every update.
-    const double now = bdrl::MonotonicSeconds();
-    if (now < next_check) continue;
-    next_check = now + 1.0;
-    const bdrl::CounterSet c = server.counters();
-    if (c.Get("lockstep_gaps") != gaps || c.Get("lockstep_late") != late) {
-      gaps = c.Get("lockstep_gaps");
-      late = c.Get("lockstep_late");
-      spdlog::warn(
-          "lockstep: {} episodes skipped as lost, {} replies from a late snapshot: this run's "
-          "replies are no longer a function of its seed alone",
-          gaps, late);
-    }
-  }
-}
-
-int Run(const bdrl::uncertainty::UncertaintyServerConfig& config, const ShellOptions& shell) {
-  UncertaintyServer server(config);
-  LoadInitialState(server, shell);
-  std::unique_ptr<LockstepService> lockstep;
-  if (shell.lockstep) lockstep = std::make_unique<LockstepService>(server, shell.lockstep_config);
-  bdrl::LcmBus bus(shell.url);
-  bdrl::Heartbeat heartbeat("bdrl-uncertainty",
-                            "state_dim " + std::to_string(config.network.state_dim), config.run_id);
-  bus.Subscribe<bdrl::uncertainty_request_t>(
-      "BAYES_REQUEST",
-      [&](const std::string&, const bdrl::uncertainty_request_t& request) {
-        const bdrl::uncertainty_reply_t* reply = nullptr;
-        const UncertaintyServer::Outcome outcome = lockstep
-                                                       ? lockstep->HandleRequest(request, &reply)
-                                                       : server.HandleRequest(request, &reply);
-        if (outcome == UncertaintyServer::Outcome::kForeign) return;
-        if (reply->status == bdrl::uncertainty_reply_t::STATUS_BAD_REQUEST) {
-          spdlog::warn("bad request seq {}: {}", request.seq, reply->error);
-        }
-        bus.Publish("BAYES_UNCERTAINTY", *reply);
-      },
-      [&](const std::string&, const std::string&) { server.CountDecodeError(); }, 4);
-  EpisodeQueue queue;
-  bus.Subscribe<bdrl::episode_data_t>(
-      "AGENT_EPISODE_DATA",
-      [&](const std::string&, const bdrl::episode_data_t& episode) {
-        if (lockstep) {
-          lockstep->Offer(episode);
-        } else {
-          queue.Push(episode);
-        }
-      },
-      [&](const std::string&, const std::string&) { server.CountDecodeError(); });
-
-  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {} ({}), {}, on {}",
-               config.network.state_dim, config.estimator.mc_samples, config.network.dropout,
-               config.network.concrete_dropout ? "learned" : "fixed",
-               shell.lockstep ? "lockstep (replies fixed by the seed)" : "asynchronous", bus.url());
-  std::atomic<bool> stop{false};
-  // The training thread is started before the main thread pins itself, so it does not inherit
-  // the serving CPUs; it pins itself to --train-cpus.
-  std::thread training([&] {
-    if (lockstep) {
-      LockstepLoop(server, *lockstep, shell, stop);
-    } else {
-      TrainLoop(server, queue, shell, stop);
-    }
-  });
-  if (!bdrl::PinThisThread(shell.serve_cpus)) {
-    spdlog::warn("bdrl-uncertainty: could not pin the serving thread to CPUs {}",
-                 bdrl::FormatCpuList(shell.serve_cpus));
-  }
-  int64_t replies_at_beat = 0;
-  double beat_time = bdrl::MonotonicSeconds();
-  while (!bdrl::StopRequested()) {
-    bus.Handle(50);
-    const double now = bdrl::MonotonicSeconds();
-    if (heartbeat.Due(now)) {
-      heartbeat.SetState(bdrl::heartbeat_t::STATE_OK,
-                         server.warm() ? "serving"
-                                       : "warming up (" + std::to_string(server.episodes()) + "/" +
-                                             std::to_string(config.warmup_episodes) + " episodes)");
-      const bdrl::CounterSet counters = server.counters();
-      const int64_t replies = counters.Get("replies");
-      heartbeat.Tick(
-          bus, now, counters,
-          static_cast<double>(replies - replies_at_beat) / std::max(now - beat_time, 1e-9));
-      replies_at_beat = replies;
-      beat_time = now;
-    }
-  }
-  stop = true;
-  queue.Wake();
-  if (lockstep) lockstep->Stop();
-  training.join();
-  SaveCheckpoint(server, shell.checkpoint);
-  heartbeat.SetState(bdrl::heartbeat_t::STATE_STOPPED, "stopped");
-  heartbeat.Tick(bus, bdrl::MonotonicSeconds(), server.counters(), 0.0);
-  spdlog::info("bdrl-uncertainty: stopped after {} requests, {} updates", server.requests(),
-               server.updates());
-  return 0;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"bdrl-uncertainty: MC-dropout Bayesian network and action selector over LCM"};
   bdrl::uncertainty::UncertaintyServerConfig config;
-  ShellOptions shell;
+  bdrl::uncertainty::EndpointOptions shell;
   std::string task;
   int state_dim = 0;
   uint64_t seed = 1;
@@ -376,7 +100,9 @@ int main(int argc, char** argv) {
   config.seed = seed;
   bdrl::InstallStopHandlers();
   try {
-    return Run(config, shell);
+    bdrl::uncertainty::UncertaintyServer server(config);
+    bdrl::uncertainty::UncertaintyEndpoint endpoint(server, shell);
+    return endpoint.Run();
   } catch (const std::exception& e) {
     spdlog::error("bdrl-uncertainty: {}", e.what());
     return 1;

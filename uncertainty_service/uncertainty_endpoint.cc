@@ -1,0 +1,244 @@
+#include "uncertainty_service/uncertainty_endpoint.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/cpu_list.h"
+#include "common/signals.h"
+
+namespace bdrl::uncertainty {
+namespace {
+
+void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
+  if (path.empty()) return;
+  server.SaveCheckpoint(path);
+  spdlog::info("bdrl-uncertainty: saved {}", path);
+}
+
+// The training thread's statistics (on its own LCM handle) and checkpoints, by episodes seen.
+class Reporter {
+ public:
+  Reporter(UncertaintyServer& server, const EndpointOptions& options)
+      : server_(server), options_(options), bus_(options.url) {}
+  void Poll() {
+    if (server_.episodes() - last_stats_ >= options_.stats_every) {
+      last_stats_ = server_.episodes();
+      const training_stats_t stats = server_.TakeStats(WallMicros());
+      bus_.Publish("BAYES_TRAIN", stats);
+      std::string rates;
+      for (float p : server_.DropoutRates()) rates += fmt::format(" {:.3f}", p);
+      spdlog::info("episode {}: {} updates, reference U_model {:.4f}, dropout rates{}",
+                   stats.episode, stats.updates, stats.bayes_reference_u_model, rates);
+    }
+    if (options_.checkpoint_every > 0 &&
+        server_.episodes() - last_checkpoint_ >= options_.checkpoint_every) {
+      last_checkpoint_ = server_.episodes();
+      SaveCheckpoint(server_, options_.checkpoint);
+    }
+  }
+
+ private:
+  UncertaintyServer& server_;
+  const EndpointOptions& options_;
+  LcmBus bus_;
+  int64_t last_stats_ = 0, last_checkpoint_ = 0;
+};
+
+}  // namespace
+
+UncertaintyEndpoint::UncertaintyEndpoint(UncertaintyServer& server, const EndpointOptions& options)
+    : server_(server), options_(options) {
+  LoadInitialState();
+  if (options_.lockstep) {
+    lockstep_ = std::make_unique<LockstepService>(server_, options_.lockstep_config);
+  }
+  bus_ = std::make_unique<LcmBus>(options_.url);
+  const UncertaintyServerConfig& config = server_.config();
+  heartbeat_ = std::make_unique<Heartbeat>(
+      "bdrl-uncertainty", "state_dim " + std::to_string(config.network.state_dim), config.run_id);
+  const auto decode_error = [this](const std::string&, const std::string&) {
+    server_.CountDecodeError();
+  };
+  bus_->Subscribe<uncertainty_request_t>(
+      "BAYES_REQUEST",
+      [this](const std::string&, const uncertainty_request_t& request) { OnRequest(request); },
+      decode_error, 4);
+  bus_->Subscribe<episode_data_t>(
+      "AGENT_EPISODE_DATA",
+      [this](const std::string&, const episode_data_t& episode) { OnEpisode(episode); },
+      decode_error);
+}
+
+UncertaintyEndpoint::~UncertaintyEndpoint() { StopTraining(); }
+
+// The run's own checkpoint if it exists (a restart), else --init-from (the run this one resumes
+// or evaluates, whose network the selector must use), else untrained.
+void UncertaintyEndpoint::LoadInitialState() {
+  std::string path;
+  if (!options_.checkpoint.empty() && std::filesystem::exists(options_.checkpoint)) {
+    path = options_.checkpoint;
+  } else if (!options_.init_from.empty()) {
+    if (!std::filesystem::exists(options_.init_from)) {
+      spdlog::warn("bdrl-uncertainty: --init-from {} does not exist: starting untrained",
+                   options_.init_from);
+      return;
+    }
+    path = options_.init_from;
+  }
+  if (path.empty()) return;
+  const UncertaintyServer::Loaded loaded = server_.LoadCheckpoint(path);
+  if (loaded == UncertaintyServer::Loaded::kWeightsOnly) {
+    spdlog::warn(
+        "bdrl-uncertainty: {} holds weights only (an older file): warming up again "
+        "on {} episodes before the selector acts",
+        path, server_.config().warmup_episodes);
+  } else if (loaded == UncertaintyServer::Loaded::kNoReplay) {
+    spdlog::warn(
+        "bdrl-uncertainty: {} has no replay (an older file): training waits for new "
+        "episodes and sees only those",
+        path);
+  }
+  spdlog::info("bdrl-uncertainty: loaded {} ({} episodes, {} in the replay, {} updates, {})", path,
+               server_.episodes(), server_.replay_episodes(), server_.updates(),
+               server_.warm() ? "warm" : "warming up");
+}
+
+void UncertaintyEndpoint::OnRequest(const uncertainty_request_t& request) {
+  const uncertainty_reply_t* reply = nullptr;
+  const UncertaintyServer::Outcome outcome = lockstep_ ? lockstep_->HandleRequest(request, &reply)
+                                                       : server_.HandleRequest(request, &reply);
+  if (outcome == UncertaintyServer::Outcome::kForeign) return;
+  if (reply->status == uncertainty_reply_t::STATUS_BAD_REQUEST) {
+    spdlog::warn("bad request seq {}: {}", request.seq, reply->error);
+  }
+  bus_->Publish("BAYES_UNCERTAINTY", *reply);
+}
+
+void UncertaintyEndpoint::OnEpisode(const episode_data_t& episode) {
+  if (lockstep_) {
+    lockstep_->Offer(episode);
+  } else {
+    episodes_.Push(episode);  // unbounded: never refused before Close
+  }
+}
+
+int UncertaintyEndpoint::Run() {
+  const UncertaintyServerConfig& config = server_.config();
+  spdlog::info("bdrl-uncertainty: state_dim {}, T {}, dropout {} ({}), {}, on {}",
+               config.network.state_dim, config.estimator.mc_samples, config.network.dropout,
+               config.network.concrete_dropout ? "learned" : "fixed",
+               options_.lockstep ? "lockstep (replies fixed by the seed)" : "asynchronous",
+               bus_->url());
+  // The training thread is started before the serving thread pins itself, so it does not
+  // inherit the serving CPUs; it pins itself to --train-cpus.
+  training_ = std::thread([this] {
+    if (lockstep_) {
+      LockstepLoop();
+    } else {
+      TrainLoop();
+    }
+  });
+  if (!PinThisThread(options_.serve_cpus)) {
+    spdlog::warn("bdrl-uncertainty: could not pin the serving thread to CPUs {}",
+                 FormatCpuList(options_.serve_cpus));
+  }
+  replies_at_beat_ = 0;
+  beat_time_ = MonotonicSeconds();
+  while (!StopRequested()) {
+    bus_->Handle(50);
+    Beat(MonotonicSeconds());
+  }
+  StopTraining();
+  SaveCheckpoint(server_, options_.checkpoint);
+  heartbeat_->SetState(heartbeat_t::STATE_STOPPED, "stopped");
+  heartbeat_->Tick(*bus_, MonotonicSeconds(), server_.counters(), 0.0);
+  spdlog::info("bdrl-uncertainty: stopped after {} requests, {} updates", server_.requests(),
+               server_.updates());
+  return 0;
+}
+
+void UncertaintyEndpoint::Beat(double now) {
+  if (!heartbeat_->Due(now)) return;
+  heartbeat_->SetState(heartbeat_t::STATE_OK,
+                       server_.warm()
+                           ? "serving"
+                           : "warming up (" + std::to_string(server_.episodes()) + "/" +
+                                 std::to_string(server_.config().warmup_episodes) + " episodes)");
+  const CounterSet counters = server_.counters();
+  const int64_t replies = counters.Get("replies");
+  heartbeat_->Tick(
+      *bus_, now, counters,
+      static_cast<double>(replies - replies_at_beat_) / std::max(now - beat_time_, 1e-9));
+  replies_at_beat_ = replies;
+  beat_time_ = now;
+}
+
+void UncertaintyEndpoint::StopTraining() {
+  stop_ = true;
+  episodes_.Close();
+  if (lockstep_) lockstep_->Stop();
+  if (training_.joinable()) training_.join();
+}
+
+void UncertaintyEndpoint::PinTrainingThread() const {
+  if (!PinThisThread(options_.train_cpus)) {
+    spdlog::warn("bdrl-uncertainty: could not pin the training thread to CPUs {}",
+                 FormatCpuList(options_.train_cpus));
+  }
+}
+
+void UncertaintyEndpoint::TrainLoop() {
+  PinTrainingThread();
+  Reporter reporter(server_, options_);
+  std::deque<episode_data_t> pending;
+  while (!stop_ && !StopRequested()) {
+    const bool budget = options_.updates_per_episode <= 0 ||
+                        static_cast<double>(server_.updates()) <
+                            options_.updates_per_episode * static_cast<double>(server_.episodes());
+    const bool train = server_.CanTrain() && budget;
+    // Waits for an episode only when there is no update to do.
+    episodes_.PopAllFor(&pending, std::chrono::milliseconds(train ? 0 : 50));
+    for (const auto& episode : pending) {
+      std::string error;
+      if (!server_.AddEpisode(episode, &error) && !error.empty()) {
+        spdlog::warn("dropped episode data: {}", error);
+      }
+    }
+    pending.clear();
+    if (train) server_.Train();
+    reporter.Poll();
+  }
+}
+
+void UncertaintyEndpoint::LockstepLoop() {
+  PinTrainingThread();
+  Reporter reporter(server_, options_);
+  const CounterSet before = server_.counters();
+  int64_t gaps = before.Get("lockstep_gaps"), late = before.Get("lockstep_late");
+  double next_check = 0.0;
+  while (!stop_ && !StopRequested()) {
+    if (!lockstep_->Work()) lockstep_->WaitForWork(0.05);
+    reporter.Poll();
+    // The counters are a locked copy: looked at once a second, not after every update.
+    const double now = MonotonicSeconds();
+    if (now < next_check) continue;
+    next_check = now + 1.0;
+    const CounterSet c = server_.counters();
+    if (c.Get("lockstep_gaps") != gaps || c.Get("lockstep_late") != late) {
+      gaps = c.Get("lockstep_gaps");
+      late = c.Get("lockstep_late");
+      spdlog::warn(
+          "lockstep: {} episodes skipped as lost, {} replies from a late snapshot: this run's "
+          "replies are no longer a function of its seed alone",
+          gaps, late);
+    }
+  }
+}
+
+}  // namespace bdrl::uncertainty
