@@ -15,7 +15,7 @@
 //                        namespace. Counter steps_per_cpu_s: env steps per CPU second of the
 //                        client and bdrl-sim together, which, unlike the wall-clock rate, hardly
 //                        depends on how many other processes share the cores.
-// Targets (issue 2): EnvStep >= 0.8 x MjStep / 20; LcmEnvStep >= 0.9 x EnvStep.
+// Targets: EnvStep >= 0.8 x MjStep / 20; LcmEnvStep >= 0.9 x EnvStep.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 #include <sched.h>

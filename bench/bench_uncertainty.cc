@@ -9,7 +9,7 @@
 //                          training thread on the others (/0: nothing pinned)
 //   BM_UncertaintyCheckpoint/3000/<load>  saving (0) or loading (1) a checkpoint with the
 //                          replay of a 3000-episode FetchPush run, in process
-// Counters p50_us / p99_us: round-trip latency. Target (issue 4): p99 <= 2 ms for case 0.
+// Counters p50_us / p99_us: round-trip latency. Target: p99 <= 2 ms for case 0.
 // Needs a multicast route: run it through scripts/bench.sh (a private network namespace).
 #include <benchmark/benchmark.h>
 #include <signal.h>

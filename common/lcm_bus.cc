@@ -116,7 +116,7 @@ int LcmBus::Handle(int timeout_ms) {
   }
   if (ready == 0) return 0;
   int handled = 0;
-  // Drain (lcm-notes 1.8). A readable fileno means a whole message is queued (udpm's receive
+  // Drain the queue. A readable fileno means a whole message is queued (udpm's receive
   // thread writes its notify pipe per complete message), so lcm_handle does not block; then
   // poll(0) asks whether another is queued. One syscall per check instead of
   // lcm_handle_timeout(0)'s select plus its own, which the lockstep pays on every step.

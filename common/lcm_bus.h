@@ -16,7 +16,7 @@
 namespace bdrl {
 
 // The URL when neither the caller nor LCM_DEFAULT_URL gives one: loopback-only (ttl=0) with a
-// receive buffer large enough for fragmented messages (lcm-notes 1.6).
+// receive buffer large enough for fragmented messages (losing one fragment drops the message).
 inline constexpr const char* kDefaultLcmUrl =
     "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
 
@@ -80,7 +80,7 @@ class LcmBus {
         queue_capacity);
   }
 
-  // Never call from inside a handler (lcm-notes 1.9).
+  // Never call from inside a handler: LCM 1.3.1 can overrun buffers or crash.
   void Unsubscribe(int id);
 
   // Waits up to timeout_ms for traffic, then drains every queued message (handleTimeout(0)).

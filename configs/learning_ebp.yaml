@@ -1,9 +1,10 @@
-# The session-4 settings that learn Push in 3000 episodes (docs/results.md): as
+# The settings that learn Push in 3000 episodes (docs/results.md): as
 # learning_her.yaml (2 envs in lockstep, one gradient step per env step, batch 256, 3 x 256
 # nets, tau 0.05, targets clipped to [-1/(1-gamma), 0]) plus energy-based prioritisation of the
 # replayed episodes (Zhao & Tresp 2018: 80 % of draws pick an episode in proportion to the work
-# done on the object), gamma 0.95 (rl-references pitfall 9), and for SAC DDPG+HER's 30 % of
-# uniform random actions while exploring (its learned temperature alone explores too little).
+# done on the object), gamma 0.95 (SAC+HER on sparse Push learns better than with 0.98), and
+# for SAC DDPG+HER's 30 % of uniform random actions while exploring (its learned temperature
+# alone explores too little).
 # TD3 explores as DDPG+HER too (N(0, 0.2) then 30 % uniform actions): with the paper's N(0, 0.1)
 # alone it learned Push to 20 % (seed 1, 0.4 updates per step), where DDPG reached 88 %.
 include: learning_her.yaml

@@ -1,4 +1,4 @@
-# HER settings for the 3000-episode learning runs (issue 3): 2 envs in lockstep,
+# HER settings for the 3000-episode learning runs: 2 envs in lockstep,
 # one gradient step per env step, batch 256, gamma 0.98, targets clipped to [-50, 0].
 envs: 2
 episodes: 3000

@@ -1,4 +1,4 @@
-// LCM event-log writer and reader (lcm-notes 1.3), with no LCM library in them.
+// LCM event-log writer and reader (lcm-logger's file format), with no LCM library in them.
 //
 // Event layout, big-endian, 28-byte header then the two byte strings:
 //   uint32 sync 0xEDA1DA01 | int64 event number | int64 timestamp (us since the Unix epoch)

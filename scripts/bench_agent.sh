@@ -2,9 +2,9 @@
 # Agent throughput benchmark (not in CI): env steps/s of bdrl-agent while training, same task,
 # seed and budget, in two settings; prints both and the ratio. Runs in a private network
 # namespace when root.
-#   --compare bayes: Bayesian mechanism off vs on (issue 4 target: on / off >= 0.7)
+#   --compare bayes: Bayesian mechanism off vs on (target: on / off >= 0.7)
 #   --compare video: no recording vs a video of every 10th episode with bdrl-render running
-#                    (issue 5 target: with / without >= 0.95)
+#                    (target: with / without >= 0.95)
 #   --compare lockstep: Bayes on, the asynchronous service vs the lockstep one (the default)
 #   scripts/bench_agent.sh [--compare bayes|video] [--task FetchReach] [--episodes 60] [--algo sac]
 set -euo pipefail

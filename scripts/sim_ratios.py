@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""Issue 2's targets from a bdrl-bench-sim JSON file (--benchmark_out=FILE, with repetitions):
-the median env steps/s of each case, BM_EnvStep against BM_MjStep / 20 (target >= 0.8) and
-every BM_LcmEnvStep case against BM_EnvStep of the same task (target >= 0.9), as a Markdown
-table. Usage: scripts/sim_ratios.py bench.json"""
+"""Simulation throughput targets from a bdrl-bench-sim JSON file (--benchmark_out=FILE, with
+repetitions): the median env steps/s of each case, BM_EnvStep against BM_MjStep / 20 (target
+>= 0.8) and every BM_LcmEnvStep case against BM_EnvStep of the same task (target >= 0.9), as a
+Markdown table. Usage: scripts/sim_ratios.py bench.json"""
 import json
 import re
 import statistics

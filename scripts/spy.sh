@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Starts lcm-spy with the project's types (build/bdrl_lcmtypes.jar) on the run's LCM URL.
 # Debian's /usr/bin/lcm-spy does not start on Java 17 (-Xincgc) and leaves jchart2d off the
-# classpath, so this runs the Java class itself (lcm-notes 1.1).
+# classpath, so this runs the Java class itself; lcm-spy finds the types through CLASSPATH.
 #   scripts/spy.sh [--lcm-url URL] [--check] [other lcm-spy arguments]
 #   --check   no window: verify the jars and that lcm-spy's class discovery finds the types
 # URL: --lcm-url, else $LCM_DEFAULT_URL, else the project default (ttl=0, 4 MB receive buffer).

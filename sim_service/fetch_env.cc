@@ -11,7 +11,7 @@ namespace bdrl::sim {
 namespace {
 
 // ---------------------------------------------------------------------------------------------
-// Task table (spec section 1)
+// Task table (docs/tasks.md, "At a glance")
 // ---------------------------------------------------------------------------------------------
 
 // clang-format off
@@ -29,18 +29,18 @@ constexpr TaskParams kTasks[] = {
 };
 // clang-format on
 
-// Object initial_qpos (x, y, z) by TaskId, used only while settling (spec 1, 2.4); quat 1 0 0 0.
+// Object initial_qpos (x, y, z) by TaskId, used only while settling; quat 1 0 0 0.
 constexpr double kObjectSettlePos[][3] = {
     {0.0, 0.0, 0.0}, {1.25, 0.53, 0.4}, {1.25, 0.53, 0.4}, {1.7, 1.1, 0.41}};
 
-// Setup mocap offset from the qpos0 grip site (spec 2.4, step 3); z adds gripper_extra_height.
+// Setup mocap offset from the qpos0 grip site; z adds gripper_extra_height.
 constexpr double kGripperTargetOffset[3] = {-0.498, 0.005, -0.431};
-constexpr int kSettleSteps = 10;        // 10 x kSubsteps physics steps (spec 2.4, step 4)
-constexpr double kPosCtrlScale = 0.05;  // metres per unit action (spec 2.2)
-constexpr double kRotCtrl[4] = {1.0, 0.0, 1.0, 0.0};  // added to the gripper quat (spec 2.2)
-constexpr double kAirGoalProbability = 0.5;           // spec 2.7
+constexpr int kSettleSteps = 10;                      // 10 x kSubsteps = 200 physics steps = 0.4 s
+constexpr double kPosCtrlScale = 0.05;                // metres per unit action
+constexpr double kRotCtrl[4] = {1.0, 0.0, 1.0, 0.0};  // added to the gripper quat
+constexpr double kAirGoalProbability = 0.5;           // share of PickAndPlace goals in the air
 constexpr double kAirGoalMaxHeight = 0.45;
-constexpr double kMinObjectGripperDistance = 0.1;  // spec 2.6
+constexpr double kMinObjectGripperDistance = 0.1;  // least object-gripper xy distance at reset
 // Grasped start: each finger's inner face is 0.0009 m from the grip axis at q = 0, so q = 0.0245
 // leaves the 0.05 m block 0.0004 m of play per side before the fingers close on it; then
 // kGraspSettleSteps env steps of a closing, motionless gripper seat the grip.
@@ -82,7 +82,7 @@ std::optional<TaskId> ParseTask(std::string_view name) {
 std::string DefaultModelDir() { return BDRL_MODEL_DIR; }
 
 // ---------------------------------------------------------------------------------------------
-// Reward and success (spec section 1)
+// Reward and success
 // ---------------------------------------------------------------------------------------------
 
 double ComputeReward(const double* achieved_goal, const double* desired_goal) {
@@ -101,7 +101,7 @@ bool IsSuccess(const double* achieved_goal, const double* desired_goal) {
 }
 
 std::array<double, 3> Mat2Euler(const double* mat) {
-  // gym rotations.mat2euler (spec 3): R[row][col] = mat[3 * row + col].
+  // gym rotations.mat2euler: R[row][col] = mat[3 * row + col].
   constexpr double kEps = 4.0 * 2.220446049250313e-16;
   auto r = [mat](int row, int col) { return mat[3 * row + col]; };
   const double cy = std::sqrt(r(2, 2) * r(2, 2) + r(1, 2) * r(1, 2));
@@ -113,7 +113,7 @@ std::array<double, 3> Mat2Euler(const double* mat) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Construction and one-time setup (spec 2.4)
+// Construction and one-time setup (docs/tasks.md)
 // ---------------------------------------------------------------------------------------------
 
 FetchEnv::FetchEnv(TaskId task, const std::string& model_dir) : params_(GetTaskParams(task)) {
@@ -163,7 +163,7 @@ void FetchEnv::Setup() {
     const double pose[7] = {p[0], p[1], p[2], 1.0, 0.0, 0.0, 0.0};
     std::copy(pose, pose + 7, data_->qpos + object_qpos_adr_);
   }
-  // 2. The weld's relpose is identity in the XML (spec 2.3).
+  // 2. The weld's relpose is identity in the XML (shared.xml).
   mj_forward(model_, data_);
   // 3. Mocap to the grip site plus the task offset, pointing down.
   const double* grip = data_->site_xpos + 3 * grip_site_;
@@ -209,7 +209,7 @@ void FetchEnv::RecordGraspedState() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Reset (spec 2.5 to 2.7)
+// Reset (docs/tasks.md)
 // ---------------------------------------------------------------------------------------------
 
 void FetchEnv::Reset(uint64_t seed, bool grasped) {
@@ -273,7 +273,7 @@ void FetchEnv::PlaceTargetSite() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Step (spec 2.2)
+// Step (docs/tasks.md, "Action")
 // ---------------------------------------------------------------------------------------------
 
 void FetchEnv::ApplyAction(const double* a) {
@@ -322,7 +322,7 @@ StepResult FetchEnv::Step(const double* action) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Observation (spec section 3)
+// Observation (docs/tasks.md, "Observation")
 // ---------------------------------------------------------------------------------------------
 
 void FetchEnv::ComputeObservation() {

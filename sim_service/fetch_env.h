@@ -1,12 +1,12 @@
 // FetchEnv: the four sparse-reward Fetch tasks (Reach, Push, PickAndPlace, Slide) on MuJoCo 2.2,
-// rebuilt from ../shared/spec/fetch-tasks.md. A plain library: no LCM, no threads.
+// rebuilt as docs/tasks.md describes. A plain library: no LCM, no threads.
 //
-// Observation (spec section 3), velocities already multiplied by dt = 0.04 s:
+// Observation, velocities already multiplied by dt = 0.04 s:
 //   object tasks (25): grip_pos(3) object_pos(3) object_rel_pos(3) gripper_state(2, r then l)
 //                      object_rot(3, mat2euler) object_velp(3, relative) object_velr(3)
 //                      grip_velp(3) gripper_vel(2)
 //   Reach (10):        grip_pos(3) gripper_state(2) grip_velp(3) gripper_vel(2)
-// Action (4): (dx, dy, dz, gripper) in [-1, 1], clipped; dx..dz scaled by 0.05 m (spec 2.2).
+// Action (4): (dx, dy, dz, gripper) in [-1, 1], clipped; dx..dz scaled by 0.05 m.
 // Reward: -1 if ||achieved - desired|| > 0.05 else 0; success: distance < 0.05.
 // Episodes are truncated (never terminated) after 50 steps.
 #pragma once
@@ -29,7 +29,7 @@ namespace bdrl::sim {
 
 enum class TaskId { kReach = 0, kPush = 1, kPickAndPlace = 2, kSlide = 3 };
 
-// Per-task parameters of spec section 1.
+// Per-task parameters (docs/tasks.md, "At a glance").
 struct TaskParams {
   TaskId id;
   const char* name;        // "FetchReach", ...
@@ -55,12 +55,12 @@ std::optional<TaskId> ParseTask(std::string_view name);
 // Directory holding the task models (compile-time default; overridable by flags).
 std::string DefaultModelDir();
 
-// Sparse reward of spec section 1, for one pair or a batch (hindsight relabelling).
+// Sparse reward -(d > 0.05), for one pair or a batch (hindsight relabelling).
 double ComputeReward(const double* achieved_goal, const double* desired_goal);
 void ComputeReward(const double* achieved_goals, const double* desired_goals, int n,
                    double* rewards);
 bool IsSuccess(const double* achieved_goal, const double* desired_goal);
-// gym's rotations.mat2euler (spec 3) of a row-major 3x3 rotation: (ex, ey, ez) with
+// gym's rotations.mat2euler of a row-major 3x3 rotation: (ex, ey, ez) with
 // R = Rx(ex) Ry(ey) Rz(ez).
 std::array<double, 3> Mat2Euler(const double* mat);
 
@@ -72,14 +72,14 @@ struct StepResult {
 
 class FetchEnv {
  public:
-  // Loads <model_dir>/<task model>, runs the one-time setup and settling (spec 2.4).
+  // Loads <model_dir>/<task model>, runs the one-time setup and settling (200 physics steps).
   // Throws std::runtime_error with MuJoCo's message when the model does not load.
   explicit FetchEnv(TaskId task, const std::string& model_dir = DefaultModelDir());
   ~FetchEnv();
   FetchEnv(const FetchEnv&) = delete;
   FetchEnv& operator=(const FetchEnv&) = delete;
 
-  // Restores the settled state, samples object and goal from `seed` (spec 2.5 to 2.7).
+  // Restores the settled state, samples object and goal from `seed`.
   // grasped: start instead from the recorded state with the object held in the closed gripper
   // (HER paper, Andrychowicz et al. 2017, Sec. 4.1: half of the PickAndPlace training episodes
   // start so, to ease exploration); the goal is the one `seed` gives a standard start.
@@ -87,7 +87,7 @@ class FetchEnv {
   void Reset(uint64_t seed, bool grasped = false);
   bool can_start_grasped() const { return params_.has_object && !params_.block_gripper; }
   bool started_grasped() const { return started_grasped_; }
-  // One env step (spec 2.2). action must hold kActionDim finite values.
+  // One env step (20 physics steps). action must hold kActionDim finite values.
   // Throws std::invalid_argument on NaN/Inf, std::logic_error before the first Reset.
   StepResult Step(const double* action);
 
@@ -101,7 +101,7 @@ class FetchEnv {
   bool has_reset() const { return has_reset_; }
   double sim_time() const;
 
-  // Settled values recorded at setup (spec 2.4, table "Measured settled values").
+  // Settled values recorded at setup (docs/tasks.md lists them per task).
   const std::array<double, 3>& initial_gripper_xpos() const { return initial_gripper_xpos_; }
   double height_offset() const { return height_offset_; }
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs a multi-process test inside a new network namespace with only loopback and a multicast
-# route (lcm-notes 1.7), so no packet leaves the machine and concurrent runs never meet.
+# route (LCM's udpm provider does not start without one), so no packet leaves the machine and
+# concurrent runs never meet.
 # Where namespaces are not permitted, the test runs with BDRL_NETNS_UNAVAILABLE set to the
 # reason and skips itself (GTEST_SKIP), so CTest reports it skipped, not passed.
 set -u

@@ -1,4 +1,4 @@
-// The Bayesian network B_phi of the paper (spec "The Bayesian network"): MC-dropout MLPs.
+// The Bayesian network B_phi of the paper (docs/method.md, "The network"): MC-dropout MLPs.
 //
 //   x = [s, a_prev]  -> trunk (ReLU, dropout p before every weight layer) -> h
 //   h                -> action head (dropout, Linear) -> [f_mu | log sigma^2]

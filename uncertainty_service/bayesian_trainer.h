@@ -1,4 +1,4 @@
-// BayesianTrainer: trains B_phi from the agent's episodes (spec "Training").
+// BayesianTrainer: trains B_phi from the agent's episodes (docs/method.md, "Training").
 //   Action + aleatoric heads: weighted heteroscedastic Gaussian NLL toward the executed action,
 //     sum_k (a_k - a_hat_k)^2 / (2 sigma_k^2) + log(sigma_k^2) / 2, a_hat = tanh(f_mu / delta),
 //     weights w = min(exp(beta (G_t - mean G in batch)), w_max).

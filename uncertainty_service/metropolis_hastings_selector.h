@@ -1,4 +1,4 @@
-// MetropolisHastingsSelector (spec "The action selector"): a short Metropolis-Hastings chain
+// MetropolisHastingsSelector (docs/method.md, "The selector"): a short Metropolis-Hastings chain
 // over candidate actions per env step. The chain starts at the policy's action a_pi; each of
 // J proposals a' (drawn from the Bayesian predictive distribution) is accepted with
 //   min(1, exp((f(a') - f(a_cur)) / tau)),
@@ -25,7 +25,8 @@ struct SelectorConfig {
   float tau_end = 0.01f;                // temperature approached late in training
   double tau_anneal_episodes = 1000.0;  // time constant of the exponential anneal
   // true: the chain runs on g(a), the lower confidence bound of a's paired advantage over a_pi
-  // (g(a_pi) = 0), and evaluation takes a_hat only when g(a_hat) > 0; false: the spec's f(a).
+  // (g(a_pi) = 0), and evaluation takes a_hat only when g(a_hat) > 0; false: f(a) of the
+  // baseline design (docs/method.md, "The selector").
   bool advantage_score = true;
   // m, in return units: a Bayesian action must beat a_pi by g(a) > m to be preferred, i.e. the
   // chain and the evaluation use g(a) - m. Default: one bin of the return support (the return

@@ -1,5 +1,5 @@
 // Categorical return distributions on n bins evenly spaced on [v_min, v_max]
-// (spec: n = 51 on [-1/(1-gamma), 0]). Rows of probabilities are plain float arrays.
+// (default n = 51 on [-1/(1-gamma), 0]). Rows of probabilities are plain float arrays.
 #pragma once
 
 namespace bdrl::uncertainty {
@@ -8,7 +8,7 @@ class ReturnSupport {
  public:
   /// @throws std::invalid_argument if num_bins < 2 or v_min >= v_max.
   ReturnSupport(int num_bins, float v_min, float v_max);
-  /// The support of the spec: num_bins on [-1/(1-gamma), 0].
+  /// The return support: num_bins on [-1/(1-gamma), 0].
   static ReturnSupport ForDiscount(int num_bins, float gamma);
 
   int num_bins() const { return num_bins_; }

@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   app.add_option("--mc-samples", config.estimator.mc_samples, "T dropout samples")
       ->check(CLI::Range(1, 1000));
   app.add_flag("--fixed-dropout", fixed_dropout,
-               "keep p fixed (the spec) instead of learning it (concrete dropout)");
+               "keep p fixed (the baseline design) instead of learning it (concrete dropout)");
   app.add_option("--dropout", config.network.dropout, "dropout rate p (initial, if learned)")
       ->check(CLI::Range(0.0, 0.95));
   app.add_option("--warmup-episodes", config.warmup_episodes, "N_warm")

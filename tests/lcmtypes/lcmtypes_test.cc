@@ -107,7 +107,7 @@ TEST(LcmTypesTest, EveryLcmFileIsPinned) {
 }
 
 TEST(LcmTypesTest, FingerprintsAreDistinct) {
-  // lcm-spy looks types up by fingerprint (lcm-notes 1.1): two equal ones would be confused.
+  // lcm-spy looks types up by fingerprint, not channel: two equal ones would be confused.
   std::set<uint64_t> seen;
   for (const auto& [name, info] : AllTypes()) EXPECT_TRUE(seen.insert(info.golden).second) << name;
 }

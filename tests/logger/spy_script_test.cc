@@ -1,4 +1,4 @@
-// scripts/spy.sh --check: the lcm-spy recipe (lcm-notes 1.1) finds the project's types
+// scripts/spy.sh --check: the lcm-spy launch finds the project's types
 // through CLASSPATH, without opening a window.
 #include <gtest/gtest.h>
 

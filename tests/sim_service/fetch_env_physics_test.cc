@@ -1,5 +1,6 @@
-// Physics of the rebuilt Fetch models against the measured values of the spec (sections 2.2,
-// 2.4 and 7): settled state, per-step motion, the PickAndPlace gripper, scripted controllers.
+// Physics of the rebuilt Fetch models against values measured on the original models in
+// MuJoCo 2.2.2 (docs/tasks.md): settled state, per-step motion, the PickAndPlace gripper,
+// scripted controllers.
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -29,7 +30,7 @@ Vec3 Slice3(const std::vector<double>& v, int offset) {
 double Norm(double x, double y, double z = 0.0) { return std::sqrt(x * x + y * y + z * z); }
 
 // ---------------------------------------------------------------------------------------------
-// Settled state (spec 2.4 table "Measured settled values")
+// Settled state (the table of settled values in docs/tasks.md)
 // ---------------------------------------------------------------------------------------------
 
 struct SettledReference {
@@ -68,14 +69,15 @@ TEST(FetchEnvPhysicsTest, ResetRestoresSettledObservation) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(grip[i], env.initial_gripper_xpos()[i], 1e-4);
     EXPECT_NEAR(env.sim_time(), 0.4, 1e-9);
     if (env.params().has_object) {
-      // Object z is the settled one; height_offset was read one substep stale (spec 2.4).
+      // Object z is the settled one; height_offset was read one substep stale (site positions
+      // after mj_step lag qpos by one substep), as the original reads it.
       EXPECT_NEAR(env.observation()[5], env.height_offset(), 1e-4);
     }
   }
 }
 
 // ---------------------------------------------------------------------------------------------
-// Action mapping (spec 2.2, section 7)
+// Action mapping: about 0.029 to 0.033 m of grip motion per step under a = (1, 0, 0, 0)
 // ---------------------------------------------------------------------------------------------
 
 TEST(FetchEnvPhysicsTest, ConstantPlusXMovesAboutThreeCentimetresPerStep) {
@@ -115,7 +117,7 @@ TEST(FetchEnvPhysicsTest, MocapReanchoredToGripperThenOffset) {
     for (int s = 0; s < 3; ++s) {
       double pos[3], quat[4];
       for (int i = 0; i < 3; ++i) pos[i] = d->xpos[3 * body + i] + 0.05 * a[i];
-      // quat + (1, 0, 1, 0), a blend that MuJoCo normalises in place (spec 2.2, pitfall 1).
+      // quat + (1, 0, 1, 0), a blend that MuJoCo normalises in place, not a fixed target.
       const double add[4] = {1.0, 0.0, 1.0, 0.0};
       for (int i = 0; i < 4; ++i) quat[i] = d->xquat[4 * body + i] + add[i];
       mju_normalize4(quat);
@@ -165,12 +167,12 @@ TEST(FetchEnvPhysicsTest, PickAndPlaceFingersOpenWithinTwoSteps) {
     EXPECT_LE(q[0], 0.055);  // the soft joint limit at 0.05 overshoots by a few mm
     EXPECT_DOUBLE_EQ(env.observation()[9], q[0]);  // gripper_state is (r, l)
     EXPECT_DOUBLE_EQ(env.observation()[10], q[1]);
-    // a3 = 0 holds the current width: the servo target is q itself (spec 2.2).
+    // a3 = 0 holds the current width: the servo target is q itself (ctrl = q + a3).
     const Action hold{};
     for (int s = 0; s < 3; ++s) env.Step(hold.data());
     EXPECT_GE(env.finger_qpos()[0], 0.04);  // relaxes from the limit overshoot, stays open
     EXPECT_GE(env.finger_qpos()[1], 0.04);
-    // Closing from fully open takes about 3 steps (spec 7).
+    // Closing from fully open takes about 3 steps, as on the original.
     const Action close{0.0, 0.0, 0.0, -1.0};
     for (int s = 0; s < 4; ++s) env.Step(close.data());
     EXPECT_LT(env.finger_qpos()[0], 0.005);
@@ -197,7 +199,7 @@ TEST(FetchEnvPhysicsTest, ObjectsStayStillWhenUntouched) {
     const Action zero{};
     for (int s = 0; s < kMaxEpisodeSteps; ++s) env.Step(zero.data());
     const Vec3 end = Slice3(env.observation(), 3);
-    // The Slide puck creeps about 2 mm per episode from its settled velocity (spec 7).
+    // The Slide puck creeps about 2 mm per episode from its settled velocity, as on the original.
     EXPECT_LT(Norm(end[0] - start[0], end[1] - start[1], end[2] - start[2]), 0.005)
         << env.params().name;
   }

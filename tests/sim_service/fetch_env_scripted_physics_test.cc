@@ -1,5 +1,5 @@
 // Scripted controllers on the rebuilt Fetch tasks, against the success counts measured on the
-// original models in MuJoCo 2.2.2 (spec section 7). Success is read at the last (50th) step.
+// original models in MuJoCo 2.2.2. Success is read at the last (50th) step.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -60,7 +60,7 @@ Tally RunEpisodes(TaskId task, MakePolicy make_policy) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Reach: greedy P-controller a = clip(2 (goal - grip) / 0.05) (spec 7).
+// Reach: greedy P-controller a = clip(2 (goal - grip) / 0.05) (20/20 on the original).
 // ---------------------------------------------------------------------------------------------
 
 TEST(FetchEnvScriptedTest, ProportionalReachSucceeds) {
@@ -75,7 +75,7 @@ TEST(FetchEnvScriptedTest, ProportionalReachSucceeds) {
 
 // ---------------------------------------------------------------------------------------------
 // PickAndPlace: hover above the block with open fingers, descend to its centre, close for 3
-// steps, carry it to the goal (spec 7: 100/100 on the original).
+// steps, carry it to the goal (100/100 on the original).
 // ---------------------------------------------------------------------------------------------
 
 class PickAndPlaceScript {
@@ -120,7 +120,7 @@ TEST(FetchEnvScriptedTest, ScriptedPickAndPlaceSucceeds) {
 
 // ---------------------------------------------------------------------------------------------
 // Push: rise, go 6 cm behind the block on the block-goal line, descend to table level, push
-// toward the goal, re-align when the lateral error exceeds 3 cm (spec 7: 84/100 original).
+// toward the goal, re-align when the lateral error exceeds 3 cm (84/100 on the original).
 // ---------------------------------------------------------------------------------------------
 
 class PushScript {

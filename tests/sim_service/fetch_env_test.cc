@@ -1,5 +1,5 @@
-// FetchEnv contract: task table, observation layout (spec 3), reward and success (spec 1),
-// object and goal sampling (spec 2.6, 2.7), determinism, errors, mat2euler.
+// FetchEnv contract (docs/tasks.md): task table, observation layout, reward and success,
+// object and goal sampling, determinism, errors, mat2euler.
 #include "sim_service/fetch_env.h"
 
 #include <gtest/gtest.h>
@@ -99,7 +99,7 @@ TEST(FetchEnvTest, MissingModelThrowsWithPath) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Reward and success (spec section 1)
+// Reward and success
 // ---------------------------------------------------------------------------------------------
 
 TEST(FetchRewardTest, SparseRewardAndSuccessAtTheThreshold) {
@@ -178,7 +178,7 @@ TEST(FetchEnvTest, StepRewardMatchesComputeReward) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Observation layout (spec section 3)
+// Observation layout
 // ---------------------------------------------------------------------------------------------
 
 TEST(FetchObservationTest, LayoutMatchesSpecTable) {
@@ -245,7 +245,7 @@ TEST(FetchObservationTest, ReachIgnoresTheGripperCommand) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Object and goal sampling (spec 2.6, 2.7)
+// Object and goal sampling
 // ---------------------------------------------------------------------------------------------
 
 TEST(FetchSamplingTest, ReachGoalsWithinTargetRange) {
@@ -342,7 +342,7 @@ TEST(FetchDeterminismTest, DifferentSeedsDiffer) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// mat2euler (spec 3): inverts R = Rx(ex) Ry(ey) Rz(ez), as MuJoCo's eulerseq "xyz"
+// mat2euler: inverts R = Rx(ex) Ry(ey) Rz(ez), as MuJoCo's eulerseq "xyz"
 // ---------------------------------------------------------------------------------------------
 
 std::array<double, 9> RotationXyz(double ex, double ey, double ez) {

@@ -1,4 +1,4 @@
-<!-- The 5 cm, 2 kg block of Push and PickAndPlace (spec 4.2). Goes in <worldbody>. -->
+<!-- The 5 cm, 2 kg block of Push and PickAndPlace. Goes in <worldbody>. -->
 <mujoco>
   <body name="object0" pos="0.025 0.025 0.025">
     <joint name="object0:joint" type="free" damping="0.01"/>

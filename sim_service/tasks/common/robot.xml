@@ -1,7 +1,9 @@
-<!-- Fetch-like arm of primitive geoms: offsets, axes, ranges and inertials of spec section 5,
-     stand-ins of its "Suggested primitive stand-ins" table, gripper as 4.4. Included inside the
-     task's robot0:base_mount body, which holds the fixed base pose (pitfall 12). Torso and head
-     have no joints: effectively immobile in the original (damping 1e7; pitfall 11). -->
+<!-- Fetch-like arm of primitive geoms: body offsets, joint axes, ranges and inertials of the
+     original Fetch robot.xml, with boxes, capsules and cylinders in place of its meshes; the
+     gripper keeps the original's primitives. Included inside the task's robot0:base_mount body,
+     which holds the fixed base pose (the original's base slides, damping 1e11, never move).
+     Torso and head have no joints: effectively immobile in the original (damping 1e7; the torso
+     only creeps 0.00125 up from below its joint limit). See docs/tasks.md. -->
 <mujoco>
   <body name="robot0:base_link" childclass="robot0:fetch">
     <inertial pos="-0.0036 0 0.0014" quat="0.7605 -0.0133 -0.0061 0.6491" mass="70.1294"

@@ -1,11 +1,11 @@
-<!-- Options, assets, defaults and constraints shared by the four Fetch tasks (spec 2.1, 4.1).
+<!-- Options, assets, defaults and constraints shared by the four Fetch tasks (docs/tasks.md).
      Include paths resolve relative to the main model file (tasks/<task>/task.xml). -->
 <mujoco>
   <compiler angle="radian"/>
   <option timestep="0.002">
     <flag warmstart="enable"/>
   </option>
-  <!-- Free camera of the viewer (spec 4.5): distance 2.5 = 1.5 x extent. -->
+  <!-- Free camera of the viewer: distance 2.5 = 1.5 x extent. -->
   <visual>
     <global azimuth="132" elevation="-14" offwidth="480" offheight="480"/>
     <quality shadowsize="0"/>
@@ -25,8 +25,8 @@
     <material name="robot0:estop_mat" rgba="0.8 0 0 1" specular="0.4" shininess="0.03"/>
   </asset>
 
-  <!-- Robot defaults (spec 2.1, 5). Robot geoms have contype 0: they never touch each other,
-       only world geoms (table, floor, object) with conaffinity 1. -->
+  <!-- Robot defaults. Robot geoms have contype 0: they never touch each other, only world geoms
+       (table, floor, object) with conaffinity 1. -->
   <default>
     <default class="robot0:fetch">
       <geom margin="0.001" solimp="0.99 0.99 0.01" solref="0.01 1" contype="0" conaffinity="1"
@@ -44,7 +44,7 @@
     </default>
   </default>
 
-  <!-- Mocap weld, identity relative pose (spec 2.3). -->
+  <!-- Mocap weld, identity relative pose: the gripper sits exactly at the mocap body. -->
   <equality>
     <weld body1="robot0:mocap" body2="robot0:gripper_link" relpose="0 0 0 1 0 0 0"
           solref="0.02 1" solimp="0.9 0.95 0.001"/>

@@ -1,4 +1,4 @@
-<!-- FetchPickAndPlace (spec 1, 4.2): grasp the block, carry it to a target (half in the air). -->
+<!-- FetchPickAndPlace (docs/tasks.md): grasp the block, carry it to a target (half in the air). -->
 <mujoco model="FetchPickAndPlace">
   <include file="../common/shared.xml"/>
   <worldbody>
@@ -8,7 +8,7 @@
       <site name="target0" pos="0 0 0.5" size="0.02" rgba="1 0 0 1" type="sphere"/>
     </body>
     <include file="../common/mocap.xml"/>
-    <!-- Base at slide0 0.405, slide1 0.48 (pitfall 12). -->
+    <!-- Fixed base: the original's base slides (slide0 0.405, slide1 0.48) have damping 1e11. -->
     <body name="robot0:base_mount" pos="0.6919 0.7441 0">
       <include file="../common/robot.xml"/>
     </body>
@@ -19,7 +19,7 @@
     <light name="light0" directional="true" pos="0 0 4" dir="0 0 -1" ambient="0.2 0.2 0.2"
            diffuse="0.8 0.8 0.8" specular="0.3 0.3 0.3" castshadow="false"/>
   </worldbody>
-  <!-- Finger position servos, l then r; ctrl = q + a3 is set by the env (spec 2.2). -->
+  <!-- Finger position servos, l then r; ctrl = q + a3 is set by the env each step. -->
   <actuator>
     <position name="robot0:l_gripper_finger_joint" joint="robot0:l_gripper_finger_joint"
               kp="30000" ctrllimited="true" ctrlrange="0 0.2" forcelimited="false" user="1"/>

@@ -1,4 +1,4 @@
-<!-- FetchReach (spec 1, 4.2): move the grip site to the red target. No object, no actuators. -->
+<!-- FetchReach (docs/tasks.md): move the grip site to the red target. No object, no actuators. -->
 <mujoco model="FetchReach">
   <include file="../common/shared.xml"/>
   <worldbody>
@@ -8,7 +8,7 @@
       <site name="target0" pos="0 0 0.5" size="0.02" rgba="1 0 0 1" type="sphere"/>
     </body>
     <include file="../common/mocap.xml"/>
-    <!-- Base at slide0 0.4049, slide1 0.48 (pitfall 12). -->
+    <!-- Fixed base: the original's base slides (slide0 0.4049, slide1 0.48) have damping 1e11. -->
     <body name="robot0:base_mount" pos="0.6918 0.7441 0">
       <include file="../common/robot.xml"/>
     </body>

@@ -1,4 +1,4 @@
-<!-- FetchSlide (spec 1, 4.3): strike the low-friction puck so that it slides to the target. -->
+<!-- FetchSlide (docs/tasks.md): strike the low-friction puck so that it slides to the target. -->
 <mujoco model="FetchSlide">
   <include file="../common/shared.xml"/>
   <worldbody>
@@ -8,7 +8,7 @@
       <site name="target0" pos="0 0 0.5" size="0.02" rgba="1 0 0 1" type="sphere"/>
     </body>
     <include file="../common/mocap.xml"/>
-    <!-- Base at slide0 0.05, slide1 0.48 (pitfall 12). -->
+    <!-- Fixed base: the original's base slides (slide0 0.05, slide1 0.48) have damping 1e11. -->
     <body name="robot0:base_mount" pos="0.3369 0.7441 0">
       <include file="../common/robot.xml"/>
     </body>
