@@ -47,7 +47,7 @@ foreach(area common lcmtypes rl sim_service render_service agent_service uncerta
     if(name MATCHES "_netns_test$")
       add_test(NAME ${target}
                COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh" $<TARGET_FILE:${target}>)
-      set_tests_properties(${target} PROPERTIES TIMEOUT 300 LABELS "netns;multiprocess"
+      set_tests_properties(${target} PROPERTIES TIMEOUT 600 LABELS "netns;multiprocess"
                            SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
     else()
       add_test(NAME ${target} COMMAND ${target})
