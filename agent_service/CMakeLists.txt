@@ -1,6 +1,7 @@
-# bdrl_agent: the learning core without LCM or MuJoCo (replay, HER, normalisers, algorithms,
+# bdrl_agent: the learning core without LCM or MuJoCo (replay, HER, normalisers, algorithms/,
 # trainer, config). bdrl_agent_envs: VectorEnv over FetchEnv and over bdrl-sim (LCM).
-file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc")
+file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc"
+     "${CMAKE_CURRENT_SOURCE_DIR}/algorithms/*.cc")
 list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters|bayes_client)\\.cc$")
 add_library(bdrl_agent ${BDRL_AGENT_SOURCES})
 target_include_directories(bdrl_agent PUBLIC "${CMAKE_SOURCE_DIR}")

@@ -155,7 +155,8 @@ AlgorithmPair MakeAlgorithm(const AgentOptions& o, int input_dim, int action_dim
   const std::string& a = o.trainer.algorithm;
   if (a == "ddpg") p.off_policy = std::make_unique<Ddpg>(input_dim, action_dim, o.ddpg, seed);
   if (a == "td3") p.off_policy = std::make_unique<Td3>(input_dim, action_dim, o.td3, seed);
-  if (a == "sac") p.off_policy = std::make_unique<Sac>(input_dim, action_dim, o.sac, seed);
+  if (a == "sac")
+    p.off_policy = MakeSacOrTqc(input_dim, action_dim, o.sac, seed);  // TQC: quantiles
   if (a == "ppo") p.on_policy = std::make_unique<Ppo>(input_dim, action_dim, o.ppo, seed);
   if (!p.off_policy && !p.on_policy) throw ConfigError("unknown algorithm '" + a + "'");
   return p;

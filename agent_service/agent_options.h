@@ -5,12 +5,13 @@
 #include <memory>
 #include <string>
 
-#include "agent_service/algorithm.h"
+#include "agent_service/algorithms/algorithm.h"
+#include "agent_service/algorithms/ddpg.h"
+#include "agent_service/algorithms/ppo.h"
+#include "agent_service/algorithms/sac.h"
+#include "agent_service/algorithms/td3.h"
+#include "agent_service/algorithms/tqc.h"
 #include "agent_service/config_schema.h"
-#include "agent_service/ddpg.h"
-#include "agent_service/ppo.h"
-#include "agent_service/sac.h"
-#include "agent_service/td3.h"
 #include "agent_service/trainer.h"
 
 namespace bdrl::agent {

@@ -1,9 +1,9 @@
-// Trainer: the agent's loop without LCM. Drives a VectorEnv in lockstep with batched inference
-// across envs, stores whole episodes with HER, keeps separate observation and goal normalisers
-// (updated from relabelled samples before training on an episode), trains an off-policy
-// algorithm at a configurable update-to-data ratio or PPO on each rollout, evaluates
-// deterministically, and checkpoints. Results go to a TrainerObserver as the LCM types
-// (plain structs; nothing here touches LCM).
+// Trainer: the agent's rollout loop without LCM. Drives a VectorEnv in lockstep with batched
+// inference across envs, normalises inputs with separate observation and goal normalisers,
+// routes actions through the Bayesian selector (bayes_routing.h), evaluates deterministically,
+// publishes every episode and checkpoints. What differs between off-policy training (HER replay,
+// update-to-data ratio) and PPO (on-policy rollouts) is its Learner (learner.h). Results go to a
+// TrainerObserver as the LCM types (plain structs; nothing here touches LCM).
 #pragma once
 
 #include <cstdint>
@@ -13,7 +13,10 @@
 #include <vector>
 
 #include "agent_service/action_selector.h"
-#include "agent_service/algorithm.h"
+#include "agent_service/algorithms/algorithm.h"
+#include "agent_service/bayes_routing.h"
+#include "agent_service/episode_batch.h"
+#include "agent_service/learner.h"
 #include "agent_service/normalizer.h"
 #include "agent_service/replay_buffer.h"
 #include "agent_service/vector_env.h"
@@ -27,7 +30,7 @@ namespace bdrl::agent {
 struct TrainerConfig {
   std::string run_id;              // names every message and file of the run
   std::string algorithm = "sac";   // ddpg, td3, sac, ppo (labels messages)
-  bool bayes = false;              // labels messages; the selector arrives with issue 4
+  bool bayes = false;              // labels messages; set_action_selector routes the actions
   int64_t seed = 1;                // fixes env sampling, network init and exploration
   int episodes = 300;              // training episodes in total (all envs together)
   bool her = true;                 // hindsight relabelling (off-policy only)
@@ -56,6 +59,11 @@ struct TrainerConfig {
                              // (diagnostics only: the uncertainty service never sees it)
 };
 
+// HER's relabelling probability, 1 - 1/(1 + k); 0 with HER off.
+inline double HerFutureP(const TrainerConfig& c) {
+  return c.her ? 1.0 - 1.0 / (1.0 + c.her_k) : 0.0;
+}
+
 // Receives what the agent publishes; the LCM shell forwards it, tests record it.
 class TrainerObserver {
  public:
@@ -67,9 +75,12 @@ class TrainerObserver {
 
 class Trainer {
  public:
-  // Exactly one of off_policy / on_policy is non-null.
+  // Exactly one of off_policy / on_policy is non-null: the one config.algorithm needs
+  // (MakeLearner).
   Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<OffPolicyAlgorithm> off_policy,
           std::unique_ptr<OnPolicyAlgorithm> on_policy, TrainerObserver* observer);
+  Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<Learner> learner,
+          TrainerObserver* observer);
   ~Trainer();
 
   // Runs training episode batches until `episodes` are done (or `max_batches` more, if >= 0).
@@ -79,9 +90,9 @@ class Trainer {
 
   // Stores an episode not collected by the policy (e.g. a scripted demonstration) in the replay
   // and updates the normalisers as for a collected one; no update, no message, no counters.
+  // Off-policy only (PPO throws std::logic_error).
   void AddDemonstration(const Episode& episode);
-  // HER's relabelling probability, 1 - 1/(1 + k); 0 with HER off.
-  double future_p() const { return config_.her ? 1.0 - 1.0 / (1.0 + config_.her_k) : 0.0; }
+  double future_p() const { return HerFutureP(config_); }
 
   // Checkpoint: network and optimiser tensors, normalisers, counters, the random streams (the
   // trainer's and the algorithm's), the returns so far and the replay buffer, all exact, so a
@@ -103,7 +114,7 @@ class Trainer {
     return episodes_done_ - static_cast<int64_t>(returns_.size());
   }
   // Bayesian choices the critic check (critic_gate) replaced by the policy's action.
-  int64_t gated_steps() const { return gated_steps_; }
+  int64_t gated_steps() const { return router_.gated_steps(); }
   // Whether training episode `episode` of this run starts grasped: a hash of (seed, episode)
   // against grasp_start, so it never draws from the trainer's random stream.
   bool StartsGrasped(int64_t episode) const;
@@ -111,41 +122,30 @@ class Trainer {
   const TrainerConfig& config() const { return config_; }
   int input_dim() const { return spec_.obs_dim + spec_.goal_dim; }
   // Routes every non-random action through `selector` (the Bayesian mechanism); null: off.
-  void set_action_selector(ActionSelector* selector) { selector_ = selector; }
+  void set_action_selector(ActionSelector* selector) { router_.set_selector(selector); }
 
  private:
-  struct Batch;  // one lockstep episode per env
-  void RunEpisodes(bool evaluation, Batch* batch);
-  void Select(bool evaluation, int t, Batch* batch, std::vector<float>* actions,
-              std::vector<float>* prev_action);
-  void NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const;
-  void StoreAndTrain(const Batch& batch);
-  void StoreEpisode(const Episode& episode);  // replay + normaliser sums (no Recompute)
-  void TrainPpo(const Batch& batch);
-  void Publish(const Batch& batch, bool evaluation);
+  void RunEpisodes(bool evaluation, EpisodeBatch* batch);
+  void ResetEnvs(bool evaluation, EpisodeBatch* batch);  // sizes the batch, seeds, resets
+  void RecordStates(int t, EpisodeBatch* batch);         // the envs' state after step t
+  void Route(bool evaluation, int t, EpisodeBatch* batch);
+  void ExecuteActions(int t, EpisodeBatch* batch);
+  LearnerContext context();
+  void Publish(const EpisodeBatch& batch, bool evaluation);
   void PublishStats();
   void LoadLegacyCheckpoint(const std::string& path);
 
   TrainerConfig config_;
   VectorEnv& env_;
   VectorEnvSpec spec_;
-  std::unique_ptr<OffPolicyAlgorithm> off_policy_;
-  std::unique_ptr<OnPolicyAlgorithm> on_policy_;
+  std::unique_ptr<Learner> learner_;
   TrainerObserver* observer_;
-  ActionSelector* selector_ = nullptr;
-  Selection selection_;
-  std::vector<float> proposal_, step_uncertainty_;          // Select() scratch, n x 4 and n x 3
-  std::vector<float> gate_inputs_, gate_actions_, gate_q_;  // GateByCritic() scratch, 2n rows
-  int64_t gated_steps_ = 0;                      // Bayesian choices the critic check overruled
-  bool gate_train_ = false, gate_eval_ = false;  // critic_gate, parsed once (Select runs per step)
-  // Replaces selection_'s Bayesian actions that the critic rates below a_pi (critic_gate).
-  void GateByCritic(const float* policy_action, int n);
-  EpisodeReplayBuffer buffer_;
+  BayesRouter router_;
   ObservationNormalizer obs_norm_, goal_norm_;
   std::mt19937_64 rng_;
-  std::unique_ptr<Batch> batch_;
-  TransitionBatch sample_;
-  std::vector<float> inputs_, next_inputs_, scratch_obs_, scratch_goal_;
+  std::unique_ptr<EpisodeBatch> batch_;
+  std::vector<float> inputs_, scratch_obs_, actions_;
+  std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
   std::vector<double> returns_;

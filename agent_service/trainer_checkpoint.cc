@@ -49,7 +49,7 @@ std::vector<double> LegacyUnpackDoubles(const nn::Matrix& m) {
 }  // namespace
 
 void Trainer::SaveCheckpoint(const std::string& path) {
-  std::vector<nn::NamedTensor> tensors = off_policy_ ? off_policy_->State() : on_policy_->State();
+  std::vector<nn::NamedTensor> tensors = learner_->State();
   TrainerTensors t;
   t.obs_norm = nn::PackDoubles(obs_norm_.State());
   t.goal_norm = nn::PackDoubles(goal_norm_.State());
@@ -57,7 +57,7 @@ void Trainer::SaveCheckpoint(const std::string& path) {
       nn::PackWords({static_cast<uint64_t>(episodes_done_), static_cast<uint64_t>(env_steps_),
                      static_cast<uint64_t>(updates_), static_cast<uint64_t>(batches_)});
   t.rng = nn::PackRng(rng_);
-  t.algorithm_rng = nn::PackRng(off_policy_ ? off_policy_->rng() : on_policy_->rng());
+  t.algorithm_rng = nn::PackRng(learner_->rng());
   t.returns = nn::PackDoubles(returns_);
   t.successes.resize(1, static_cast<nn::Index>(successes_.size()));
   for (size_t i = 0; i < successes_.size(); ++i) {
@@ -65,7 +65,7 @@ void Trainer::SaveCheckpoint(const std::string& path) {
   }
   t.Append(&tensors);
   ReplayTensors replay;
-  replay.Fill(buffer_);
+  replay.Fill(learner_->replay());
   replay.Append(&tensors);
   nn::SaveTensors(path, tensors);
 }
@@ -81,8 +81,8 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   if (replay_info == nullptr || returns_info == nullptr) {
     throw std::runtime_error(path + ": checkpoint lacks the replay or the returns");
   }
-  std::vector<nn::NamedTensor> tensors = off_policy_ ? off_policy_->State() : on_policy_->State();
-  nn::Rng& algorithm_rng = off_policy_ ? off_policy_->rng() : on_policy_->rng();
+  std::vector<nn::NamedTensor> tensors = learner_->State();
+  nn::Rng& algorithm_rng = learner_->rng();
   TrainerTensors t;
   t.obs_norm = nn::PackDoubles(obs_norm_.State());
   t.goal_norm = nn::PackDoubles(goal_norm_.State());
@@ -93,7 +93,7 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   t.successes.resize(1, returns_info->cols / 4);
   t.Append(&tensors);
   ReplayTensors replay;
-  replay.Resize(static_cast<int>(replay_info->rows), buffer_);
+  replay.Resize(static_cast<int>(replay_info->rows), learner_->replay());
   replay.Append(&tensors);
   nn::LoadTensors(path, tensors);  // names and shapes checked against ours: all or nothing
   // Decode everything before applying any of it.
@@ -107,8 +107,7 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   if (static_cast<nn::Index>(returns.size()) != t.successes.cols()) {
     throw std::runtime_error(path + ": returns and successes differ in length");
   }
-  if (off_policy_) off_policy_->LoadedState();
-  if (on_policy_) on_policy_->LoadedState();
+  learner_->LoadedState();
   obs_norm_.SetState(obs_state);
   goal_norm_.SetState(goal_state);
   episodes_done_ = static_cast<int64_t>(counters.at(0));
@@ -122,11 +121,11 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   for (size_t i = 0; i < successes_.size(); ++i) {
     successes_[i] = t.successes(0, static_cast<nn::Index>(i)) != 0.0f ? 1 : 0;
   }
-  replay.StoreInto(&buffer_);
+  replay.StoreInto(&learner_->replay());
 }
 
 void Trainer::LoadLegacyCheckpoint(const std::string& path) {
-  std::vector<nn::NamedTensor> tensors = off_policy_ ? off_policy_->State() : on_policy_->State();
+  std::vector<nn::NamedTensor> tensors = learner_->State();
   nn::Matrix obs = LegacyPackDoubles(obs_norm_.State());
   nn::Matrix goal = LegacyPackDoubles(goal_norm_.State());
   nn::Matrix counters = LegacyPackDoubles({0, 0, 0, 0});
@@ -134,8 +133,7 @@ void Trainer::LoadLegacyCheckpoint(const std::string& path) {
   tensors.push_back({"trainer.goal_normalizer", &goal});
   tensors.push_back({"trainer.counters", &counters});
   nn::LoadTensors(path, tensors);  // all or nothing
-  if (off_policy_) off_policy_->LoadedState();
-  if (on_policy_) on_policy_->LoadedState();
+  learner_->LoadedState();
   obs_norm_.SetState(LegacyUnpackDoubles(obs));
   goal_norm_.SetState(LegacyUnpackDoubles(goal));
   const std::vector<double> c = LegacyUnpackDoubles(counters);

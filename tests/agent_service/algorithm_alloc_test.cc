@@ -8,10 +8,11 @@
 #include <memory>
 #include <vector>
 
-#include "agent_service/ddpg.h"
-#include "agent_service/ppo.h"
-#include "agent_service/sac.h"
-#include "agent_service/td3.h"
+#include "agent_service/algorithms/ddpg.h"
+#include "agent_service/algorithms/ppo.h"
+#include "agent_service/algorithms/sac.h"
+#include "agent_service/algorithms/td3.h"
+#include "agent_service/algorithms/tqc.h"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define BDRL_COUNT_MALLOC 0
@@ -72,7 +73,7 @@ TEST(AlgorithmAllocationTest, OffPolicyUpdateAndActDoNotAllocate) {
   algos.push_back(std::make_unique<Td3>(kIn, kAct, td3, 1));
   algos.push_back(std::make_unique<Sac>(kIn, kAct, sac, 1));
   sac.quantiles = 25;  // TQC critics
-  algos.push_back(std::make_unique<Sac>(kIn, kAct, sac, 1));
+  algos.push_back(std::make_unique<Tqc>(kIn, kAct, sac, 1));
   std::vector<float> out(kBatch * kAct);
   for (auto& algo : algos) {
     for (int i = 0; i < 2; ++i) {  // warm up both TD3 phases and both Act sizes

@@ -6,10 +6,11 @@
 
 #include <cstdio>
 
-#include "agent_service/ddpg.h"
+#include "agent_service/algorithms/ddpg.h"
+#include "agent_service/algorithms/sac.h"
+#include "agent_service/algorithms/td3.h"
+#include "agent_service/algorithms/tqc.h"
 #include "agent_service/point_mass_env.h"
-#include "agent_service/sac.h"
-#include "agent_service/td3.h"
 #include "training_loop.h"
 
 namespace bdrl::agent {
@@ -68,7 +69,7 @@ TEST(OffPolicyLearningTest, TqcSolvesPointMass) {
   config.hidden = kSmallNet;
   config.quantiles = 25;  // the zoo's TQC: 25 quantiles, 2 dropped per critic
   config.drop_per_net = 2;
-  Sac algo(6, 3, config, 3);
+  Tqc algo(6, 3, config, 3);
   ExpectSolves(algo, 3);
 }
 

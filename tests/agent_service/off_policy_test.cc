@@ -11,10 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/ddpg.h"
+#include "agent_service/algorithms/ddpg.h"
+#include "agent_service/algorithms/sac.h"
+#include "agent_service/algorithms/td3.h"
+#include "agent_service/algorithms/tqc.h"
 #include "agent_service/point_mass_env.h"
-#include "agent_service/sac.h"
-#include "agent_service/td3.h"
 #include "common/nn/serialize.h"
 #include "training_loop.h"
 
@@ -56,7 +57,7 @@ std::vector<Factory> Factories() {
         c.critic_lr = lr;
         c.quantiles = 5;
         c.drop_per_net = 1;
-        return std::make_unique<Sac>(kIn, kAct, c, seed);
+        return std::make_unique<Tqc>(kIn, kAct, c, seed);
       },
   };
 }

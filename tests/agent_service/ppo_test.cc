@@ -1,6 +1,6 @@
 // PPO: GAE against hand-computed values (with the truncation bootstrap), Gaussian log-probs,
 // Evaluate agreeing with Act, and learning the sparse 2-D point-mass task with a 0.1 m radius.
-#include "agent_service/ppo.h"
+#include "agent_service/algorithms/ppo.h"
 
 #include <gtest/gtest.h>
 

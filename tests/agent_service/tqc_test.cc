@@ -7,8 +7,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "agent_service/ddpg.h"
-#include "agent_service/sac.h"
+#include "agent_service/algorithms/actor_critic.h"
+#include "agent_service/algorithms/sac.h"
+#include "agent_service/algorithms/tqc.h"
 
 namespace bdrl::agent {
 namespace {
@@ -68,7 +69,7 @@ TEST(TqcTest, BadQuantileSettingsThrow) {
     config.hidden = {8};
     config.quantiles = quantiles;
     config.drop_per_net = drop_per_net;
-    return Sac(4, 2, config, 1);
+    return MakeSacOrTqc(4, 2, config, 1);
   };
   EXPECT_THROW(make(-1, 2), std::invalid_argument);
   EXPECT_THROW(make(25, 25), std::invalid_argument);
@@ -76,8 +77,13 @@ TEST(TqcTest, BadQuantileSettingsThrow) {
   EXPECT_NO_THROW(make(25, 24));
   EXPECT_NO_THROW(make(1, 0));
   EXPECT_NO_THROW(make(0, 30));  // SAC ignores drop_per_net
-  EXPECT_EQ(make(25, 2).name(), "tqc");
-  EXPECT_EQ(make(0, 2).name(), "sac");
+  EXPECT_EQ(make(25, 2)->name(), "tqc");
+  EXPECT_EQ(make(0, 2)->name(), "sac");
+  SacConfig config;
+  config.hidden = {8};
+  EXPECT_THROW(Tqc(4, 2, config, 1), std::invalid_argument);  // quantiles 0
+  config.quantiles = 5;
+  EXPECT_THROW(Sac(4, 2, config, 1), std::invalid_argument);  // quantile critics are TQC's
 }
 
 // A copy of critic 1 of `sac` (its M quantile outputs), to evaluate it.
@@ -110,7 +116,7 @@ TEST(TqcTest, CriticsLearnTheQuantilesOfARandomReward) {
   config.clip_target = false;
   config.quantiles = kM;
   config.drop_per_net = 1;
-  Sac sac(kIn, kAct, config, 2);
+  Tqc sac(kIn, kAct, config, 2);
   nn::Rng rng(9);
   std::vector<float> inputs(kBatch * kIn), next(kBatch * kIn), actions(kBatch * kAct);
   std::vector<float> rewards(kBatch);

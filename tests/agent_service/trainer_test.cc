@@ -10,9 +10,9 @@
 #include <string>
 
 #include "agent_service/agent_options.h"
+#include "agent_service/algorithms/sac.h"
 #include "agent_service/config_schema.h"
 #include "agent_service/point_mass_env.h"
-#include "agent_service/sac.h"
 #include "common/nn/serialize.h"
 
 namespace bdrl::agent {

@@ -13,7 +13,7 @@
 #include <random>
 #include <vector>
 
-#include "agent_service/algorithm.h"
+#include "agent_service/algorithms/algorithm.h"
 #include "agent_service/normalizer.h"
 #include "agent_service/replay_buffer.h"
 #include "agent_service/vector_env.h"

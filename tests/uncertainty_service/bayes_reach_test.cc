@@ -11,8 +11,8 @@
 #include <memory>
 #include <string>
 
+#include "agent_service/algorithms/sac.h"
 #include "agent_service/env_adapters.h"
-#include "agent_service/sac.h"
 #include "agent_service/trainer.h"
 #include "common/clock.h"
 #include "uncertainty_service/in_process_selector.h"

@@ -7,7 +7,7 @@
 //   L_clip = -mean min(ratio A, clip(ratio, 1 - eps, 1 + eps) A)                (PPO Eq. 7)
 //   L_V = mean (V(s) - R)^2, optionally max'd with the V_old-clipped error (baselines PPO2)
 //   L = L_clip + c_V L_V - c_H H                                                (PPO Eq. 9)
-// with A normalised per minibatch (pitfall 12) and one global gradient-norm clip.
+// with A normalised per minibatch and one global gradient-norm clip.
 //
 // Policy: a diagonal Gaussian N(mu(s), exp(log_std)) with a state-independent log_std.
 // Squashing: none. Act() returns the *unclipped* sample and its log-prob; the environment
@@ -15,7 +15,7 @@
 // sample, so the ratio compares log-probs of the same action (SB3's convention: the clip is part
 // of the environment). Actions the policy did not sample get their log-prob from Evaluate().
 //
-// Truncation (pitfall 13): a rollout holds T steps per env with no terminals; the step after the
+// Truncation: a rollout holds T steps per env with no terminals; the step after the
 // last is bootstrapped with Rollout::last_values = V(s_T). Every Fetch episode ends by
 // truncation, so a rollout must end where its episodes end (T = max_steps), or a step inside it
 // would be bootstrapped from the next episode's first state.
@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/algorithm.h"
+#include "agent_service/algorithms/algorithm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/optim.h"
 #include "common/nn/rng.h"

@@ -1,8 +1,8 @@
 // TD3 (Fujimoto et al. 2018, arXiv 1802.09477): DDPG with clipped double Q-learning, target
-// policy smoothing and delayed policy updates (Algorithm 1; pitfall 10).
+// policy smoothing and delayed policy updates (Algorithm 1).
 //
 //   a~ = clip(pi'(s') + clip(N(0, sigma~), -c, c), -1, 1)             (Eq. 14-15)
-//   y  = clip(r + gamma min_j Q'_j(s', a~), -1/(1-gamma), 0)           (Eq. 10; pitfall 5)
+//   y  = clip(r + gamma min_j Q'_j(s', a~), -1/(1-gamma), 0)           (Eq. 10)
 //   L_Q = sum_j mean (Q_j(s, a) - y)^2
 //   every policy_delay updates: L_pi = -mean Q_1(s, pi(s)) [+ action_l2 mean pi^2],
 //                               then all targets move by tau (actor and both critics)
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/algorithm.h"
+#include "agent_service/algorithms/algorithm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/optim.h"
 #include "common/nn/rng.h"

@@ -1,10 +1,10 @@
-#include "agent_service/sac.h"
+#include "agent_service/algorithms/sac.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include "agent_service/ddpg.h"
+#include "agent_service/algorithms/actor_critic.h"
 #include "common/nn/init.h"
 #include "common/nn/loss.h"
 
@@ -18,54 +18,23 @@ nn::MlpConfig GaussianActorConfig(int input_dim, int action_dim, const std::vect
 }
 
 // [o, g, a] -> Q, or -> M quantiles with TQC critics.
-nn::MlpConfig SacCriticConfig(int input_dim, int action_dim, const SacConfig& config) {
-  nn::MlpConfig c = CriticConfig(input_dim, action_dim, config.hidden);
-  c.layer_sizes.back() = std::max(1, config.quantiles);
+nn::MlpConfig SacCriticConfig(int input_dim, int action_dim, const std::vector<int>& hidden,
+                              int outputs) {
+  nn::MlpConfig c = CriticConfig(input_dim, action_dim, hidden);
+  c.layer_sizes.back() = outputs;
   return c;
 }
 
 }  // namespace
 
-// ---------------------------------------------------------------------------------------------
-// TQC targets
-
-void TruncatedQuantileTargets(const float* rewards, const nn::ConstMatrixRef& z1,
-                              const nn::ConstMatrixRef& z2, const float* log_prob, float alpha,
-                              float gamma, int keep, bool clip, nn::Matrix* targets) {
-  const nn::Index n = z1.rows(), m = z1.cols();
-  if (z2.rows() != n || z2.cols() != m || keep < 1 || keep > 2 * m) {
-    throw std::invalid_argument("TruncatedQuantileTargets: shapes or keep out of range");
-  }
-  targets->resize(n, keep);
-  const float lo = -1.0f / (1.0f - gamma);  // as BellmanTargets
-  for (nn::Index b = 0; b < n; ++b) {
-    // The keep smallest pooled quantiles: a max-heap of the smallest seen so far in the row.
-    float* row = &(*targets)(b, 0);
-    int size = 0;
-    const auto offer = [&](float z) {
-      if (size < keep) {
-        row[size++] = z;
-        std::push_heap(row, row + size);
-      } else if (z < row[0]) {
-        std::pop_heap(row, row + keep);
-        row[keep - 1] = z;
-        std::push_heap(row, row + keep);
-      }
-    };
-    for (nn::Index j = 0; j < m; ++j) offer(z1(b, j));
-    for (nn::Index j = 0; j < m; ++j) offer(z2(b, j));
-    std::sort_heap(row, row + keep);
-    for (int i = 0; i < keep; ++i) {
-      const float y = rewards[b] + gamma * (row[i] - alpha * log_prob[b]);
-      row[i] = clip ? std::clamp(y, lo, 0.0f) : y;
-    }
+Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
+    : Sac(input_dim, action_dim, std::move(config), seed, 1) {
+  if (config_.quantiles != 0) {
+    throw std::invalid_argument("Sac: quantiles must be 0 (quantile critics are Tqc's)");
   }
 }
 
-// ---------------------------------------------------------------------------------------------
-// Sac
-
-Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
+Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed, int critic_outputs)
     : input_dim_(input_dim),
       action_dim_(action_dim),
       config_(std::move(config)),
@@ -73,20 +42,15 @@ Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed)
                                                      : -static_cast<float>(action_dim)),
       rng_(seed),
       actor_(GaussianActorConfig(input_dim, action_dim, config_.hidden)),
-      critic1_(SacCriticConfig(input_dim, action_dim, config_)),
-      critic2_(SacCriticConfig(input_dim, action_dim, config_)),
-      critic1_target_(SacCriticConfig(input_dim, action_dim, config_)),
-      critic2_target_(SacCriticConfig(input_dim, action_dim, config_)),
+      critic1_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
+      critic2_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
+      critic1_target_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
+      critic2_target_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
       policy_(config_.log_std_min, config_.log_std_max),
       next_policy_(config_.log_std_min, config_.log_std_max) {
   if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Sac: empty input or action");
   if (!(config_.initial_alpha > 0.0f)) throw std::invalid_argument("Sac: initial_alpha <= 0");
   if (config_.target_every < 1) throw std::invalid_argument("Sac: target_every must be >= 1");
-  if (config_.quantiles < 0) throw std::invalid_argument("Sac: quantiles must be >= 0");
-  if (config_.quantiles > 0 &&
-      (config_.drop_per_net < 0 || config_.drop_per_net >= config_.quantiles)) {
-    throw std::invalid_argument("Sac: drop_per_net must be in [0, quantiles)");
-  }
   nn::InitPyTorchDefault(actor_, rng_);
   nn::InitPyTorchDefault(critic1_, rng_);
   nn::InitPyTorchDefault(critic2_, rng_);
@@ -131,22 +95,13 @@ void Sac::Sample(const float* inputs, int n, float* actions, float* log_probs) {
 void Sac::QValues(const float* inputs, const float* actions, int n, float* q) {
   ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
   nn::MatrixMap out(q, n, 1);
-  if (config_.quantiles > 0) {  // TQC's actor objective: the mean of the 2M quantiles
-    q_out_ = critic1_.Forward(q_sa_).rowwise().mean();
-    out = 0.5f * (q_out_ + critic2_.Forward(q_sa_).rowwise().mean());
-  } else {
-    q_out_ = critic1_.Forward(q_sa_);
-    out = q_out_.cwiseMin(critic2_.Forward(q_sa_));
-  }
+  q_out_ = critic1_.Forward(q_sa_);
+  out = q_out_.cwiseMin(critic2_.Forward(q_sa_));
 }
 
 void Sac::Update(const NormalizedBatch& batch) {
   const float alpha = this->alpha();
-  if (config_.quantiles > 0) {
-    UpdateQuantileCritics(batch, alpha);
-  } else {
-    UpdateCritics(batch, alpha);
-  }
+  UpdateCritics(batch, alpha);
   UpdateActor(batch, alpha);
   if (config_.learn_alpha) UpdateAlpha();
   stats_.alpha = alpha;
@@ -174,38 +129,10 @@ void Sac::UpdateCritics(const NormalizedBatch& b, float alpha) {
   stats_.mean_q = c.mean_q;
 }
 
-void Sac::UpdateQuantileCritics(const NormalizedBatch& b, float alpha) {
-  // Truncated mixture of the target critics at a' ~ pi(.|s') (Eq. 11).
-  SamplePolicy(b.next_inputs, b.size, &next_policy_);
-  ConcatInputsActions(b.next_inputs, input_dim_, next_policy_.action().data(), action_dim_, b.size,
-                      &sa_);
-  const nn::ConstMatrixMap z1 = critic1_target_.Forward(sa_);
-  const nn::ConstMatrixMap z2 = critic2_target_.Forward(sa_);
-  const int keep = 2 * (config_.quantiles - config_.drop_per_net);
-  TruncatedQuantileTargets(b.rewards, z1, z2, next_policy_.log_prob().data(), alpha, config_.gamma,
-                           keep, config_.clip_target, &target_);
-  // Quantile Huber loss of each critic's M quantiles against all K targets; one Adam over both.
-  ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
-  grad_q_.resize(b.size, config_.quantiles);
-  stats_.critic_loss = 0.0;
-  stats_.mean_q = 0.0;
-  for (nn::Mlp* critic : {&critic1_, &critic2_}) {
-    const nn::ConstMatrixMap z = critic->Forward(sa_);
-    stats_.critic_loss += nn::QuantileHuberLoss(z, target_, 1.0f, grad_q_) / 2.0;
-    stats_.mean_q += z.mean() / 2.0;
-    critic->Backward(grad_q_);
-  }
-  critic_adam_->Step();
-}
-
 void Sac::UpdateActor(const NormalizedBatch& b, float alpha) {
   SamplePolicy(b.inputs, b.size, &policy_);
   ConcatInputsActions(b.inputs, input_dim_, policy_.action().data(), action_dim_, b.size, &sa_);
-  if (config_.quantiles > 0) {
-    QuantileMeanActionGrad(b, alpha);
-  } else {
-    TwinMinActionGrad(b, alpha);
-  }
+  CriticActionGrad(b, alpha);
   const float inv_b = 1.0f / static_cast<float>(b.size);
   stats_.entropy = -policy_.log_prob().mean();
   // Through the reparameterised tanh-Gaussian sample to [mu, log_std] (Eq. 11).
@@ -217,7 +144,7 @@ void Sac::UpdateActor(const NormalizedBatch& b, float alpha) {
   actor_adam_->Step();
 }
 
-void Sac::TwinMinActionGrad(const NormalizedBatch& b, float alpha) {
+void Sac::CriticActionGrad(const NormalizedBatch& b, float alpha) {
   q1_ = critic1_.Forward(sa_);
   const nn::ConstMatrixMap q2 = critic2_.Forward(sa_);
   q_min_ = q1_.cwiseMin(q2);
@@ -230,21 +157,6 @@ void Sac::TwinMinActionGrad(const NormalizedBatch& b, float alpha) {
   critic1_.Backward(grad_q_, to_action);
   grad_action_ = critic1_.input_grad();
   grad_q_ = (q1_.array() > q2.array()).cast<float>() * -inv_b;
-  critic2_.Backward(grad_q_, to_action);
-  grad_action_ += critic2_.input_grad();
-}
-
-void Sac::QuantileMeanActionGrad(const NormalizedBatch& b, float alpha) {
-  // L_pi = mean_b (alpha log pi - mean of the 2M quantiles): dL/dtheta_jm = -1/(2 B M) for
-  // every quantile of both critics, backpropagated to the action only.
-  const nn::ConstMatrixMap z1 = critic1_.Forward(sa_);
-  const nn::ConstMatrixMap z2 = critic2_.Forward(sa_);
-  const float inv_n = 1.0f / static_cast<float>(2 * b.size * config_.quantiles);
-  stats_.actor_loss = alpha * policy_.log_prob().mean() - (z1.sum() + z2.sum()) * inv_n;
-  const nn::BackwardOptions to_action{false, false, true, input_dim_};
-  grad_q_.setConstant(b.size, config_.quantiles, -inv_n);
-  critic1_.Backward(grad_q_, to_action);
-  grad_action_ = critic1_.input_grad();
   critic2_.Backward(grad_q_, to_action);
   grad_action_ += critic2_.input_grad();
 }

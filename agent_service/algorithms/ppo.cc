@@ -1,11 +1,11 @@
-#include "agent_service/ppo.h"
+#include "agent_service/algorithms/ppo.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
 
-#include "agent_service/ddpg.h"
+#include "agent_service/algorithms/actor_critic.h"
 #include "common/nn/init.h"
 
 namespace bdrl::agent {
@@ -25,7 +25,7 @@ void ComputeGae(const float* rewards, const float* values, const float* last_val
     float gae = 0.0f;
     for (int t = T - 1; t >= 0; --t) {
       const int row = t * N + i;
-      // No terminals: the last step bootstraps from V(s_T) (truncation, pitfall 13).
+      // No terminals: the last step bootstraps from V(s_T) (truncation).
       const float next_value = t == T - 1 ? last_values[i] : values[row + N];
       const float delta = rewards[row] + gamma * next_value - values[row];  // GAE Eq. 12
       gae = delta + gamma * lambda * gae;                                   // GAE Eq. 16
@@ -150,7 +150,7 @@ void Ppo::UpdateMinibatch(const Rollout& r, const int* rows, int m) {
         nn::ConstMatrixMap(&r.actions[row * static_cast<size_t>(action_dim_)], 1, action_dim_);
     adv(j, 0) = advantages_[row];
   }
-  if (config_.normalize_advantage && m > 1) {  // pitfall 12, per minibatch (unbiased std, SB3)
+  if (config_.normalize_advantage && m > 1) {  // per minibatch (unbiased std, SB3)
     const float mean = adv.mean();
     const float std = std::sqrt((adv.array() - mean).square().sum() / static_cast<float>(m - 1));
     adv = (adv.array() - mean) / (std + 1e-8f);

@@ -1,9 +1,9 @@
-#include "agent_service/td3.h"
+#include "agent_service/algorithms/td3.h"
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "agent_service/ddpg.h"
+#include "agent_service/algorithms/actor_critic.h"
 #include "common/nn/init.h"
 #include "common/nn/loss.h"
 

@@ -1,26 +1,18 @@
 // SAC (Haarnoja et al. 2018, arXiv 1812.05905) with a learned temperature, as SB3 sac.py.
 // The actor outputs [mu, log_std] (nn::TanhGaussian clamps log_std and computes the tanh
-// log-prob correction from the pre-squash sample, pitfall 8); twin critics with targets.
+// log-prob correction from the pre-squash sample, not from the squashed action); twin critics
+// with targets.
 //
 //   a' ~ pi(.|s'),  y = clip(r + gamma (min_j Q'_j(s', a') - alpha log pi(a'|s')),
-//                            -1/(1-gamma), 0)                              (Eq. 3, 7; pitfall 5)
+//                            -1/(1-gamma), 0)                                      (Eq. 3, 7)
+// (returns of rewards in [-1, 0] lie in [-1/(1-gamma), 0]: the clip bounds the targets there)
 //   L_Q  = sum_j mean (Q_j(s, a) - y)^2                                       (Eq. 5)
 //   L_pi = mean (alpha log pi(a~|s) - min_j Q_j(s, a~)),  a~ reparameterised  (Eq. 7, 11)
 //   L_alpha = -mean log_alpha (log pi(a~|s) + target_entropy)               (Eq. 18; SB3)
 //   targets  theta'_j <- (1 - tau) theta'_j + tau theta_j every target_every updates
 // The actor step backpropagates through the critics to the action only (no critic weight
 // grads). Alpha used in an update is the value before that update's temperature step (SB3).
-//
-// TQC critics (quantiles = M > 0; Kuznetsov et al. 2020, arXiv 2005.04269, as sb3_contrib
-// tqc.py): each critic outputs M quantiles theta_j1..theta_jM of the return at (s, a), and the
-// target drops the d largest quantiles per critic from the pooled mixture:
-//   a' ~ pi(.|s'),  z_(1) <= .. <= z_(2M)  the sorted {theta'_jm(s', a')}       (Eq. 11)
-//   y_i = clip(r + gamma (z_(i) - alpha log pi(a'|s')), -1/(1-gamma), 0),
-//         i = 1..K, K = 2 (M - d)                                            (pitfall 5)
-//   L_Z  = sum_j 1/(B M K) sum_{b,m,i} |tau_m - 1{u < 0}| H(u),  u = y_i - theta_jm(s, a),
-//          tau_m = (m + 0.5) / M, H the Huber loss with kappa = 1 (nn::QuantileHuberLoss)
-//   L_pi = mean (alpha log pi(a~|s) - 1/(2M) sum_{j,m} theta_jm(s, a~))
-// L_alpha and the targets' Polyak moves are as in SAC.
+// TQC (tqc.h) is this algorithm with quantile critics.
 #pragma once
 
 #include <cstdint>
@@ -28,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/algorithm.h"
+#include "agent_service/algorithms/algorithm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/optim.h"
 #include "common/nn/rng.h"
@@ -46,9 +38,9 @@ struct SacConfig {
   // faster on the sparse point-mass tests (median 2.4k vs 2.8k env steps to 95 %).
   float tau = 0.05f;
   int target_every = 1;         // updates between target moves (baselines' cycle: 40)
-  bool learn_alpha = true;      // false: alpha stays initial_alpha (pitfall 9: 0.05 on Push)
+  bool learn_alpha = true;      // false: alpha stays initial_alpha (e.g. 0.05 on Push)
   float initial_alpha = 1.0f;   // SB3 "auto" starts at 1.0
-  float target_entropy = 0.0f;  // 0 means -action_dim (SB3 / paper heuristic, pitfall 7)
+  float target_entropy = 0.0f;  // 0 means -action_dim (SB3 / paper heuristic)
   float log_std_min = -20.0f;   // log_std clamp (SB3)
   float log_std_max = 2.0f;
   float random_eps = 0.0f;  // exploration: w.p. this a uniform random action (DDPG+HER's 0.3)
@@ -62,27 +54,19 @@ struct SacConfig {
   int drop_per_net = 2;
 };
 
-// TQC's truncated targets (Eq. 11): per row b the keep smallest of the 2M pooled target
-// quantiles [z1(b, :), z2(b, :)] in ascending order, as r_b + gamma (z - alpha log_prob_b),
-// clipped to [-1/(1-gamma), 0] when clip (pitfall 5). z1 and z2 are (B x M); targets becomes
-// (B x keep). Allocation-free once targets has that size.
-void TruncatedQuantileTargets(const float* rewards, const nn::ConstMatrixRef& z1,
-                              const nn::ConstMatrixRef& z2, const float* log_prob, float alpha,
-                              float gamma, int keep, bool clip, nn::Matrix* targets);
-
 class Sac : public OffPolicyAlgorithm {
  public:
   // @throws std::invalid_argument on empty inputs or actions, initial_alpha <= 0,
-  // target_every < 1, quantiles < 0, or drop_per_net outside [0, quantiles) with quantiles > 0.
+  // target_every < 1, or quantiles != 0 (quantile critics are Tqc's).
   Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed);
 
-  // "tqc" with quantile critics.
-  std::string name() const override { return config_.quantiles > 0 ? "tqc" : "sac"; }
+  std::string name() const override { return "sac"; }
   // explore: a ~ pi(.|s); otherwise the deterministic tanh(mu).
   void Act(const float* inputs, int n, bool explore, float* actions) override;
   // Samples a ~ pi(.|s) with log pi(a|s) (n values), for tests and diagnostics.
   void Sample(const float* inputs, int n, float* actions, float* log_probs);
   void Update(const NormalizedBatch& batch) override;
+  // The twin minimum.
   void QValues(const float* inputs, const float* actions, int n, float* q) override;
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
@@ -91,15 +75,15 @@ class Sac : public OffPolicyAlgorithm {
   const SacConfig& config() const { return config_; }
   float alpha() const;
 
- private:
-  void UpdateCritics(const NormalizedBatch& batch, float alpha);
-  void UpdateQuantileCritics(const NormalizedBatch& batch, float alpha);
-  void UpdateActor(const NormalizedBatch& batch, float alpha);
-  // dL_pi/da for sa_ = [s, a~] into grad_action_, and L_pi into stats_: through the twin minimum
-  // (SAC) or the mean of all quantiles (TQC).
-  void TwinMinActionGrad(const NormalizedBatch& batch, float alpha);
-  void QuantileMeanActionGrad(const NormalizedBatch& batch, float alpha);
-  void UpdateAlpha();
+ protected:
+  // The actor and twin critics of critic_outputs values each (TQC: M quantiles), drawn from
+  // seed in that order; checks what Sac and Tqc share.
+  Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed, int critic_outputs);
+  // Eq. 5: both critics regress onto the soft target at a fresh a' ~ pi(.|s').
+  virtual void UpdateCritics(const NormalizedBatch& batch, float alpha);
+  // dL_pi/da for sa_ = [s, a~] into grad_action_, and L_pi into stats_, through the twin minimum
+  // (Eq. 7).
+  virtual void CriticActionGrad(const NormalizedBatch& batch, float alpha);
   // Runs the actor on n rows and samples with policy; returns the policy's (n x k) action.
   void SamplePolicy(const float* inputs, int n, nn::TanhGaussian* policy);
 
@@ -117,6 +101,10 @@ class Sac : public OffPolicyAlgorithm {
   // Batch-sized workspaces: no allocation after the first Update of a given batch size.
   nn::Matrix sa_, next_q_, target_, grad_q_, grad_action_, grad_log_prob_, grad_out_, q_min_, q1_;
   nn::Matrix q_sa_, q_out_;  // QValues' own workspaces
+
+ private:
+  void UpdateActor(const NormalizedBatch& batch, float alpha);
+  void UpdateAlpha();
 };
 
 }  // namespace bdrl::agent

@@ -30,19 +30,24 @@ struct NormalizedBatch {
   const float* rewards = nullptr;      // size
 };
 
-// DDPG, TD3 and SAC.
-class OffPolicyAlgorithm {
+// An action-value function: what the critic check of the Bayesian selector consults.
+class QFunction {
  public:
-  virtual ~OffPolicyAlgorithm() = default;
+  virtual ~QFunction() = default;
+  // q[i] = Q(s_i, a_i) for n rows, as the actor's objective reads the critics (DDPG: Q; TD3 and
+  // SAC: the twin minimum; TQC: the mean of all quantiles). Draws nothing.
+  virtual void QValues(const float* inputs, const float* actions, int n, float* q) = 0;
+};
+
+// DDPG, TD3, SAC and TQC.
+class OffPolicyAlgorithm : public QFunction {
+ public:
   virtual std::string name() const = 0;
   // explore = true adds the algorithm's own exploration (noise, random actions, sampling);
   // explore = false is the deterministic policy of evaluation episodes.
   virtual void Act(const float* inputs, int n, bool explore, float* actions) = 0;
   // One gradient update (critics, and the actor / temperature when due).
   virtual void Update(const NormalizedBatch& batch) = 0;
-  // q[i] = Q(s_i, a_i) for n rows, as the actor's objective reads the critics (DDPG: Q; TD3 and
-  // SAC: the twin minimum; TQC: the mean of all quantiles). Draws nothing.
-  virtual void QValues(const float* inputs, const float* actions, int n, float* q) = 0;
   virtual TrainStats stats() const = 0;
   // Every tensor a checkpoint needs (networks, targets, optimiser state); LoadedState() is
   // called after they were filled from a file.
@@ -61,7 +66,7 @@ struct Rollout {
   std::vector<float> log_probs;    // T*N, log pi_old(a|s) of the executed action
   std::vector<float> values;       // T*N, V_old(s)
   std::vector<float> rewards;      // T*N
-  std::vector<float> last_values;  // N, V(s_T): bootstrap on truncation (pitfall 13)
+  std::vector<float> last_values;  // N, V(s_T): bootstrap on truncation (time limit)
 };
 
 // PPO.

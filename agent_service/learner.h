@@ -1,0 +1,69 @@
+// Learner: what the rollout loop (Trainer) delegates to the kind of training, the off-policy
+// one (OffPolicyLearner: HER replay, update-to-data ratio) or PPO's (PpoLearner: on-policy
+// rollouts). The loop drives the envs, normalises inputs and publishes; the learner acts, learns
+// from each finished training batch and owns the algorithm's checkpoint parts.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "agent_service/algorithms/algorithm.h"
+#include "agent_service/episode_batch.h"
+#include "agent_service/normalizer.h"
+#include "agent_service/replay_buffer.h"
+#include "agent_service/vector_env.h"
+
+namespace bdrl::agent {
+
+struct TrainerConfig;
+
+// Normalised [o, g] rows of n observations and goals.
+void NormalizeInputs(const ObservationNormalizer& obs_norm, const ObservationNormalizer& goal_norm,
+                     const float* obs, const float* goal, int n, float* inputs);
+
+// The loop's state a learner reads and updates: the input normalisers, the trainer's random
+// stream (the loop's random actions and the learner's HER draws, in run order) and the update
+// counters of training_stats_t.
+struct LearnerContext {
+  ObservationNormalizer& obs_norm;
+  ObservationNormalizer& goal_norm;
+  std::mt19937_64& rng;
+  int64_t& updates;
+  double& update_seconds;
+  void NormalizeInputs(const float* obs, const float* goal, int n, float* inputs) const {
+    agent::NormalizeInputs(obs_norm, goal_norm, obs, goal, n, inputs);
+  }
+};
+
+class Learner {
+ public:
+  virtual ~Learner() = default;
+  // The policy's actions at step t for n rows of normalised inputs; evaluation: deterministic.
+  virtual void Act(const float* inputs, int n, int t, bool evaluation, float* actions) = 0;
+  // The Bayesian selector replaced Act's actions at step t by these executed ones.
+  virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/, int /*n*/,
+                               int /*t*/, bool /*evaluation*/) {}
+  // The action-value critic the critic check consults; null: none.
+  virtual QFunction* critic() { return nullptr; }
+  // Learns from a finished training batch (and updates the normalisers).
+  virtual void Learn(const EpisodeBatch& batch, LearnerContext& context) = 0;
+  // Trainer::AddDemonstration.
+  virtual void AddDemonstration(const Episode& episode, LearnerContext& context) = 0;
+  virtual TrainStats stats() const = 0;
+  // Checkpoint parts: the algorithm's tensors (LoadedState() after they were filled), its
+  // random stream, and the replay (every kind keeps one, so checkpoints share one layout).
+  virtual std::vector<nn::NamedTensor> State() = 0;
+  virtual void LoadedState() = 0;
+  virtual nn::Rng& rng() = 0;
+  virtual EpisodeReplayBuffer& replay() = 0;
+};
+
+// The learner of config.algorithm: PPO's for "ppo" (needs on_policy), else the off-policy one
+// (needs off_policy). Throws std::invalid_argument when the needed algorithm is missing.
+std::unique_ptr<Learner> MakeLearner(const TrainerConfig& config, const VectorEnv& env,
+                                     std::unique_ptr<OffPolicyAlgorithm> off_policy,
+                                     std::unique_ptr<OnPolicyAlgorithm> on_policy);
+
+}  // namespace bdrl::agent

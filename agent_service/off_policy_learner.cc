@@ -1,0 +1,75 @@
+#include "agent_service/off_policy_learner.h"
+
+#include <cmath>
+
+#include "agent_service/trainer.h"
+#include "common/clock.h"
+
+namespace bdrl::agent {
+
+OffPolicyLearner::OffPolicyLearner(const TrainerConfig& config, const VectorEnv& env,
+                                   std::unique_ptr<OffPolicyAlgorithm> algorithm)
+    : algorithm_(std::move(algorithm)),
+      future_p_(HerFutureP(config)),
+      learning_starts_(config.learning_starts),
+      batch_size_(config.batch_size),
+      updates_per_step_(config.updates_per_step),
+      buffer_(config.buffer_size, env.spec().max_steps, env.spec().obs_dim, env.spec().goal_dim,
+              env.spec().action_dim, env.reward_function()) {
+  buffer_.set_energy_priority(config.energy_priority);
+}
+
+void OffPolicyLearner::Act(const float* inputs, int n, int /*t*/, bool evaluation, float* actions) {
+  algorithm_->Act(inputs, n, !evaluation, actions);
+}
+
+void OffPolicyLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
+  const int od = b.obs_dim, gd = b.goal_dim, ad = b.action_dim, steps = b.steps;
+  Episode e;
+  e.num_steps = steps;
+  for (int i = 0; i < b.n; ++i) {
+    const auto slice = [i](const std::vector<float>& v, int len) {
+      return std::vector<float>(v.begin() + static_cast<long>(i) * len,
+                                v.begin() + static_cast<long>(i + 1) * len);
+    };
+    e.obs = slice(b.obs, (steps + 1) * od);
+    e.achieved = slice(b.achieved, (steps + 1) * gd);
+    e.goal = slice(b.goal, gd);
+    e.action = slice(b.action, steps * ad);
+    StoreEpisode(e, context);
+  }
+  context.obs_norm.Recompute();
+  context.goal_norm.Recompute();
+  if (buffer_.num_episodes() < learning_starts_) return;
+  const int updates = static_cast<int>(std::lround(updates_per_step_ * b.n * steps));
+  const int bs = batch_size_, in = od + gd;
+  inputs_.resize(static_cast<size_t>(bs * in));
+  next_inputs_.resize(static_cast<size_t>(bs * in));
+  const double start = MonotonicSeconds();
+  for (int u = 0; u < updates; ++u) {
+    buffer_.Sample(bs, future_p_, context.rng, &sample_);
+    context.NormalizeInputs(sample_.obs.data(), sample_.goal.data(), bs, inputs_.data());
+    context.NormalizeInputs(sample_.next_obs.data(), sample_.goal.data(), bs, next_inputs_.data());
+    NormalizedBatch batch{bs, inputs_.data(), next_inputs_.data(), sample_.action.data(),
+                          sample_.reward.data()};
+    algorithm_->Update(batch);
+  }
+  context.updates += updates;
+  context.update_seconds += MonotonicSeconds() - start;
+}
+
+void OffPolicyLearner::StoreEpisode(const Episode& e, LearnerContext& context) {
+  buffer_.Store(e);
+  // Normalisers learn from a relabelled sample of the episode, before training on it.
+  buffer_.RelabelledInputs(e, future_p_, context.rng, &scratch_obs_, &scratch_goal_);
+  context.obs_norm.Update(scratch_obs_.data(), e.num_steps);
+  context.goal_norm.Update(scratch_goal_.data(), e.num_steps);
+}
+
+void OffPolicyLearner::AddDemonstration(const Episode& e, LearnerContext& context) {
+  StoreEpisode(e, context);
+  context.obs_norm.Recompute();
+  context.goal_norm.Recompute();
+}
+
+}  // namespace bdrl::agent

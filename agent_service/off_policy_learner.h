@@ -1,0 +1,41 @@
+// OffPolicyLearner: DDPG, TD3, SAC and TQC training. Stores every training episode in an
+// episode replay with HER relabelling, updates the normalisers from a relabelled sample of each
+// episode before training on it, then runs updates_per_step updates per env step collected.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "agent_service/learner.h"
+
+namespace bdrl::agent {
+
+class OffPolicyLearner final : public Learner {
+ public:
+  OffPolicyLearner(const TrainerConfig& config, const VectorEnv& env,
+                   std::unique_ptr<OffPolicyAlgorithm> algorithm);
+
+  void Act(const float* inputs, int n, int t, bool evaluation, float* actions) override;
+  QFunction* critic() override { return algorithm_.get(); }
+  void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
+  // Stores the episode and updates the normalisers as for a collected one; no update.
+  void AddDemonstration(const Episode& episode, LearnerContext& context) override;
+  TrainStats stats() const override { return algorithm_->stats(); }
+  std::vector<nn::NamedTensor> State() override { return algorithm_->State(); }
+  void LoadedState() override { algorithm_->LoadedState(); }
+  nn::Rng& rng() override { return algorithm_->rng(); }
+  EpisodeReplayBuffer& replay() override { return buffer_; }
+
+ private:
+  void StoreEpisode(const Episode& episode, LearnerContext& context);  // no Recompute
+
+  std::unique_ptr<OffPolicyAlgorithm> algorithm_;
+  double future_p_;  // HER's relabelling probability
+  int learning_starts_, batch_size_;
+  double updates_per_step_;
+  EpisodeReplayBuffer buffer_;
+  TransitionBatch sample_;
+  std::vector<float> inputs_, next_inputs_, scratch_obs_, scratch_goal_;
+};
+
+}  // namespace bdrl::agent

@@ -1,0 +1,95 @@
+#include "agent_service/ppo_learner.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "agent_service/trainer.h"
+#include "common/clock.h"
+
+namespace bdrl::agent {
+
+PpoLearner::PpoLearner(const TrainerConfig& config, const VectorEnv& env,
+                       std::unique_ptr<OnPolicyAlgorithm> algorithm)
+    : algorithm_(std::move(algorithm)),
+      input_dim_(env.spec().obs_dim + env.spec().goal_dim),
+      action_dim_(env.spec().action_dim),
+      replay_(config.buffer_size, env.spec().max_steps, env.spec().obs_dim, env.spec().goal_dim,
+              env.spec().action_dim, env.reward_function()) {
+  replay_.set_energy_priority(config.energy_priority);
+  const size_t rows = static_cast<size_t>(env.spec().max_steps * env.spec().num_envs);
+  inputs_.resize(rows * static_cast<size_t>(input_dim_));
+  log_prob_.resize(rows);
+  value_.resize(rows);
+  sampled_action_.resize(rows * static_cast<size_t>(action_dim_));
+}
+
+void PpoLearner::Act(const float* inputs, int n, int t, bool evaluation, float* actions) {
+  if (evaluation) {
+    eval_log_prob_.resize(static_cast<size_t>(n));
+    eval_value_.resize(static_cast<size_t>(n));
+    algorithm_->Act(inputs, n, false, actions, eval_log_prob_.data(), eval_value_.data());
+    return;
+  }
+  const size_t row = static_cast<size_t>(t * n);
+  algorithm_->Act(inputs, n, true, actions, &log_prob_[row], &value_[row]);
+  std::copy_n(inputs, n * input_dim_, inputs_.begin() + static_cast<long>(row * input_dim_));
+  std::copy_n(actions, n * action_dim_,
+              sampled_action_.begin() + static_cast<long>(row * action_dim_));
+}
+
+void PpoLearner::ActionsReplaced(const float* inputs, const float* actions, int n, int t,
+                                 bool evaluation) {
+  if (evaluation) return;
+  const size_t row = static_cast<size_t>(t * n);
+  algorithm_->Evaluate(inputs, actions, n, &log_prob_[row], &value_[row]);
+  std::copy_n(actions, n * action_dim_,
+              sampled_action_.begin() + static_cast<long>(row * action_dim_));
+}
+
+void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
+  const int n = b.n, steps = b.steps, od = b.obs_dim, gd = b.goal_dim, ad = b.action_dim;
+  Rollout r;
+  r.num_steps = steps;
+  r.num_envs = n;
+  r.inputs = inputs_;
+  r.log_probs = log_prob_;
+  r.values = value_;
+  r.actions = sampled_action_;  // the env clips; the ratio needs the sampled action (SB3)
+  r.rewards.resize(static_cast<size_t>(steps * n));
+  for (int t = 0; t < steps; ++t) {
+    for (int i = 0; i < n; ++i) {
+      r.rewards[static_cast<size_t>(t * n + i)] = b.reward[static_cast<size_t>(i * steps + t)];
+    }
+  }
+  // V(s_T) of the final state, which the time limit truncated, with the statistics used to act.
+  scratch_obs_.resize(static_cast<size_t>(n * od));
+  for (int i = 0; i < n; ++i) {
+    std::copy_n(&b.obs[static_cast<size_t>((i * (steps + 1) + steps) * od)], od,
+                &scratch_obs_[static_cast<size_t>(i * od)]);
+  }
+  last_inputs_.resize(static_cast<size_t>(n * (od + gd)));
+  context.NormalizeInputs(scratch_obs_.data(), b.goal.data(), n, last_inputs_.data());
+  r.last_values.resize(static_cast<size_t>(n));
+  std::vector<float> last_logp(static_cast<size_t>(n));
+  const std::vector<float> zeros(static_cast<size_t>(n * ad), 0.0f);
+  algorithm_->Evaluate(last_inputs_.data(), zeros.data(), n, last_logp.data(),
+                       r.last_values.data());
+  const double start = MonotonicSeconds();
+  algorithm_->Update(r);
+  context.update_seconds += MonotonicSeconds() - start;
+  context.updates = algorithm_->stats().updates;
+  context.obs_norm.Update(b.obs.data(), n * (steps + 1));
+  std::vector<float> goals;
+  for (int i = 0; i < n; ++i)
+    goals.insert(goals.end(), &b.goal[static_cast<size_t>(i * gd)],
+                 &b.goal[static_cast<size_t>((i + 1) * gd)]);
+  context.goal_norm.Update(goals.data(), n);
+  context.obs_norm.Recompute();
+  context.goal_norm.Recompute();
+}
+
+void PpoLearner::AddDemonstration(const Episode& /*episode*/, LearnerContext& /*context*/) {
+  throw std::logic_error("PPO learns from its own rollouts: demonstrations need off-policy");
+}
+
+}  // namespace bdrl::agent

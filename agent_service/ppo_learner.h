@@ -1,0 +1,46 @@
+// PpoLearner: PPO on each batch of lockstep episodes (one rollout of T = max_steps steps per
+// env). Acting records the rollout rows; the normalisers learn from the batch after the update,
+// so a rollout is normalised with the statistics it was collected with.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "agent_service/learner.h"
+
+namespace bdrl::agent {
+
+class PpoLearner final : public Learner {
+ public:
+  PpoLearner(const TrainerConfig& config, const VectorEnv& env,
+             std::unique_ptr<OnPolicyAlgorithm> algorithm);
+
+  // Training steps fill rollout row t (inputs, sampled action, log-prob, value); evaluation
+  // steps leave the rollout as it is.
+  void Act(const float* inputs, int n, int t, bool evaluation, float* actions) override;
+  // PPO learns from the executed action: its log-probability under the current policy.
+  void ActionsReplaced(const float* inputs, const float* actions, int n, int t,
+                       bool evaluation) override;
+  void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
+  // Throws std::logic_error: PPO learns from its own rollouts only.
+  void AddDemonstration(const Episode& episode, LearnerContext& context) override;
+  TrainStats stats() const override { return algorithm_->stats(); }
+  std::vector<nn::NamedTensor> State() override { return algorithm_->State(); }
+  void LoadedState() override { algorithm_->LoadedState(); }
+  nn::Rng& rng() override { return algorithm_->rng(); }
+  // Always empty.
+  EpisodeReplayBuffer& replay() override { return replay_; }
+
+ private:
+  std::unique_ptr<OnPolicyAlgorithm> algorithm_;
+  int input_dim_, action_dim_;
+  EpisodeReplayBuffer replay_;
+  // The rollout, rows t * n + i. Steps that act uniformly at random (random_episodes) leave
+  // their rows as the previous training batch wrote them.
+  std::vector<float> inputs_, log_prob_, value_;
+  std::vector<float> sampled_action_;  // unclipped samples: their log-probs are what PPO stored
+  std::vector<float> eval_log_prob_, eval_value_;  // evaluation steps' outputs, unused
+  std::vector<float> scratch_obs_, last_inputs_;
+};
+
+}  // namespace bdrl::agent
