@@ -18,6 +18,14 @@ void NormalizeInputs(const ObservationNormalizer& obs_norm, const ObservationNor
   }
 }
 
+void StoreEpisode(const Episode& e, double future_p, EpisodeReplayBuffer* replay,
+                  LearnerContext& context, std::vector<float>* obs, std::vector<float>* goal) {
+  replay->Store(e);
+  replay->RelabelledInputs(e, future_p, context.rng, obs, goal);
+  context.obs_norm.Update(obs->data(), e.num_steps);
+  context.goal_norm.Update(goal->data(), e.num_steps);
+}
+
 std::unique_ptr<Learner> MakeLearner(const TrainerConfig& config, const VectorEnv& env,
                                      std::unique_ptr<OffPolicyAlgorithm> off_policy,
                                      std::unique_ptr<OnPolicyAlgorithm> on_policy) {

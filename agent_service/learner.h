@@ -37,6 +37,12 @@ struct LearnerContext {
   }
 };
 
+// Stores episode in replay, then updates the normalisers' sums from a relabelled sample of it
+// (future_p: HER's relabelling probability), before any training on it; no Recompute.
+// obs and goal are the caller's scratch rows.
+void StoreEpisode(const Episode& episode, double future_p, EpisodeReplayBuffer* replay,
+                  LearnerContext& context, std::vector<float>* obs, std::vector<float>* goal);
+
 class Learner {
  public:
   virtual ~Learner() = default;

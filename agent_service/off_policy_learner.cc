@@ -36,7 +36,7 @@ void OffPolicyLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
     e.achieved = slice(b.achieved, (steps + 1) * gd);
     e.goal = slice(b.goal, gd);
     e.action = slice(b.action, steps * ad);
-    StoreEpisode(e, context);
+    StoreEpisode(e, future_p_, &buffer_, context, &scratch_obs_, &scratch_goal_);
   }
   context.obs_norm.Recompute();
   context.goal_norm.Recompute();
@@ -58,16 +58,8 @@ void OffPolicyLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
   context.update_seconds += MonotonicSeconds() - start;
 }
 
-void OffPolicyLearner::StoreEpisode(const Episode& e, LearnerContext& context) {
-  buffer_.Store(e);
-  // Normalisers learn from a relabelled sample of the episode, before training on it.
-  buffer_.RelabelledInputs(e, future_p_, context.rng, &scratch_obs_, &scratch_goal_);
-  context.obs_norm.Update(scratch_obs_.data(), e.num_steps);
-  context.goal_norm.Update(scratch_goal_.data(), e.num_steps);
-}
-
 void OffPolicyLearner::AddDemonstration(const Episode& e, LearnerContext& context) {
-  StoreEpisode(e, context);
+  StoreEpisode(e, future_p_, &buffer_, context, &scratch_obs_, &scratch_goal_);
   context.obs_norm.Recompute();
   context.goal_norm.Recompute();
 }

@@ -27,8 +27,6 @@ class OffPolicyLearner final : public Learner {
   EpisodeReplayBuffer& replay() override { return buffer_; }
 
  private:
-  void StoreEpisode(const Episode& episode, LearnerContext& context);  // no Recompute
-
   std::unique_ptr<OffPolicyAlgorithm> algorithm_;
   double future_p_;  // HER's relabelling probability
   int learning_starts_, batch_size_;

@@ -1,7 +1,6 @@
 #include "agent_service/ppo_learner.h"
 
 #include <algorithm>
-#include <stdexcept>
 
 #include "agent_service/trainer.h"
 #include "common/clock.h"
@@ -13,6 +12,7 @@ PpoLearner::PpoLearner(const TrainerConfig& config, const VectorEnv& env,
     : algorithm_(std::move(algorithm)),
       input_dim_(env.spec().obs_dim + env.spec().goal_dim),
       action_dim_(env.spec().action_dim),
+      future_p_(HerFutureP(config)),
       replay_(config.buffer_size, env.spec().max_steps, env.spec().obs_dim, env.spec().goal_dim,
               env.spec().action_dim, env.reward_function()) {
   replay_.set_energy_priority(config.energy_priority);
@@ -88,8 +88,10 @@ void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
   context.goal_norm.Recompute();
 }
 
-void PpoLearner::AddDemonstration(const Episode& /*episode*/, LearnerContext& /*context*/) {
-  throw std::logic_error("PPO learns from its own rollouts: demonstrations need off-policy");
+void PpoLearner::AddDemonstration(const Episode& e, LearnerContext& context) {
+  StoreEpisode(e, future_p_, &replay_, context, &scratch_obs_, &scratch_goal_);
+  context.obs_norm.Recompute();
+  context.goal_norm.Recompute();
 }
 
 }  // namespace bdrl::agent

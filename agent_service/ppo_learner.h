@@ -22,25 +22,27 @@ class PpoLearner final : public Learner {
   void ActionsReplaced(const float* inputs, const float* actions, int n, int t,
                        bool evaluation) override;
   void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
-  // Throws std::logic_error: PPO learns from its own rollouts only.
+  // As the off-policy learner's: PPO never samples the replay, but the episode's relabelled
+  // states move the normalisers, and checkpoints keep it.
   void AddDemonstration(const Episode& episode, LearnerContext& context) override;
   TrainStats stats() const override { return algorithm_->stats(); }
   std::vector<nn::NamedTensor> State() override { return algorithm_->State(); }
   void LoadedState() override { algorithm_->LoadedState(); }
   nn::Rng& rng() override { return algorithm_->rng(); }
-  // Always empty.
+  // Holds the demonstrations only.
   EpisodeReplayBuffer& replay() override { return replay_; }
 
  private:
   std::unique_ptr<OnPolicyAlgorithm> algorithm_;
   int input_dim_, action_dim_;
+  double future_p_;  // HER's relabelling probability, for the demonstrations' normaliser sums
   EpisodeReplayBuffer replay_;
   // The rollout, rows t * n + i. Steps that act uniformly at random (random_episodes) leave
   // their rows as the previous training batch wrote them.
   std::vector<float> inputs_, log_prob_, value_;
   std::vector<float> sampled_action_;  // unclipped samples: their log-probs are what PPO stored
   std::vector<float> eval_log_prob_, eval_value_;  // evaluation steps' outputs, unused
-  std::vector<float> scratch_obs_, last_inputs_;
+  std::vector<float> scratch_obs_, scratch_goal_, last_inputs_;
 };
 
 }  // namespace bdrl::agent

@@ -90,7 +90,6 @@ class Trainer {
 
   // Stores an episode not collected by the policy (e.g. a scripted demonstration) in the replay
   // and updates the normalisers as for a collected one; no update, no message, no counters.
-  // Off-policy only (PPO throws std::logic_error).
   void AddDemonstration(const Episode& episode);
   double future_p() const { return HerFutureP(config_); }
 

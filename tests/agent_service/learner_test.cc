@@ -1,12 +1,13 @@
 // The learners behind the Trainer: MakeLearner picks the one config.algorithm needs; the
-// off-policy learner keeps demonstrations in its replay; PPO's trains on its rollouts
-// reproducibly, keeps an empty replay and refuses demonstrations.
+// demonstrations go to the replay of either (PPO's holds nothing else); PPO trains on its
+// rollouts reproducibly, and evaluating in between does not touch them.
 #include "agent_service/learner.h"
 
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
 #include "agent_service/algorithms/ppo.h"
 #include "agent_service/algorithms/sac.h"
@@ -52,33 +53,53 @@ TEST(LearnerTest, MakeLearnerNeedsTheAlgorithmTheNameAsksFor) {
   EXPECT_EQ(MakeLearner(PpoConfigFor(4), env, nullptr, SmallPpo(env))->critic(), nullptr);
 }
 
-TEST(LearnerTest, OffPolicyDemonstrationsGoToTheReplay) {
+// A still point at 0.1 with the goal at 0.5.
+Episode StillEpisode(const VectorEnvSpec& spec) {
+  const int steps = spec.max_steps;
+  Episode e;
+  e.num_steps = steps;
+  e.obs.assign(static_cast<size_t>((steps + 1) * spec.obs_dim), 0.1f);
+  e.achieved.assign(static_cast<size_t>((steps + 1) * spec.goal_dim), 0.1f);
+  e.goal.assign(static_cast<size_t>(spec.goal_dim), 0.5f);
+  e.action.assign(static_cast<size_t>(steps * spec.action_dim), 0.0f);
+  return e;
+}
+
+TEST(LearnerTest, DemonstrationsGoToTheReplayAndMoveTheNormalisers) {
+  PointMassEnv env({});
+  const int od = env.spec().obs_dim, gd = env.spec().goal_dim;
+  for (const bool ppo : {false, true}) {
+    const TrainerConfig config = ppo ? PpoConfigFor(4) : TrainerConfig{};
+    auto learner = ppo ? MakeLearner(config, env, nullptr, SmallPpo(env))
+                       : MakeLearner(config, env, SmallSac(env), nullptr);
+    ObservationNormalizer obs_norm(od), goal_norm(gd);
+    std::mt19937_64 rng(1);
+    int64_t updates = 0;
+    double seconds = 0.0;
+    LearnerContext context{obs_norm, goal_norm, rng, updates, seconds};
+    EXPECT_EQ(learner->replay().num_episodes(), 0);
+    learner->AddDemonstration(StillEpisode(env.spec()), context);
+    EXPECT_EQ(learner->replay().num_episodes(), 1) << ppo;
+    EXPECT_EQ(updates, 0);
+    // Every relabelled observation is 0.1: the normalised observation becomes 0.
+    const std::vector<float> obs(static_cast<size_t>(od), 0.1f);
+    std::vector<float> out(static_cast<size_t>(od), 1.0f);
+    obs_norm.Normalize(obs.data(), 1, out.data());
+    EXPECT_NEAR(out[0], 0.0f, 1e-3f) << ppo;
+  }
+}
+
+TEST(LearnerTest, TrainerDemonstrationsThenTraining) {
   PointMassEnv env({});
   TrainerConfig config;
   config.episodes = 4;
   Trainer trainer(config, env, SmallSac(env), nullptr, nullptr);
-  const int steps = env.spec().max_steps, od = env.spec().obs_dim, gd = env.spec().goal_dim;
-  Episode e;
-  e.num_steps = steps;
-  e.obs.assign(static_cast<size_t>((steps + 1) * od), 0.1f);
-  e.achieved.assign(static_cast<size_t>((steps + 1) * gd), 0.1f);
-  e.goal.assign(static_cast<size_t>(gd), 0.5f);
-  e.action.assign(static_cast<size_t>(steps * env.spec().action_dim), 0.0f);
-  auto learner = MakeLearner(config, env, SmallSac(env), nullptr);
-  ObservationNormalizer obs_norm(od), goal_norm(gd);
-  std::mt19937_64 rng(1);
-  int64_t updates = 0;
-  double seconds = 0.0;
-  LearnerContext context{obs_norm, goal_norm, rng, updates, seconds};
-  learner->AddDemonstration(e, context);
-  EXPECT_EQ(learner->replay().num_episodes(), 1);
-  EXPECT_EQ(updates, 0);
-  trainer.AddDemonstration(e);
+  trainer.AddDemonstration(StillEpisode(env.spec()));
   trainer.Train();
   EXPECT_EQ(trainer.episodes_done(), 4);
 }
 
-TEST(LearnerTest, PpoTrainsReproduciblyWithAnEmptyReplay) {
+TEST(LearnerTest, PpoTrainsReproducibly) {
   PointMassEnv env_a({}), env_b({});
   Trainer a(PpoConfigFor(8), env_a, nullptr, SmallPpo(env_a), nullptr);
   Trainer b(PpoConfigFor(8), env_b, nullptr, SmallPpo(env_b), nullptr);
@@ -87,8 +108,6 @@ TEST(LearnerTest, PpoTrainsReproduciblyWithAnEmptyReplay) {
   ASSERT_EQ(a.returns().size(), 8u);
   EXPECT_EQ(a.returns(), b.returns());
   EXPECT_EQ(a.env_steps(), 8 * env_a.spec().max_steps);
-  Episode e;
-  EXPECT_THROW(a.AddDemonstration(e), std::logic_error);
 }
 
 TEST(LearnerTest, PpoEvaluationLeavesTheTrainingRolloutAlone) {
