@@ -1,7 +1,9 @@
-# bdrl_agent: the algorithms, the trainer and the config on the RL core (bdrl_rl), without LCM
-# or MuJoCo. bdrl_agent_envs: VectorEnv over FetchEnv and over bdrl-sim (LCM), with the clients
-# of the other services (bdrl_sim_client, bdrl_uncertainty_client).
-file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc")
+# bdrl_agent: the algorithms (algorithms/), the trainer, the learners and the config on the RL
+# core (bdrl_rl), without LCM or MuJoCo. bdrl_agent_envs: VectorEnv over FetchEnv and over
+# bdrl-sim (LCM), with the clients of the other services (bdrl_sim_client,
+# bdrl_uncertainty_client).
+file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc"
+     "${CMAKE_CURRENT_SOURCE_DIR}/algorithms/*.cc")
 list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters)\\.cc$")
 add_library(bdrl_agent ${BDRL_AGENT_SOURCES})
 target_include_directories(bdrl_agent PUBLIC "${CMAKE_SOURCE_DIR}")

@@ -35,7 +35,7 @@ struct TrainerState {
 }  // namespace
 
 void Trainer::SaveCheckpoint(const std::string& path) {
-  std::vector<nn::NamedTensor> tensors = off_policy_ ? off_policy_->State() : on_policy_->State();
+  std::vector<nn::NamedTensor> tensors = learner_->State();
   TrainerState t;
   t.obs_norm = nn::DoubleBits(obs_norm_.State());
   t.goal_norm = nn::DoubleBits(goal_norm_.State());
@@ -44,12 +44,12 @@ void Trainer::SaveCheckpoint(const std::string& path) {
   t.updates = updates_;
   t.batches = batches_;
   t.rng = nn::RngState(rng_);
-  t.algorithm_rng = nn::RngState(off_policy_ ? off_policy_->rng() : on_policy_->rng());
+  t.algorithm_rng = nn::RngState(learner_->rng());
   t.returns = nn::DoubleBits(returns_);
   t.successes.assign(successes_.begin(), successes_.end());
   t.Append(&tensors);
   rl::ReplayTensors replay;
-  replay.Fill(buffer_);
+  replay.Fill(learner_->replay());
   replay.Append(&tensors);
   nn::SaveTensors(path, tensors);
 }
@@ -60,8 +60,8 @@ void Trainer::LoadCheckpoint(const std::string& path) {
       nn::RequireTensor(path, info, "replay.obs", nn::DType::kFloat32);
   const nn::TensorInfo& returns_info =
       nn::RequireTensor(path, info, "trainer.returns", nn::DType::kUint64);
-  std::vector<nn::NamedTensor> tensors = off_policy_ ? off_policy_->State() : on_policy_->State();
-  nn::Rng& algorithm_rng = off_policy_ ? off_policy_->rng() : on_policy_->rng();
+  std::vector<nn::NamedTensor> tensors = learner_->State();
+  nn::Rng& algorithm_rng = learner_->rng();
   TrainerState t;
   t.obs_norm = nn::DoubleBits(obs_norm_.State());
   t.goal_norm = nn::DoubleBits(goal_norm_.State());
@@ -71,7 +71,7 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   t.successes.resize(returns_info.shape[0]);
   t.Append(&tensors);
   rl::ReplayTensors replay;
-  replay.Resize(static_cast<int>(replay_info.shape[0]), buffer_);
+  replay.Resize(static_cast<int>(replay_info.shape[0]), learner_->replay());
   replay.Append(&tensors);
   nn::LoadTensors(path, tensors);  // names, dtypes and shapes checked against ours
   // Decode everything before applying any of it.
@@ -92,7 +92,7 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   returns_ = std::move(returns);
   successes_.assign(t.successes.size(), 0);
   for (size_t i = 0; i < successes_.size(); ++i) successes_[i] = t.successes[i] != 0 ? 1 : 0;
-  replay.StoreInto(&buffer_);
+  replay.StoreInto(&learner_->replay());
 }
 
 }  // namespace bdrl::agent
