@@ -20,7 +20,7 @@ namespace bdrl::agent {
 namespace {
 
 // Behaviour statistics over a window of episodes (object tasks: obs[3..5] is the object,
-// obs[6..8] the object relative to the gripper, spec section 3).
+// obs[6..8] the object relative to the gripper; docs/tasks.md).
 class Diagnostics : public TrainerObserver {
  public:
   struct Window {

@@ -1,6 +1,6 @@
 // DDPG, TD3, SAC and SAC with TQC critics alike: Bellman targets clipped to [-1/(1-gamma), 0]
-// (pitfall 5), the same seed gives bit-identical training, and the entries of State() restore
-// an agent exactly.
+// (rewards are in [-1, 0]), the same seed gives bit-identical training, and the entries of State()
+// restore an agent exactly.
 #include <gtest/gtest.h>
 
 #include <unistd.h>

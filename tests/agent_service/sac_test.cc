@@ -1,5 +1,5 @@
 // SAC: log pi(a|s) of the tanh-squashed Gaussian against the change-of-variables density and a
-// Monte-Carlo histogram, finite log-probs at saturated actions (pitfall 8), the temperature.
+// Monte-Carlo histogram, finite log-probs at saturated actions (|a| -> 1), the temperature.
 #include "agent_service/algorithms/sac.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,6 @@
 // TD3: target policy smoothing clips the noise to +-c and the action to [-1, 1]; the actor and
-// all target networks move only every policy_delay critic updates (pitfall 10).
+// all target networks move only every policy_delay critic updates (TD3's delayed
+// policy updates).
 #include "agent_service/algorithms/td3.h"
 
 #include <gtest/gtest.h>

@@ -35,7 +35,7 @@ TEST(TqcTest, TargetsKeepTheSmallestPooledQuantiles) {
   for (nn::Index i = 0; i < expected.size(); ++i) {
     EXPECT_NEAR(targets.data()[i], expected.data()[i], 1e-5f) << i;
   }
-  // Clipped to [-10, 0] (pitfall 5).
+  // Clipped to [-1/(1-gamma), 0] = [-10, 0]: rewards are in [-1, 0].
   TruncatedQuantileTargets(rewards, z1, z2, log_prob, alpha, gamma, 6, true, &targets);
   expected.row(1) << -10.0f, -10.0f, -1.44f, 0.0f, 0.0f, 0.0f;
   for (nn::Index i = 0; i < expected.size(); ++i) {

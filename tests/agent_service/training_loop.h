@@ -2,9 +2,10 @@
 //
 // Off-policy (as baselines' HER): one episode per env with Act(explore), episodes stored in an
 // EpisodeReplayBuffer, normalisers updated from HER-relabelled inputs of each new episode
-// before training on it (pitfall 6), then num_envs * T * updates_per_step updates on batches
-// relabelled with future_p (UTD 1 by default). Evaluation runs the deterministic policy.
-// On-policy: rollouts of one episode per env (T = max_steps), bootstrapped with V(s_T).
+// before training on it (so the first batches are not normalised by stale statistics), then
+// num_envs * T * updates_per_step updates on batches relabelled with future_p (UTD 1 by default).
+// Evaluation runs the deterministic policy. On-policy: rollouts of one episode per env (T =
+// max_steps), bootstrapped with V(s_T).
 #pragma once
 
 #include <algorithm>
@@ -204,8 +205,9 @@ class OffPolicyLoop {
 };
 
 // PPO: rollouts of one episode per env (T = max_steps), so the only truncation is the rollout's
-// end, bootstrapped with V(s_T) (pitfall 13). The env executes clip(a, -1, 1); the rollout keeps
-// the unclipped sample whose log-prob Act returned. Normalisers follow the visited states.
+// end, bootstrapped with V(s_T) (a time limit, not a terminal state). The env executes clip(a, -1,
+// 1); the rollout keeps the unclipped sample whose log-prob Act returned. Normalisers follow the
+// visited states.
 class OnPolicyLoop {
  public:
   OnPolicyLoop(VectorEnv& env, OnPolicyAlgorithm& algo)
