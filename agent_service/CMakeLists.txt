@@ -7,7 +7,7 @@ file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc
 list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters)\\.cc$")
 add_library(bdrl_agent ${BDRL_AGENT_SOURCES})
 target_include_directories(bdrl_agent PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_agent PUBLIC bdrl_rl bdrl_common bdrl_nn yaml-cpp
+target_link_libraries(bdrl_agent PUBLIC bdrl_rl bdrl_common bdrl_config bdrl_uncertainty_options bdrl_nn
                       PRIVATE nlohmann_json::nlohmann_json bdrl_warnings)
 
 add_library(bdrl_agent_envs env_adapters.cc)

@@ -15,6 +15,7 @@
 
 #include "agent_service/agent_options.h"
 #include "agent_service/env_adapters.h"
+#include "agent_service/run_schema.h"
 #include "agent_service/run_summary.h"
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
@@ -23,7 +24,6 @@
 #include "common/run_identity.h"
 #include "common/signals.h"
 #include "uncertainty_service/uncertainty_client.h"
-#include "uncertainty_service/uncertainty_options.h"
 
 namespace bdrl::agent {
 namespace {
@@ -116,8 +116,7 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
   for (const auto& [k, v] : shortcuts) flat[k] = v;
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema->Apply(flat);
-  ValidateAgentOptions(*options);
-  uncertainty::ValidateUncertaintyOptions(*options, u);
+  ValidateRunOptions(*options, u);
   return *options;
 }
 
@@ -253,6 +252,8 @@ int Run(AgentOptions& o, ConfigSchema& schema, const Cli& cli) {
 
 int main(int argc, char** argv) {
   using namespace bdrl::agent;
+  using bdrl::ApplyOverride, bdrl::ConfigError, bdrl::ConfigSchema, bdrl::FlatConfig,
+      bdrl::LoadConfigFile;
   CLI::App app{"bdrl-agent: DDPG, TD3, SAC and PPO with HER on the Fetch tasks, over LCM"};
   Cli cli;
   FlatConfig shortcuts;
@@ -281,7 +282,7 @@ int main(int argc, char** argv) {
 
   AgentOptions options;
   bdrl::uncertainty::UncertaintyOptions uncertainty;  // only written to the run's config.yaml
-  ConfigSchema schema = bdrl::uncertainty::MakeRunSchema(&options, &uncertainty);
+  ConfigSchema schema = MakeRunSchema(&options, &uncertainty);
   try {
     BuildOptions(cli, shortcuts, &schema, &options, uncertainty);
     if (cli.print_config) {

@@ -11,7 +11,7 @@
 #include "agent_service/algorithms/sac.h"
 #include "agent_service/algorithms/td3.h"
 #include "agent_service/algorithms/tqc.h"
-#include "agent_service/config_schema.h"
+#include "common/config_schema.h"
 #include "agent_service/trainer.h"
 
 namespace bdrl::agent {

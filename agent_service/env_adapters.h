@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "agent_service/config_schema.h"
+#include "common/config_schema.h"
 #include "agent_service/vector_env.h"
 #include "common/lcm_bus.h"
 #include "sim_service/fetch_env.h"

@@ -12,9 +12,9 @@
 
 #include "agent_service/agent_options.h"
 #include "agent_service/env_adapters.h"
+#include "agent_service/run_schema.h"
 #include "common/clock.h"
 #include "sim_service/scripted_push.h"
-#include "uncertainty_service/uncertainty_options.h"
 
 namespace bdrl::agent {
 namespace {
@@ -136,6 +136,8 @@ rl::Episode PushDemonstration(sim::FetchEnv& env, uint64_t seed, double noise, s
 
 int main(int argc, char** argv) {
   using namespace bdrl::agent;
+  using bdrl::ApplyOverride, bdrl::ConfigError, bdrl::ConfigSchema, bdrl::FlatConfig,
+      bdrl::LoadConfigFile;
   CLI::App app{"bdrl-experiment: bdrl-agent's trainer on in-process Fetch envs, with diagnostics"};
   std::string config, checkpoint;
   std::vector<std::string> sets;
@@ -152,14 +154,13 @@ int main(int argc, char** argv) {
   AgentOptions o;
   // A run's config.yaml holds uncertainty.* too; accepted (and checked), unused in process.
   bdrl::uncertainty::UncertaintyOptions uncertainty;
-  ConfigSchema schema = bdrl::uncertainty::MakeRunSchema(&o, &uncertainty);
+  ConfigSchema schema = MakeRunSchema(&o, &uncertainty);
   try {
     FlatConfig flat;
     if (!config.empty()) flat = LoadConfigFile(config);
     for (const auto& s : sets) ApplyOverride(s, &flat);
     schema.Apply(flat);
-    ValidateAgentOptions(o);
-    bdrl::uncertainty::ValidateUncertaintyOptions(o, uncertainty);
+    ValidateRunOptions(o, uncertainty);
     const bdrl::sim::TaskId task = RequireTask(o.task);
     FetchVectorEnv env(task, o.envs);
     const VectorEnvSpec& spec = env.spec();

@@ -16,6 +16,11 @@ add_custom_target(bdrl_git_revision_file
 add_library(bdrl_git_revision STATIC "${BDRL_GIT_REVISION_CC}")
 add_dependencies(bdrl_git_revision bdrl_git_revision_file)
 
+# bdrl_config: flat YAML configs and the schema binding keys to fields, for every service.
+add_library(bdrl_config config_schema.cc)
+target_include_directories(bdrl_config PUBLIC "${CMAKE_SOURCE_DIR}")
+target_link_libraries(bdrl_config PRIVATE yaml-cpp bdrl_warnings)
+
 add_library(bdrl_transport lcm_bus.cc lcm_log.cc)
 target_link_libraries(bdrl_transport PUBLIC bdrl_common bdrl_lcmtypes PRIVATE bdrl::lcm bdrl_warnings)
 

@@ -24,9 +24,11 @@ target_link_libraries(bdrl_uncertainty_endpoint PUBLIC bdrl_uncertainty bdrl_unc
                       bdrl_transport Threads::Threads PRIVATE bdrl_warnings)
 
 # The uncertainty.* keys of a run's config.yaml, for bdrl-agent (which writes them) and
-# bdrl-uncertainty --config (which reads them with the agent's shared keys).
+# bdrl-uncertainty --config (which reads them back with the run keys it follows). Header types
+# only from bdrl_uncertainty, so the agent links no uncertainty core for them.
 add_library(bdrl_uncertainty_options uncertainty_options.cc)
-target_link_libraries(bdrl_uncertainty_options PUBLIC bdrl_uncertainty bdrl_agent
+target_include_directories(bdrl_uncertainty_options PUBLIC "${CMAKE_SOURCE_DIR}")
+target_link_libraries(bdrl_uncertainty_options PUBLIC bdrl_config bdrl_rl bdrl_nn bdrl_lcmtypes
                       PRIVATE bdrl_warnings)
 
 add_executable(bdrl-uncertainty uncertainty_main.cc)

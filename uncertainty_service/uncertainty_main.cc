@@ -41,12 +41,9 @@ int main(int argc, char** argv) {
   std::string config_path = ConfigArgument(argc, argv);
   if (!config_path.empty()) {
     try {
-      bdrl::agent::AgentOptions run;
+      bdrl::uncertainty::RunKeys run;
       bdrl::uncertainty::UncertaintyOptions u;
-      const bdrl::agent::ConfigSchema schema = bdrl::uncertainty::MakeRunSchema(&run, &u);
-      schema.Apply(bdrl::agent::LoadConfigFile(config_path));
-      bdrl::agent::ValidateAgentOptions(run);
-      bdrl::uncertainty::ValidateUncertaintyOptions(run, u);
+      bdrl::uncertainty::ReadRunConfig(config_path, &run, &u);
       const bdrl::uncertainty::UncertaintySettings r =
           bdrl::uncertainty::ResolveUncertainty(run, u);
       config = r.server;
@@ -60,7 +57,7 @@ int main(int argc, char** argv) {
       state_dim = config.network.state_dim;
       seed = config.seed;
       fixed_dropout = !config.network.concrete_dropout;
-    } catch (const bdrl::agent::ConfigError& e) {
+    } catch (const bdrl::ConfigError& e) {
       spdlog::error("config: {}", e.what());
       return 2;
     }

@@ -4,7 +4,7 @@
 
 namespace bdrl::uncertainty {
 
-void AddUncertaintyKeys(agent::ConfigSchema* s, UncertaintyOptions* o) {
+void AddUncertaintyKeys(ConfigSchema* s, UncertaintyOptions* o) {
   s->Add("uncertainty.state_dim", &o->state_dim, "[observation, goal] length; 0: from the task");
   s->Add("uncertainty.mc_samples", &o->mc_samples, "T dropout samples per estimate");
   s->Add("uncertainty.fixed_dropout", &o->fixed_dropout,
@@ -25,15 +25,31 @@ void AddUncertaintyKeys(agent::ConfigSchema* s, UncertaintyOptions* o) {
   s->Add("uncertainty.stats_every", &o->stats_every, "episodes between BAYES_TRAIN messages");
 }
 
-agent::ConfigSchema MakeRunSchema(agent::AgentOptions* agent, UncertaintyOptions* uncertainty) {
-  agent::ConfigSchema s = agent::MakeAgentSchema(agent);
-  AddUncertaintyKeys(&s, uncertainty);
-  return s;
+void AddRunKeys(ConfigSchema* s, RunKeys* k) {
+  s->Add("task", &k->task, "the run's task");
+  s->Add("runs_dir", &k->runs_dir, "parent folder of run folders");
+  s->Add("run_name", &k->run_name, "the run's folder; serve only this run");
+  s->Add("seed", &k->seed, "network init, training draws and dropout masks");
+  s->Add("bayes", &k->bayes, "the run routes actions through bdrl-uncertainty");
+  s->Add("her", &k->her, "replay with hindsight relabelling, as the agent");
+  s->Add("her_k", &k->her_k, "HER future goals per real goal, as the agent");
+  s->Add("energy_priority", &k->energy_priority.fraction, "EBP fraction, as the agent");
+  s->Add("energy_clip", &k->energy_priority.clip, "EBP per-step energy clip, as the agent");
+  s->Add("checkpoint_every", &k->checkpoint_every, "episodes between checkpoints");
+  s->Add("bayes_lockstep", &k->bayes_lockstep, "deterministic lockstep service");
 }
 
-void ValidateUncertaintyOptions(const agent::AgentOptions& a, const UncertaintyOptions& u) {
+void ReadRunConfig(const std::string& path, RunKeys* keys, UncertaintyOptions* u) {
+  ConfigSchema schema;
+  AddRunKeys(&schema, keys);
+  AddUncertaintyKeys(&schema, u);
+  schema.ApplyOwn(LoadConfigFile(path), "uncertainty.");
+  ValidateUncertaintyOptions(*u, keys->bayes && keys->bayes_lockstep);
+}
+
+void ValidateUncertaintyOptions(const UncertaintyOptions& u, bool lockstep) {
   const auto require = [](bool ok, const std::string& key, const std::string& why) {
-    if (!ok) throw agent::ConfigError("bad value for key 'uncertainty." + key + "': " + why);
+    if (!ok) throw ConfigError("bad value for key 'uncertainty." + key + "': " + why);
   };
   require(u.state_dim == 0 || (u.state_dim >= 4 && u.state_dim <= 4096), "state_dim",
           "must be 0 or in 4..4096");
@@ -45,8 +61,8 @@ void ValidateUncertaintyOptions(const agent::AgentOptions& a, const UncertaintyO
   require(u.return_hidden >= 1 && u.return_hidden <= 4096, "return_hidden", "must be in 1..4096");
   require(u.batch_size >= 1 && u.batch_size <= 65536, "batch_size", "must be in 1..65536");
   require(u.updates_per_episode >= 0, "updates_per_episode", "must be >= 0");
-  require(u.updates_per_episode > 0 || !(a.trainer.bayes && a.bayes_lockstep),
-          "updates_per_episode", "bayes_lockstep needs a budget > 0");
+  require(u.updates_per_episode > 0 || !lockstep, "updates_per_episode",
+          "bayes_lockstep needs a budget > 0");
   require(u.lockstep_gap >= 0 && u.lockstep_gap <= 60, "lockstep_gap", "must be in [0, 60]");
   require(u.lockstep_wait >= 0 && u.lockstep_wait <= 60, "lockstep_wait", "must be in [0, 60]");
   require(u.stats_every >= 1, "stats_every", "must be >= 1");
@@ -57,13 +73,13 @@ int TaskStateDim(const std::string& task) {
   return dims == nullptr ? 0 : dims->state_dim();
 }
 
-UncertaintySettings ResolveUncertainty(const agent::AgentOptions& a, const UncertaintyOptions& u) {
+UncertaintySettings ResolveUncertainty(const RunKeys& a, const UncertaintyOptions& u) {
   UncertaintySettings r;
   UncertaintyServerConfig& c = r.server;
   c.network.state_dim = u.state_dim != 0 ? u.state_dim : TaskStateDim(a.task);
   if (c.network.state_dim == 0) {
-    throw agent::ConfigError("bad value for key 'task': no state length known for '" + a.task +
-                             "' (set uncertainty.state_dim)");
+    throw ConfigError("bad value for key 'task': no state length known for '" + a.task +
+                      "' (set uncertainty.state_dim)");
   }
   c.estimator.mc_samples = u.mc_samples;
   c.network.concrete_dropout = !u.fixed_dropout;
@@ -74,12 +90,12 @@ UncertaintySettings ResolveUncertainty(const agent::AgentOptions& a, const Uncer
   c.network.return_hidden = u.return_hidden;
   c.trainer.batch_size = u.batch_size;
   // B_phi replays as the agent does: HER's k (0 without HER) and, with HER, the EBP draws.
-  c.trainer.her_k = a.trainer.her ? a.trainer.her_k : 0;
-  if (a.trainer.her && a.trainer.energy_priority.fraction > 0.0) {
-    c.trainer.energy_priority.fraction = a.trainer.energy_priority.fraction;
-    c.trainer.energy_priority.clip = a.trainer.energy_priority.clip;
+  c.trainer.her_k = a.her ? a.her_k : 0;
+  if (a.her && a.energy_priority.fraction > 0.0) {
+    c.trainer.energy_priority.fraction = a.energy_priority.fraction;
+    c.trainer.energy_priority.clip = a.energy_priority.clip;
   }
-  c.seed = static_cast<uint64_t>(a.trainer.seed);
+  c.seed = static_cast<uint64_t>(a.seed);
   c.run_id = a.run_name;
   if (!a.run_name.empty()) r.checkpoint = a.runs_dir + "/" + a.run_name + "/bayes.bnn";
   r.checkpoint_every = a.checkpoint_every;

@@ -1,14 +1,17 @@
 // The uncertainty.* keys of a run's configuration, and how bdrl-uncertainty's settings follow
-// from a run's config.yaml: the keys it shares with the agent (task, seed, her, her_k,
-// energy_priority, energy_clip, checkpoint_every, bayes_lockstep, run_name) and its own section.
-// bdrl-agent writes both into the run's config.yaml; bdrl-uncertainty --config reads it back.
+// from a run's config.yaml: the run keys it shares with the agent (task, seed, bayes, her,
+// her_k, energy_priority, energy_clip, checkpoint_every, bayes_lockstep, runs_dir, run_name)
+// and its own section. bdrl-agent writes both into the run's config.yaml (and checks every key);
+// bdrl-uncertainty --config reads back the keys it uses and needs no agent code for it.
 #pragma once
 
 #include <string>
 #include <vector>
 
-#include "agent_service/agent_options.h"
-#include "agent_service/config_schema.h"
+#include <cstdint>
+
+#include "common/config_schema.h"
+#include "rl/replay_buffer.h"
 #include "uncertainty_service/lockstep.h"
 #include "uncertainty_service/uncertainty_server.h"
 
@@ -31,13 +34,32 @@ struct UncertaintyOptions {
   int stats_every = 5;  // episodes between BAYES_TRAIN messages
 };
 
+// The run keys bdrl-uncertainty follows, under the agent's names; the defaults are the agent's
+// (tests/agent_service/run_schema_test.cc holds them equal).
+struct RunKeys {
+  std::string task = "FetchReach";
+  std::string runs_dir = "runs";
+  std::string run_name;
+  int64_t seed = 1;
+  bool bayes = false;
+  bool her = true;
+  int her_k = 4;
+  rl::EnergyPriority energy_priority;
+  int checkpoint_every = 100;
+  bool bayes_lockstep = true;
+};
+
 // Binds the uncertainty.* keys.
-void AddUncertaintyKeys(agent::ConfigSchema* schema, UncertaintyOptions* options);
-// Every key of a run: the agent's and uncertainty.*; what a run's config.yaml holds.
-agent::ConfigSchema MakeRunSchema(agent::AgentOptions* agent, UncertaintyOptions* uncertainty);
-// Range checks of uncertainty.* (and its rules with the agent's keys); throws agent::ConfigError
-// naming the key.
-void ValidateUncertaintyOptions(const agent::AgentOptions& agent, const UncertaintyOptions& u);
+void AddUncertaintyKeys(ConfigSchema* schema, UncertaintyOptions* options);
+// Binds the run keys of RunKeys (for bdrl-uncertainty; the agent binds them to its own fields).
+void AddRunKeys(ConfigSchema* schema, RunKeys* keys);
+// Range checks of uncertainty.* (and its rule with bayes_lockstep when `lockstep` is on);
+// throws ConfigError naming the key.
+void ValidateUncertaintyOptions(const UncertaintyOptions& u, bool lockstep);
+// Reads a run's config.yaml (or any config of the run) into `keys` and `u`: the run keys and
+// uncertainty.*; other keys are the agent's, which checks them. Throws ConfigError naming a bad
+// or unknown uncertainty.* key.
+void ReadRunConfig(const std::string& path, RunKeys* keys, UncertaintyOptions* u);
 
 // bdrl-uncertainty's settings for a run.
 struct UncertaintySettings {
@@ -49,9 +71,8 @@ struct UncertaintySettings {
   bool lockstep = false;
   LockstepConfig lockstep_config;
 };
-// Throws agent::ConfigError for a task whose state length is unknown while state_dim is 0.
-UncertaintySettings ResolveUncertainty(const agent::AgentOptions& agent,
-                                       const UncertaintyOptions& u);
+// Throws ConfigError for a task whose state length is unknown while state_dim is 0.
+UncertaintySettings ResolveUncertainty(const RunKeys& run, const UncertaintyOptions& u);
 // The state length of `task` for B_phi: FetchReach 13, FetchPush/PickAndPlace/Slide 28; 0 when
 // unknown.
 int TaskStateDim(const std::string& task);

@@ -11,7 +11,7 @@
 
 #include "agent_service/agent_options.h"
 #include "agent_service/algorithms/sac.h"
-#include "agent_service/config_schema.h"
+#include "common/config_schema.h"
 #include "agent_service/point_mass_env.h"
 #include "common/nn/serialize.h"
 

@@ -1,4 +1,5 @@
-// The uncertainty.* section of a run's config.yaml and bdrl-uncertainty --config.
+// The uncertainty.* section of a run's config.yaml, the run keys bdrl-uncertainty follows, and
+// bdrl-uncertainty --config.
 #include "uncertainty_service/uncertainty_options.h"
 
 #include <gtest/gtest.h>
@@ -7,12 +8,12 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace bdrl::uncertainty {
 namespace {
-
-using agent::AgentOptions;
-using agent::ConfigError;
 
 std::string Read(const std::string& path) {
   std::ifstream in(path);
@@ -28,7 +29,7 @@ std::string Write(const std::string& name, const std::string& text) {
 }
 
 TEST(UncertaintyOptions, DefaultsAreTheServiceDefaults) {
-  AgentOptions a;
+  RunKeys a;
   UncertaintyOptions u;
   a.task = "FetchPush";
   const UncertaintySettings r = ResolveUncertainty(a, u);
@@ -50,13 +51,13 @@ TEST(UncertaintyOptions, DefaultsAreTheServiceDefaults) {
 }
 
 TEST(UncertaintyOptions, SharedKeysFollowTheAgent) {
-  AgentOptions a;
+  RunKeys a;
   UncertaintyOptions u;
   a.task = "FetchReach";
-  a.trainer.seed = 9;
-  a.trainer.her_k = 6;
-  a.trainer.energy_priority.fraction = 0.8;
-  a.trainer.energy_priority.clip = 0.25;
+  a.seed = 9;
+  a.her_k = 6;
+  a.energy_priority.fraction = 0.8;
+  a.energy_priority.clip = 0.25;
   a.checkpoint_every = 25;
   a.bayes_lockstep = true;
   a.runs_dir = "/tmp/r";
@@ -72,7 +73,7 @@ TEST(UncertaintyOptions, SharedKeysFollowTheAgent) {
   EXPECT_EQ(r.checkpoint_every, 25);
   EXPECT_TRUE(r.lockstep);
   // Without HER: no relabelling and uniform draws, as bdrl-launch passed before.
-  a.trainer.her = false;
+  a.her = false;
   a.bayes_lockstep = false;
   r = ResolveUncertainty(a, u);
   EXPECT_EQ(r.server.trainer.her_k, 0);
@@ -85,69 +86,58 @@ TEST(UncertaintyOptions, SharedKeysFollowTheAgent) {
   EXPECT_THROW(ResolveUncertainty(a, u), ConfigError);
 }
 
-TEST(UncertaintyOptions, RunConfigYamlRoundTripsTheSection) {
-  AgentOptions a;
+TEST(UncertaintyOptions, ReadRunConfigTakesItsKeysAndLeavesTheAgentsToTheAgent) {
+  RunKeys k;
   UncertaintyOptions u;
-  agent::ConfigSchema schema = MakeRunSchema(&a, &u);
-  // A config with a nested uncertainty: section, as a user writes it.
-  schema.Apply(
-      agent::LoadConfigFile(Write("uo_nested.yaml",
-                                  "task: FetchReach\nuncertainty:\n  mc_samples: 8\n  hidden: [32, "
-                                  "32]\n  fixed_dropout: true\n  lockstep_gap: 1.5\n")));
+  // A nested uncertainty: section as a user writes it, run keys, and keys of the agent alone.
+  ReadRunConfig(Write("uo_read.yaml",
+                      "task: FetchPush\nseed: 7\nher_k: 2\nenergy_priority: 0.8\n"
+                      "sac:\n  gamma: 0.95\nbatch_size: 512\nuncertainty:\n  mc_samples: 8\n"
+                      "  hidden: [32, 32]\n  fixed_dropout: true\n  lockstep_gap: 1.5\n"),
+                &k, &u);
+  EXPECT_EQ(k.task, "FetchPush");
+  EXPECT_EQ(k.seed, 7);
+  EXPECT_EQ(k.her_k, 2);
+  EXPECT_EQ(k.energy_priority.fraction, 0.8);
   EXPECT_EQ(u.mc_samples, 8);
   EXPECT_EQ(u.hidden, (std::vector<int>{32, 32}));
-  const std::string yaml = schema.ToYaml();
-  for (const char* line : {"\nuncertainty.mc_samples: 8", "\nuncertainty.hidden: [32, 32]",
-                           "\nuncertainty.fixed_dropout: true", "\nuncertainty.lockstep_gap: 1.5",
-                           "\nuncertainty.warmup_episodes: 20", "\nuncertainty.stats_every: 5"}) {
-    EXPECT_NE(yaml.find(line), std::string::npos) << line << "\n" << yaml;
-  }
-  // The written file (flat keys) gives the same settings back.
-  AgentOptions a2;
-  UncertaintyOptions u2;
-  MakeRunSchema(&a2, &u2).Apply(agent::LoadConfigFile(Write("uo_flat.yaml", yaml)));
-  EXPECT_EQ(u2.mc_samples, 8);
-  EXPECT_EQ(u2.hidden, u.hidden);
-  EXPECT_TRUE(u2.fixed_dropout);
-  EXPECT_EQ(u2.lockstep_gap, 1.5);
-  EXPECT_EQ(a2.task, "FetchReach");
+  EXPECT_TRUE(u.fixed_dropout);
+  EXPECT_EQ(u.lockstep_gap, 1.5);
+  EXPECT_EQ(u.batch_size, UncertaintyOptions{}.batch_size);  // batch_size is the agent's key
 }
 
 TEST(UncertaintyOptions, UnknownAndBadKeysAreNamed) {
-  AgentOptions a;
-  UncertaintyOptions u;
-  const agent::ConfigSchema schema = MakeRunSchema(&a, &u);
-  try {
-    schema.Apply({{"uncertainty.mc_sample", "8"}});
-    FAIL() << "accepted an unknown key";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("'uncertainty.mc_sample'"), std::string::npos);
-  }
-  try {
-    schema.Apply({{"uncertainty.dropout", "lots"}});
-    FAIL() << "accepted a bad number";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("'uncertainty.dropout'"), std::string::npos);
-  }
+  const auto message = [](const std::string& yaml) {
+    RunKeys k;
+    UncertaintyOptions u;
+    try {
+      ReadRunConfig(Write("uo_bad.yaml", yaml), &k, &u);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("uncertainty.mc_sample: 8\n").find("'uncertainty.mc_sample'"),
+            std::string::npos);
+  EXPECT_NE(message("uncertainty.dropout: lots\n").find("'uncertainty.dropout'"),
+            std::string::npos);
+  EXPECT_NE(message("seed: high\n").find("'seed'"), std::string::npos);
+  EXPECT_EQ(message("sac.gamma: high\n"), "accepted");  // the agent's key: the agent checks it
   for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
            {"mc_samples", "0"},
            {"dropout", "0.99"},
            {"hidden", "[1, 2, 3, 4, 5, 6, 7, 8, 9]"},
-           {"updates_per_episode", "0"},  // with the defaults bayes_lockstep true and bayes on
+           {"updates_per_episode", "0"},  // with bayes on and the default bayes_lockstep
            {"stats_every", "0"},
            {"state_dim", "2"}}) {
-    AgentOptions a3;
-    UncertaintyOptions u3;
-    a3.trainer.bayes = true;
-    MakeRunSchema(&a3, &u3).Apply({{"uncertainty." + key, value}});
-    try {
-      ValidateUncertaintyOptions(a3, u3);
-      ADD_FAILURE() << key << "=" << value << " accepted";
-    } catch (const ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find("'uncertainty." + key + "'"), std::string::npos)
-          << e.what();
-    }
+    EXPECT_NE(message("bayes: true\nuncertainty." + key + ": " + value + "\n")
+                  .find("'uncertainty." + key + "'"),
+              std::string::npos)
+        << key << "=" << value;
   }
+  // Without lockstep an unlimited budget is fine.
+  EXPECT_EQ(message("bayes: true\nbayes_lockstep: false\nuncertainty.updates_per_episode: 0\n"),
+            "accepted");
 }
 
 // bdrl-uncertainty --config: the file's settings, the flags over them, a bad key a failed start.
@@ -188,8 +178,8 @@ TEST_F(UncertaintyConfigProcess, UnknownOrBadKeyStopsTheStartNamingIt) {
   EXPECT_NE(out.find("'uncertainty.mc_sampels'"), std::string::npos) << out;
   EXPECT_EQ(Run("--config " + Write("uo_bad2.yaml", "uncertainty.return_hidden: 0\n"), &out), 2);
   EXPECT_NE(out.find("'uncertainty.return_hidden'"), std::string::npos) << out;
-  EXPECT_EQ(Run("--config " + Write("uo_bad3.yaml", "sac.gamma: high\n"), &out), 2);
-  EXPECT_NE(out.find("'sac.gamma'"), std::string::npos) << out;
+  EXPECT_EQ(Run("--config " + Write("uo_bad3.yaml", "seed: high\n"), &out), 2);
+  EXPECT_NE(out.find("'seed'"), std::string::npos) << out;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "agent_service/config_schema.h"
+#include "common/config_schema.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <sstream>
 
-namespace bdrl::agent {
+namespace bdrl {
 namespace {
 
 void Flatten(const YAML::Node& node, const std::string& prefix, FlatConfig* out) {
@@ -183,6 +183,17 @@ void ConfigSchema::Apply(const FlatConfig& values) const {
   }
 }
 
+void ConfigSchema::ApplyOwn(const FlatConfig& values, const std::string& own_prefix) const {
+  for (const auto& [key, value] : values) {
+    const auto it = fields_.find(key);
+    if (it != fields_.end()) {
+      std::visit(Setter{key, value}, it->second.field);
+    } else if (key.rfind(own_prefix, 0) == 0) {
+      throw ConfigError("unknown config key '" + key + "'");
+    }
+  }
+}
+
 std::string ConfigSchema::ToYaml() const {
   std::string out = "# effective configuration (flat keys; sections are the prefixes)\n";
   for (const auto& [key, entry] : fields_) {
@@ -193,4 +204,4 @@ std::string ConfigSchema::ToYaml() const {
   return out;
 }
 
-}  // namespace bdrl::agent
+}  // namespace bdrl

@@ -10,7 +10,7 @@
 #include <variant>
 #include <vector>
 
-namespace bdrl::agent {
+namespace bdrl {
 
 class ConfigError : public std::runtime_error {
  public:
@@ -34,6 +34,10 @@ class ConfigSchema {
   void Add(const std::string& key, Field field, const std::string& help);
   // Sets every bound field named in `values`; throws ConfigError on an unknown key or bad value.
   void Apply(const FlatConfig& values) const;
+  // As Apply, for one service's reading of a whole run's config: an unknown key that starts
+  // with `own_prefix` is an error, any other unknown key belongs to another service (which
+  // checks it) and is skipped.
+  void ApplyOwn(const FlatConfig& values, const std::string& own_prefix) const;
   // The effective configuration (every key with its current value) as YAML, comments = help.
   std::string ToYaml() const;
   bool Has(const std::string& key) const { return fields_.count(key) > 0; }
@@ -46,4 +50,4 @@ class ConfigSchema {
   std::map<std::string, Entry> fields_;
 };
 
-}  // namespace bdrl::agent
+}  // namespace bdrl

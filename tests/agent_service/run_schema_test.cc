@@ -1,0 +1,96 @@
+// A run's config.yaml as bdrl-agent writes it: the agent's keys with the uncertainty.* section,
+// read back by bdrl-uncertainty's own reader into the same run keys and settings.
+#include "agent_service/run_schema.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace bdrl::agent {
+namespace {
+
+std::string Write(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+void ExpectSameRunKeys(const uncertainty::RunKeys& a, const uncertainty::RunKeys& b) {
+  EXPECT_EQ(a.task, b.task);
+  EXPECT_EQ(a.runs_dir, b.runs_dir);
+  EXPECT_EQ(a.run_name, b.run_name);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.bayes, b.bayes);
+  EXPECT_EQ(a.her, b.her);
+  EXPECT_EQ(a.her_k, b.her_k);
+  EXPECT_EQ(a.energy_priority.fraction, b.energy_priority.fraction);
+  EXPECT_EQ(a.energy_priority.clip, b.energy_priority.clip);
+  EXPECT_EQ(a.checkpoint_every, b.checkpoint_every);
+  EXPECT_EQ(a.bayes_lockstep, b.bayes_lockstep);
+}
+
+// bdrl-uncertainty started without a config follows the same defaults as the agent.
+TEST(RunSchema, RunKeyDefaultsAreTheAgents) {
+  ExpectSameRunKeys(RunKeysOf(AgentOptions{}), uncertainty::RunKeys{});
+}
+
+TEST(RunSchema, WrittenConfigReadsBackIntoTheSameRunKeysAndSection) {
+  AgentOptions a;
+  uncertainty::UncertaintyOptions u;
+  ConfigSchema schema = MakeRunSchema(&a, &u);
+  // A config with a nested uncertainty: section, as a user writes it.
+  schema.Apply(LoadConfigFile(
+      Write("rs_nested.yaml",
+            "task: FetchPush\nseed: 4\nher_k: 6\nenergy_priority: 0.8\nrun_name: r1\n"
+            "uncertainty:\n  mc_samples: 8\n  hidden: [32, 32]\n  fixed_dropout: true\n"
+            "  lockstep_gap: 1.5\n")));
+  ValidateRunOptions(a, u);
+  const std::string yaml = schema.ToYaml();
+  for (const char* line : {"\nuncertainty.mc_samples: 8", "\nuncertainty.hidden: [32, 32]",
+                           "\nuncertainty.fixed_dropout: true", "\nuncertainty.lockstep_gap: 1.5",
+                           "\nuncertainty.warmup_episodes: 20", "\nuncertainty.stats_every: 5"}) {
+    EXPECT_NE(yaml.find(line), std::string::npos) << line << "\n" << yaml;
+  }
+  // The written file, read as bdrl-uncertainty reads it.
+  uncertainty::RunKeys k;
+  uncertainty::UncertaintyOptions u2;
+  uncertainty::ReadRunConfig(Write("rs_flat.yaml", yaml), &k, &u2);
+  ExpectSameRunKeys(k, RunKeysOf(a));
+  EXPECT_EQ(k.task, "FetchPush");
+  EXPECT_EQ(u2.mc_samples, 8);
+  EXPECT_EQ(u2.hidden, u.hidden);
+  EXPECT_TRUE(u2.fixed_dropout);
+  EXPECT_EQ(u2.lockstep_gap, 1.5);
+  const uncertainty::UncertaintySettings r = uncertainty::ResolveUncertainty(k, u2);
+  EXPECT_EQ(r.server.network.state_dim, 28);
+  EXPECT_EQ(r.server.seed, 4u);
+  EXPECT_EQ(r.server.trainer.her_k, 6);
+  EXPECT_EQ(r.server.run_id, "r1");
+}
+
+TEST(RunSchema, UnknownUncertaintyKeyAndTheLockstepRuleAreNamed) {
+  AgentOptions a;
+  uncertainty::UncertaintyOptions u;
+  const ConfigSchema schema = MakeRunSchema(&a, &u);
+  try {
+    schema.Apply({{"uncertainty.mc_sample", "8"}});
+    FAIL() << "accepted an unknown key";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'uncertainty.mc_sample'"), std::string::npos);
+  }
+  a.trainer.bayes = true;
+  u.updates_per_episode = 0;
+  try {
+    ValidateRunOptions(a, u);
+    FAIL() << "accepted an unlimited budget with bayes_lockstep";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'uncertainty.updates_per_episode'"), std::string::npos);
+  }
+  a.bayes_lockstep = false;
+  EXPECT_NO_THROW(ValidateRunOptions(a, u));
+}
+
+}  // namespace
+}  // namespace bdrl::agent
