@@ -1,8 +1,11 @@
-# bdrl_launcher: process supervision and the run plan (no LCM). bdrl-launch: the thin shell that
-# waits for heartbeats over LCM and supervises a whole run.
+# bdrl_launcher: process supervision and the run plan (no LCM). bdrl_launch_run: a whole run over
+# LCM (heartbeats, supervision, the render drain). bdrl-launch: the options around it.
 add_library(bdrl_launcher supervisor.cc run_plan.cc cpu_placement.cc)
 target_include_directories(bdrl_launcher PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_launcher PUBLIC bdrl_common yaml-cpp PRIVATE bdrl_warnings)
 
+add_library(bdrl_launch_run launch_run.cc)
+target_link_libraries(bdrl_launch_run PUBLIC bdrl_launcher bdrl_transport PRIVATE bdrl_warnings)
+
 add_executable(bdrl-launch launch_main.cc)
-target_link_libraries(bdrl-launch PRIVATE bdrl_launcher bdrl_transport CLI11::CLI11 bdrl_warnings)
+target_link_libraries(bdrl-launch PRIVATE bdrl_launch_run CLI11::CLI11 bdrl_warnings)

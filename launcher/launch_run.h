@@ -1,0 +1,84 @@
+// RunController: one whole run of bdrl-launch. Reads the agent's effective configuration, makes
+// the run plan, starts the services and waits for their heartbeats, runs bdrl-agent (and
+// bdrl-dashboard), restarts a service that dies, lets bdrl-render finish the recorded videos and
+// reports the run folder. The LCM side of the launcher; bdrl_launcher below it has no LCM.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "bdrl/heartbeat_t.hpp"
+#include "launcher/run_plan.h"
+#include "launcher/supervisor.h"
+
+namespace spdlog {
+class logger;
+namespace sinks {
+class sink;
+}  // namespace sinks
+}  // namespace spdlog
+
+namespace bdrl {
+class LcmBus;
+}  // namespace bdrl
+
+namespace bdrl::launcher {
+
+struct RunControlOptions {
+  LaunchOptions launch;
+  std::string run_name, run_tag, run_dir_file;
+  bool run_tag_set = false, print_run_name = false;
+  double heartbeat_timeout_s = 60.0, drain_timeout_s = 60.0, progress_s = 10.0;
+};
+
+// The newest beat per (service, pid) of one run.
+struct HeartbeatBook {
+  std::string run_id;
+  std::map<std::pair<std::string, int>, heartbeat_t> beats;
+  void Add(const heartbeat_t& b);
+  static int64_t Counter(const heartbeat_t& b, const std::string& name);
+  const heartbeat_t* Find(const std::string& service, int pid) const;
+};
+
+// The folder holding the bdrl-* programs: two levels above this executable ("build" if unknown).
+std::string ExeBuildDir();
+
+class RunController {
+ public:
+  explicit RunController(RunControlOptions options);
+  ~RunController();
+  RunController(const RunController&) = delete;
+  RunController& operator=(const RunController&) = delete;
+
+  // The run from start to end; returns the process exit code (the agent's, 128 + signal, or 1
+  // when a service gave up or never beat). Throws on a bad plan or a failed fork.
+  int Run();
+
+ private:
+  // False: the agent rejected its options; *rc is then its exit code.
+  bool ResolveSettings(int* rc);
+  bool WriteRunConfig(int* rc);
+  void SetUpLogging();
+  void Subscribe();
+  void AddServices();
+  bool StartServices();  // false: a service sent no heartbeat in time
+  int RunAgent();
+  void DrainRenderer(int rc);
+  void Pump();
+
+  RunControlOptions options_;
+  RunSettings settings_;
+  RunPlan plan_;
+  std::shared_ptr<spdlog::sinks::sink> console_;
+  std::unique_ptr<LcmBus> bus_;
+  Supervisor sup_;
+  HeartbeatBook book_;
+  int64_t recorded_ = 0;  // recorded episodes finished by the sims, for the render drain
+  size_t agent_ = 0, dash_ = SIZE_MAX, render_ = SIZE_MAX;
+  int gave_up_ = -1;
+};
+
+}  // namespace bdrl::launcher
