@@ -2,7 +2,7 @@
 # or MuJoCo. bdrl_agent_envs: VectorEnv over FetchEnv and over bdrl-sim (LCM), with the clients
 # of the other services (bdrl_sim_client, bdrl_uncertainty_client).
 file(GLOB BDRL_AGENT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cc")
-list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters)\\.cc$")
+list(FILTER BDRL_AGENT_SOURCES EXCLUDE REGEX ".*(_main|env_adapters|agent_run)\\.cc$")
 add_library(bdrl_agent ${BDRL_AGENT_SOURCES})
 target_include_directories(bdrl_agent PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_agent PUBLIC bdrl_rl bdrl_common bdrl_nn yaml-cpp
@@ -12,11 +12,15 @@ add_library(bdrl_agent_envs env_adapters.cc)
 target_link_libraries(bdrl_agent_envs PUBLIC bdrl_agent bdrl_sim_client bdrl_uncertainty_client
                       PRIVATE bdrl_warnings)
 
+# bdrl_agent_run: one run of bdrl-agent over LCM (envs, trainer, heartbeat, checkpoints, summary).
+add_library(bdrl_agent_run agent_run.cc)
+target_link_libraries(bdrl_agent_run PUBLIC bdrl_agent_envs PRIVATE bdrl_warnings Threads::Threads)
+
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/agent_main.cc")
   add_executable(bdrl-agent agent_main.cc)
   # bdrl_uncertainty_options: the uncertainty.* keys the agent writes into the run's config.yaml.
-  target_link_libraries(bdrl-agent PRIVATE bdrl_agent_envs bdrl_uncertainty_options CLI11::CLI11
-                        bdrl_warnings Threads::Threads)
+  target_link_libraries(bdrl-agent PRIVATE bdrl_agent_run bdrl_uncertainty_options CLI11::CLI11
+                        bdrl_warnings)
 endif()
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/experiment_main.cc")

@@ -1,0 +1,25 @@
+// One run of bdrl-agent over LCM: the run folder and its config.yaml, the envs served by
+// bdrl-sim, the algorithm and the Trainer, the Bayesian selector of bdrl-uncertainty, the
+// heartbeat, the checkpoints, the final evaluation and summary.json. bdrl-agent's main only
+// parses the options and calls RunAgent.
+#pragma once
+
+#include <string>
+
+#include "agent_service/agent_options.h"
+#include "agent_service/config_schema.h"
+
+namespace bdrl::agent {
+
+struct AgentRunOptions {
+  std::string resume;  // run folder to continue from its checkpoint ("" = a new run)
+  std::string url;     // LCM URL ("" = $LCM_DEFAULT_URL)
+  int eval = 0;        // > 0: only this many deterministic episodes, no training
+};
+
+// Runs `options` (its run_name is set when empty); `schema` is bound to `options` and gives the
+// run's config.yaml. Returns the exit code: 0, 1 (no bdrl-sim, or an error), 3 (bdrl-sim stopped
+// answering; the checkpoint is saved). Throws for errors before the training starts.
+int RunAgent(AgentOptions& options, const ConfigSchema& schema, const AgentRunOptions& run);
+
+}  // namespace bdrl::agent
