@@ -29,6 +29,11 @@ add_library(bdrl_uncertainty_options uncertainty_options.cc)
 target_link_libraries(bdrl_uncertainty_options PUBLIC bdrl_uncertainty bdrl_agent
                       PRIVATE bdrl_warnings)
 
+# bdrl-uncertainty's flags and the --config file under them, apart from the options the agent
+# links.
+add_library(bdrl_uncertainty_flags uncertainty_flags.cc)
+target_link_libraries(bdrl_uncertainty_flags PUBLIC bdrl_uncertainty_endpoint
+                      bdrl_uncertainty_options CLI11::CLI11 PRIVATE bdrl_warnings)
+
 add_executable(bdrl-uncertainty uncertainty_main.cc)
-target_link_libraries(bdrl-uncertainty PRIVATE bdrl_uncertainty_endpoint bdrl_uncertainty_options
-                      CLI11::CLI11 bdrl_warnings)
+target_link_libraries(bdrl-uncertainty PRIVATE bdrl_uncertainty_flags CLI11::CLI11 bdrl_warnings)
