@@ -67,7 +67,7 @@ void AddUncertaintyFlags(CLI::App& app, UncertaintyCommandLine* cl) {
   app.add_option("--mc-samples", cl->config.estimator.mc_samples, "T dropout samples")
       ->check(CLI::Range(1, 1000));
   app.add_flag("--fixed-dropout", cl->fixed_dropout,
-               "keep p fixed (the spec) instead of learning it (concrete dropout)");
+               "keep p fixed (the baseline design) instead of learning it (concrete dropout)");
   app.add_option("--dropout", cl->config.network.dropout, "dropout rate p (initial, if learned)")
       ->check(CLI::Range(0.0, 0.95));
   app.add_option("--warmup-episodes", cl->config.warmup_episodes, "N_warm")
