@@ -38,7 +38,7 @@ Trainer::Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<Learner> 
               spec_.action_dim),
       obs_norm_(spec_.obs_dim),
       goal_norm_(spec_.goal_dim),
-      rng_(static_cast<uint64_t>(config_.seed) * 0x9E3779B97F4A7C15ull + 17),
+      rng_(static_cast<uint64_t>(config_.seed) * kSplitMix64Gamma + 17),
       batch_(std::make_unique<EpisodeBatch>()),
       start_s_(MonotonicSeconds()) {
   if (learner_ == nullptr) throw std::invalid_argument("Trainer needs a learner");
