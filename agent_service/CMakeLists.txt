@@ -8,7 +8,8 @@ list(FILTER BDRL_AGENT_SOURCES EXCLUDE
      REGEX ".*(_main|env_adapters|agent_run|experiment_diagnostics)\\.cc$")
 add_library(bdrl_agent ${BDRL_AGENT_SOURCES})
 target_include_directories(bdrl_agent PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_agent PUBLIC bdrl_rl bdrl_common bdrl_config bdrl_uncertainty_options bdrl_nn
+target_link_libraries(bdrl_agent PUBLIC bdrl_rl bdrl_common bdrl_config bdrl_uncertainty_options
+                      bdrl_render_options bdrl_nn
                       PRIVATE nlohmann_json::nlohmann_json bdrl_warnings)
 
 add_library(bdrl_agent_envs env_adapters.cc)
@@ -24,9 +25,10 @@ target_link_libraries(bdrl_experiment PUBLIC bdrl_agent_envs PRIVATE bdrl_warnin
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/agent_main.cc")
   add_executable(bdrl-agent agent_main.cc)
-  # bdrl_uncertainty_options: the uncertainty.* keys the agent writes into the run's config.yaml.
-  target_link_libraries(bdrl-agent PRIVATE bdrl_agent_run bdrl_uncertainty_options CLI11::CLI11
-                        bdrl_warnings)
+  # bdrl_uncertainty_options, bdrl_render_options: the uncertainty.* and render.* keys the agent
+  # writes into the run's config.yaml.
+  target_link_libraries(bdrl-agent PRIVATE bdrl_agent_run bdrl_uncertainty_options
+                        bdrl_render_options CLI11::CLI11 bdrl_warnings)
 endif()
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/experiment_main.cc")

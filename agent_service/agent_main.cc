@@ -23,7 +23,7 @@ struct Cli {
 };
 
 AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSchema* schema,
-                          AgentOptions* options, const uncertainty::UncertaintyOptions& u) {
+                          AgentOptions* options, const ServiceOptions& services) {
   FlatConfig flat;
   if (!cli.run.resume.empty()) flat = LoadConfigFile(cli.run.resume + "/config.yaml");
   if (!cli.config.empty()) {
@@ -32,7 +32,7 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
   for (const auto& [k, v] : shortcuts) flat[k] = v;
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema->Apply(flat);
-  ValidateRunOptions(*options, u);
+  ValidateRunOptions(*options, services);
   return *options;
 }
 
@@ -69,10 +69,10 @@ int main(int argc, char** argv) {
   if (envs > 0) shortcuts["envs"] = std::to_string(envs);
 
   AgentOptions options;
-  bdrl::uncertainty::UncertaintyOptions uncertainty;  // only written to the run's config.yaml
-  ConfigSchema schema = MakeRunSchema(&options, &uncertainty);
+  ServiceOptions services;  // only written to the run's config.yaml
+  ConfigSchema schema = MakeRunSchema(&options, &services);
   try {
-    BuildOptions(cli, shortcuts, &schema, &options, uncertainty);
+    BuildOptions(cli, shortcuts, &schema, &options, services);
     if (cli.print_config) {
       std::printf("%s", schema.ToYaml().c_str());
       return 0;

@@ -26,12 +26,12 @@ struct Cli {
 int Run(const Cli& cli) {
   AgentOptions o;
   // A run's config.yaml holds the other services' keys too; accepted (and checked), unused here.
-  uncertainty::UncertaintyOptions uncertainty;
-  ConfigSchema schema = MakeRunSchema(&o, &uncertainty);
+  ServiceOptions services;
+  ConfigSchema schema = MakeRunSchema(&o, &services);
   FlatConfig flat = cli.config.empty() ? FlatConfig{} : LoadConfigFile(cli.config);
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema.Apply(flat);
-  ValidateRunOptions(o, uncertainty);
+  ValidateRunOptions(o, services);
   const sim::TaskId task = RequireTask(o.task);
   FetchVectorEnv env(task, o.envs);
   AlgorithmPair algo =

@@ -2,15 +2,18 @@
 
 namespace bdrl::agent {
 
-ConfigSchema MakeRunSchema(AgentOptions* agent, uncertainty::UncertaintyOptions* uncertainty) {
+ConfigSchema MakeRunSchema(AgentOptions* agent, ServiceOptions* services) {
   ConfigSchema s = MakeAgentSchema(agent);
-  uncertainty::AddUncertaintyKeys(&s, uncertainty);
+  uncertainty::AddUncertaintyKeys(&s, &services->uncertainty);
+  sim::AddRenderKeys(&s, &services->render);
   return s;
 }
 
-void ValidateRunOptions(const AgentOptions& agent, const uncertainty::UncertaintyOptions& u) {
+void ValidateRunOptions(const AgentOptions& agent, const ServiceOptions& services) {
   ValidateAgentOptions(agent);
-  uncertainty::ValidateUncertaintyOptions(u, agent.trainer.bayes && agent.bayes_lockstep);
+  uncertainty::ValidateUncertaintyOptions(services.uncertainty,
+                                          agent.trainer.bayes && agent.bayes_lockstep);
+  sim::ValidateRenderOptions(services.render);
 }
 
 uncertainty::RunKeys RunKeysOf(const AgentOptions& a) {

@@ -57,6 +57,9 @@ RunSettings ParseEffectiveConfig(const std::string& yaml) {
   s.envs = Get<int>(root, "envs", 1);
   s.env_id_offset = Get<int>(root, "env_id_offset", 0);
   s.record = Get<int>(root, "record_every", 0) > 0 || Get<bool>(root, "record_eval", false);
+  s.render.nice = Get<int>(root, "render.nice", s.render.nice);
+  s.render.max_queue = Get<int>(root, "render.max_queue", s.render.max_queue);
+  sim::ValidateRenderOptions(s.render);
   if (s.runs_dir.empty()) s.runs_dir = ".";
   return s;
 }
@@ -123,9 +126,10 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
     }
   }
   if (o.render) {
-    plan.services.push_back(service("bdrl-render", "bdrl-render",
-                                    {Bin(o, "render_service/bdrl-render"), "--out-dir", s.runs_dir,
-                                     "--run-id", id, "--nice", "10", "--max-queue", "256"}));
+    plan.services.push_back(service(
+        "bdrl-render", "bdrl-render",
+        {Bin(o, "render_service/bdrl-render"), "--out-dir", s.runs_dir, "--run-id", id, "--nice",
+         std::to_string(s.render.nice), "--max-queue", std::to_string(s.render.max_queue)}));
   }
   plan.agent = service("bdrl-agent", "", {Bin(o, "agent_service/bdrl-agent")});
   for (const auto& a : o.agent_args) plan.agent.argv.push_back(a);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "launcher/supervisor.h"
+#include "render_service/render_options.h"
 
 namespace bdrl::launcher {
 
@@ -18,6 +19,7 @@ struct RunSettings {
   bool bayes = false, her = false, record = false;
   long long seed = 1, episodes = 0;
   int envs = 1, env_id_offset = 0;
+  sim::RenderRunOptions render;  // render.*: bdrl-render's --nice and --max-queue
 };
 
 // Parses the YAML printed by bdrl-agent --print-config; throws std::runtime_error.

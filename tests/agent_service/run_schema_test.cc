@@ -1,5 +1,6 @@
-// A run's config.yaml as bdrl-agent writes it: the agent's keys with the uncertainty.* section,
-// read back by bdrl-uncertainty's own reader into the same run keys and settings.
+// A run's config.yaml as bdrl-agent writes it: the agent's keys with the uncertainty.* and
+// render.* sections, uncertainty.* read back by bdrl-uncertainty's own reader into the same run
+// keys and settings.
 #include "agent_service/run_schema.h"
 
 #include <gtest/gtest.h>
@@ -38,19 +39,21 @@ TEST(RunSchema, RunKeyDefaultsAreTheAgents) {
 
 TEST(RunSchema, WrittenConfigReadsBackIntoTheSameRunKeysAndSection) {
   AgentOptions a;
-  uncertainty::UncertaintyOptions u;
-  ConfigSchema schema = MakeRunSchema(&a, &u);
+  ServiceOptions services;
+  const uncertainty::UncertaintyOptions& u = services.uncertainty;
+  ConfigSchema schema = MakeRunSchema(&a, &services);
   // A config with a nested uncertainty: section, as a user writes it.
   schema.Apply(LoadConfigFile(
       Write("rs_nested.yaml",
             "task: FetchPush\nseed: 4\nher_k: 6\nenergy_priority: 0.8\nrun_name: r1\n"
             "uncertainty:\n  mc_samples: 8\n  hidden: [32, 32]\n  fixed_dropout: true\n"
-            "  lockstep_gap: 1.5\n")));
-  ValidateRunOptions(a, u);
+            "  lockstep_gap: 1.5\nrender:\n  nice: 3\n")));
+  ValidateRunOptions(a, services);
   const std::string yaml = schema.ToYaml();
   for (const char* line : {"\nuncertainty.mc_samples: 8", "\nuncertainty.hidden: [32, 32]",
                            "\nuncertainty.fixed_dropout: true", "\nuncertainty.lockstep_gap: 1.5",
-                           "\nuncertainty.warmup_episodes: 20", "\nuncertainty.stats_every: 5"}) {
+                           "\nuncertainty.warmup_episodes: 20", "\nuncertainty.stats_every: 5",
+                           "\nrender.nice: 3", "\nrender.max_queue: 256"}) {
     EXPECT_NE(yaml.find(line), std::string::npos) << line << "\n" << yaml;
   }
   // The written file, read as bdrl-uncertainty reads it.
@@ -72,8 +75,9 @@ TEST(RunSchema, WrittenConfigReadsBackIntoTheSameRunKeysAndSection) {
 
 TEST(RunSchema, UnknownUncertaintyKeyAndTheLockstepRuleAreNamed) {
   AgentOptions a;
-  uncertainty::UncertaintyOptions u;
-  const ConfigSchema schema = MakeRunSchema(&a, &u);
+  ServiceOptions services;
+  uncertainty::UncertaintyOptions& u = services.uncertainty;
+  const ConfigSchema schema = MakeRunSchema(&a, &services);
   try {
     schema.Apply({{"uncertainty.mc_sample", "8"}});
     FAIL() << "accepted an unknown key";
@@ -83,13 +87,20 @@ TEST(RunSchema, UnknownUncertaintyKeyAndTheLockstepRuleAreNamed) {
   a.trainer.bayes = true;
   u.updates_per_episode = 0;
   try {
-    ValidateRunOptions(a, u);
+    ValidateRunOptions(a, services);
     FAIL() << "accepted an unlimited budget with bayes_lockstep";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("'uncertainty.updates_per_episode'"), std::string::npos);
   }
   a.bayes_lockstep = false;
-  EXPECT_NO_THROW(ValidateRunOptions(a, u));
+  EXPECT_NO_THROW(ValidateRunOptions(a, services));
+  services.render.max_queue = 0;
+  try {
+    ValidateRunOptions(a, services);
+    FAIL() << "accepted an empty render queue";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'render.max_queue'"), std::string::npos);
+  }
 }
 
 }  // namespace

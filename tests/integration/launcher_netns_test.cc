@@ -120,6 +120,8 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   EXPECT_EQ(summary.at("config_fnv1a64"), Fnv1a64Hex(config));
   // bdrl-uncertainty started from this file (the launcher passes --config, not its keys).
   EXPECT_NE(config.find("\nuncertainty.mc_samples: 20"), std::string::npos) << config;
+  // The launcher started bdrl-render with the file's render.* keys.
+  EXPECT_NE(config.find("\nrender.max_queue: 256"), std::string::npos) << config;
   EXPECT_NE(Read(dir + "/logs/bdrl-uncertainty.log").find("state_dim 13, T 20"), std::string::npos);
   // 24 training + 2 evaluation episodes, one CSV row each, below the header.
   const std::string csv = Read(dir + "/episodes.csv");

@@ -207,7 +207,8 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
       "algorithm: \"sac\"  # ddpg, td3, sac or ppo\nbayes: true\nenvs: 4\nenv_id_offset: 2\n"
       "episodes: 200\nher: true\nher_k: 4\nrecord_every: 10\nrun_name: \"\"\n"
       "runs_dir: \"/tmp/r\"\nseed: 7\ntask: \"FetchPush\"\nsac.tau: 0.05\n"
-      "energy_priority: 0.8\ncheckpoint_every: 25\n";
+      "energy_priority: 0.8\ncheckpoint_every: 25\nrender.nice: 5  # nice value\n"
+      "render.max_queue: 64\n";
   RunSettings s = ParseEffectiveConfig(yaml);
   EXPECT_EQ(s.task, "FetchPush");
   EXPECT_TRUE(s.bayes && s.her && s.record);
@@ -237,7 +238,10 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   EXPECT_EQ(plan.services[2].argv,
             (std::vector<std::string>{"/b/sim_service/bdrl-sim", "--task", "FetchPush", "--envs",
                                       "2", "--id-offset", "4", "--run-id", s.run_name}));
-  EXPECT_EQ(plan.services[4].argv.front(), "/b/render_service/bdrl-render");
+  // bdrl-render's settings are the config's render.* keys.
+  EXPECT_EQ(plan.services[4].argv,
+            (std::vector<std::string>{"/b/render_service/bdrl-render", "--out-dir", "/tmp/r",
+                                      "--run-id", s.run_name, "--nice", "5", "--max-queue", "64"}));
   // bdrl-uncertainty takes its settings from the run's config.yaml, its files from the plan.
   const std::vector<std::string>& u = plan.services[3].argv;
   const auto after = [&](const std::string& flag) {
@@ -274,6 +278,37 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   const RunPlan plain = MakeRunPlan(o, s);
   ASSERT_EQ(plain.services.size(), 2u);  // logger and one sim
   EXPECT_THROW(ParseEffectiveConfig("seed: 1\n"), std::runtime_error);
+}
+
+TEST(LauncherRunPlan, RenderKeysDefaultAndBadValuesAreNamed) {
+  const std::string base = "task: \"FetchReach\"\nalgorithm: \"sac\"\n";
+  RunSettings s = ParseEffectiveConfig(base);
+  EXPECT_EQ(s.render.nice, 10);
+  EXPECT_EQ(s.render.max_queue, 256);
+  s.run_name = "r";
+  LaunchOptions o;
+  o.build_dir = "/b";
+  const RunPlan plan = MakeRunPlan(o, s);
+  const std::vector<std::string>& render = plan.services.back().argv;
+  ASSERT_EQ(render.front(), "/b/render_service/bdrl-render");
+  EXPECT_EQ(std::vector<std::string>(render.end() - 4, render.end()),
+            (std::vector<std::string>{"--nice", "10", "--max-queue", "256"}));
+  // Another service's section and keys the launcher does not read are the agent's to check.
+  EXPECT_NO_THROW(ParseEffectiveConfig(base + "uncertainty.mc_samples: 20\nsac.tau: 0.05\n"));
+  for (const auto& [text, key] : std::vector<std::pair<std::string, std::string>>{
+           {"seed: seven\n", "'seed'"},
+           {"envs: 2.5\n", "'envs'"},
+           {"bayes: maybe\n", "'bayes'"},
+           {"render.nice: 40\n", "'render.nice'"},
+           {"render.max_queue: 0\n", "'render.max_queue'"},
+           {"task: [\n", "effective config"}}) {
+    try {
+      ParseEffectiveConfig(base + text);
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(LauncherCpuPlacement, ParsesListsAndPlacesTheLockstepOnOneCpu) {
