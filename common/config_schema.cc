@@ -163,6 +163,18 @@ FlatConfig LoadConfigFile(const std::string& path) {
   return LoadWithIncludes(path, &chain);
 }
 
+FlatConfig ParseConfigText(const std::string& text, const std::string& name) {
+  FlatConfig out;
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (root.IsMap() && root["include"]) throw ConfigError(name + ": 'include' needs a file");
+    Flatten(root, "", &out);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(name + ": " + e.what());
+  }
+  return out;
+}
+
 void ApplyOverride(const std::string& assignment, FlatConfig* config) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {

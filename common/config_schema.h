@@ -24,6 +24,9 @@ using FlatConfig = std::map<std::string, std::string>;
 // (or a list; paths relative to the file) loads those first, and this file's keys replace
 // theirs. Throws ConfigError naming the file on a parse error, a missing include or a cycle.
 FlatConfig LoadConfigFile(const std::string& path);
+// Flattens YAML text the same way; `name` says where it came from in errors. Throws ConfigError
+// naming it on a parse error or an `include:` (there is no file to resolve it against).
+FlatConfig ParseConfigText(const std::string& text, const std::string& name);
 // Parses "key=value" into `config` (replacing). Throws ConfigError on a missing '='.
 void ApplyOverride(const std::string& assignment, FlatConfig* config);
 

@@ -2,7 +2,7 @@
 # LCM (heartbeats, supervision, the render drain). bdrl-launch: the options around it.
 add_library(bdrl_launcher supervisor.cc run_plan.cc cpu_placement.cc)
 target_include_directories(bdrl_launcher PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_launcher PUBLIC bdrl_common bdrl_render_options yaml-cpp
+target_link_libraries(bdrl_launcher PUBLIC bdrl_common bdrl_config bdrl_render_options
                       PRIVATE bdrl_warnings)
 
 add_library(bdrl_launch_run launch_run.cc)

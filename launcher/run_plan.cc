@@ -2,24 +2,13 @@
 
 #include "launcher/cpu_placement.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <stdexcept>
 
+#include "common/config_schema.h"
+
 namespace bdrl::launcher {
 namespace {
-
-template <typename T>
-T Get(const YAML::Node& root, const std::string& key, T fallback) {
-  const YAML::Node n = root[key];
-  if (!n) return fallback;
-  try {
-    return n.as<T>();
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error("effective config: bad value for '" + key + "': " + e.what());
-  }
-}
 
 std::string Bin(const LaunchOptions& o, const std::string& rel) { return o.build_dir + "/" + rel; }
 
@@ -36,30 +25,31 @@ std::string ResumeDir(const std::vector<std::string>& agent_args) {
 }  // namespace
 
 RunSettings ParseEffectiveConfig(const std::string& yaml) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(std::string("effective config does not parse: ") + e.what());
-  }
-  if (!root.IsMap() || !root["task"] || !root["algorithm"]) {
-    throw std::runtime_error("effective config lacks task or algorithm");
+  const FlatConfig flat = ParseConfigText(yaml, "effective config");
+  if (flat.count("task") == 0 || flat.count("algorithm") == 0) {
+    throw ConfigError("effective config lacks task or algorithm");
   }
   RunSettings s;
-  s.task = Get<std::string>(root, "task", "");
-  s.algorithm = Get<std::string>(root, "algorithm", "");
-  s.runs_dir = Get<std::string>(root, "runs_dir", "runs");
-  s.run_name = Get<std::string>(root, "run_name", "");
-  s.bayes = Get<bool>(root, "bayes", false);
-  s.her = Get<bool>(root, "her", false);
-  s.seed = Get<long long>(root, "seed", 1);
-  s.episodes = Get<long long>(root, "episodes", 0);
-  s.envs = Get<int>(root, "envs", 1);
-  s.env_id_offset = Get<int>(root, "env_id_offset", 0);
-  s.record = Get<int>(root, "record_every", 0) > 0 || Get<bool>(root, "record_eval", false);
-  s.render.nice = Get<int>(root, "render.nice", s.render.nice);
-  s.render.max_queue = Get<int>(root, "render.max_queue", s.render.max_queue);
+  int record_every = 0;
+  bool record_eval = false;
+  ConfigSchema schema;
+  schema.Add("task", &s.task, "");
+  schema.Add("algorithm", &s.algorithm, "");
+  schema.Add("runs_dir", &s.runs_dir, "");
+  schema.Add("run_name", &s.run_name, "");
+  schema.Add("bayes", &s.bayes, "");
+  schema.Add("her", &s.her, "");
+  schema.Add("seed", &s.seed, "");
+  schema.Add("episodes", &s.episodes, "");
+  schema.Add("envs", &s.envs, "");
+  schema.Add("env_id_offset", &s.env_id_offset, "");
+  schema.Add("record_every", &record_every, "");
+  schema.Add("record_eval", &record_eval, "");
+  sim::AddRenderKeys(&schema, &s.render);
+  // The agent has checked every key; the launcher reads its own and render.*.
+  schema.ApplyOwn(flat, "render.");
   sim::ValidateRenderOptions(s.render);
+  s.record = record_every > 0 || record_eval;
   if (s.runs_dir.empty()) s.runs_dir = ".";
   return s;
 }

@@ -5,6 +5,7 @@
 // run's config.yaml (which bdrl-launch writes before starting it).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -17,12 +18,14 @@ namespace bdrl::launcher {
 struct RunSettings {
   std::string task, algorithm, runs_dir = "runs", run_name;
   bool bayes = false, her = false, record = false;
-  long long seed = 1, episodes = 0;
+  int64_t seed = 1, episodes = 0;
   int envs = 1, env_id_offset = 0;
   sim::RenderRunOptions render;  // render.*: bdrl-render's --nice and --max-queue
 };
 
-// Parses the YAML printed by bdrl-agent --print-config; throws std::runtime_error.
+// Parses the YAML printed by bdrl-agent --print-config (common's flat config reader); throws
+// ConfigError (a std::runtime_error) naming the key of a bad value, or when task or algorithm
+// is missing.
 RunSettings ParseEffectiveConfig(const std::string& yaml);
 
 struct LaunchOptions {

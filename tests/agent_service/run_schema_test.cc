@@ -73,6 +73,25 @@ TEST(RunSchema, WrittenConfigReadsBackIntoTheSameRunKeysAndSection) {
   EXPECT_EQ(r.server.run_id, "r1");
 }
 
+// The effective configuration bdrl-launch reads is text, flattened as a file would be.
+TEST(RunSchema, ConfigTextFlattensAsTheSameFile) {
+  const std::string text =
+      "task: \"FetchPush\"  # comment\nsac:\n  hidden: [64, 64]\nrender.nice: 4\nrun_name: \"\"\n";
+  const FlatConfig flat = ParseConfigText(text, "printed");
+  EXPECT_EQ(flat, LoadConfigFile(Write("rs_text.yaml", text)));
+  EXPECT_EQ(flat.at("sac.hidden"), "[64, 64]");
+  EXPECT_EQ(flat.at("task"), "FetchPush");
+  EXPECT_EQ(flat.at("run_name"), "");
+  for (const char* bad : {"include: base.yaml\n", "task: [\n"}) {
+    try {
+      ParseConfigText(bad, "printed");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("printed: ", 0), 0u) << e.what();
+    }
+  }
+}
+
 TEST(RunSchema, UnknownUncertaintyKeyAndTheLockstepRuleAreNamed) {
   AgentOptions a;
   ServiceOptions services;

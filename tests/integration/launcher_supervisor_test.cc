@@ -301,6 +301,7 @@ TEST(LauncherRunPlan, RenderKeysDefaultAndBadValuesAreNamed) {
            {"bayes: maybe\n", "'bayes'"},
            {"render.nice: 40\n", "'render.nice'"},
            {"render.max_queue: 0\n", "'render.max_queue'"},
+           {"render.bogus: 1\n", "'render.bogus'"},
            {"task: [\n", "effective config"}}) {
     try {
       ParseEffectiveConfig(base + text);
