@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "common/nn/init.h"
 #include "common/nn/loss.h"
 
 namespace bdrl::agent {
@@ -91,6 +92,48 @@ CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, 
   adam.Step();
   return stats;
 }
+
+TwinCritic::TwinCritic(int input_dim, int action_dim, const nn::MlpConfig& config, float lr)
+    : input_dim_(input_dim),
+      action_dim_(action_dim),
+      q1_(config),
+      q2_(config),
+      q1_target_(config),
+      q2_target_(config),
+      params_(JoinParameters(q1_.parameters("critic1."), q2_.parameters("critic2."))),
+      target_params_(JoinParameters(q1_target_.parameters("critic1_target."),
+                                    q2_target_.parameters("critic2_target."))),
+      adam_(params_, nn::AdamConfig{lr}) {}
+
+void TwinCritic::Init(nn::Rng& rng) {
+  nn::InitPyTorchDefault(q1_, rng);
+  nn::InitPyTorchDefault(q2_, rng);
+  nn::HardUpdate(target_params_, params_);
+}
+
+void TwinCritic::Min(const nn::Matrix& sa, float* q) {
+  nn::MatrixMap out(q, sa.rows(), 1);
+  out = q1_.Forward(sa);
+  out = out.cwiseMin(q2_.Forward(sa));
+}
+
+CriticStepStats TwinCritic::Update(const NormalizedBatch& b, const float* next_actions,
+                                   const float* log_prob, float alpha, float gamma, bool clip) {
+  ConcatInputsActions(b.next_inputs, input_dim_, next_actions, action_dim_, b.size, &sa_);
+  next_q_ = q1_target_.Forward(sa_);
+  if (log_prob != nullptr) {
+    next_q_ =
+        next_q_.cwiseMin(q2_target_.Forward(sa_)) - alpha * nn::ConstMatrixMap(log_prob, b.size, 1);
+  } else {
+    next_q_ = next_q_.cwiseMin(q2_target_.Forward(sa_));
+  }
+  targets_.resize(b.size, 1);
+  BellmanTargets(b.rewards, next_q_.data(), b.size, gamma, clip, targets_.data());
+  ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
+  return TwinCriticStep(sa_, targets_, q1_, q2_, adam_, &grad_q_);
+}
+
+void TwinCritic::SoftUpdate(float tau) { nn::SoftUpdate(target_params_, params_, tau); }
 
 std::vector<nn::NamedTensor> ActorCriticState(
     int64_t* updates, std::vector<nn::NamedTensor> extra,

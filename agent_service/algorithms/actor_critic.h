@@ -1,6 +1,6 @@
 // Pieces shared by the actor-critic algorithms (DDPG, TD3, SAC, TQC; PPO uses LayerSizes):
-// network shapes, Bellman targets, the deterministic actor step, the twin critic step,
-// baselines-style exploration and the checkpoint tensor list.
+// network shapes, Bellman targets, the deterministic actor step, the twin critics with their
+// clipped double-Q update, baselines-style exploration and the checkpoint tensor list.
 #pragma once
 
 #include <cstdint>
@@ -49,6 +49,46 @@ struct CriticStepStats {
 // Adam over both (SB3).
 CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, nn::Mlp& critic1,
                                nn::Mlp& critic2, nn::Adam& adam, nn::Matrix* grad_q);
+
+// Two critics Q_1, Q_2 of one shape over [s, a] rows and their targets Q'_1, Q'_2, trained
+// together by one Adam: the twin critics of TD3, SAC and TQC. Their parameters are named
+// critic1., critic2., critic1_target. and critic2_target. in checkpoints. Not copyable: the
+// parameter lists and the optimiser point into the networks.
+class TwinCritic {
+ public:
+  TwinCritic(int input_dim, int action_dim, const nn::MlpConfig& config, float lr);
+  TwinCritic(const TwinCritic&) = delete;
+  TwinCritic& operator=(const TwinCritic&) = delete;
+
+  // PyTorch's default initialisation of Q_1, then Q_2, from rng; the targets become copies.
+  void Init(nn::Rng& rng);
+  // min(Q_1, Q_2) of the sa.rows() rows of sa = [s, a] into q.
+  void Min(const nn::Matrix& sa, float* q);
+  // One critic update on b with the clipped double-Q target (TD3 Eq. 10; SAC Eq. 3 with its
+  // entropy term when log_prob is not null):
+  //   y = r + gamma (min_j Q'_j(s', a') - alpha log_prob),  clipped as BellmanTargets,
+  // a' = next_actions (b.size x action_dim), then TwinCriticStep of both critics onto y.
+  CriticStepStats Update(const NormalizedBatch& b, const float* next_actions, const float* log_prob,
+                         float alpha, float gamma, bool clip);
+  // Q'_j <- (1 - tau) Q'_j + tau Q_j.
+  void SoftUpdate(float tau);
+
+  nn::Mlp& q1() { return q1_; }
+  nn::Mlp& q2() { return q2_; }
+  nn::Mlp& q1_target() { return q1_target_; }
+  nn::Mlp& q2_target() { return q2_target_; }
+  nn::Adam& adam() { return adam_; }
+  const std::vector<nn::Parameter>& params() const { return params_; }
+  const std::vector<nn::Parameter>& target_params() const { return target_params_; }
+
+ private:
+  int input_dim_, action_dim_;
+  nn::Mlp q1_, q2_, q1_target_, q2_target_;
+  std::vector<nn::Parameter> params_, target_params_;  // built once (parameters() allocates)
+  nn::Adam adam_;
+  // Batch-sized workspaces: no allocation after the first Update of a given batch size.
+  nn::Matrix sa_, next_q_, targets_, grad_q_;
+};
 
 // baselines' random_eps exploration, shared by DDPG, TD3 and SAC: with probability
 // eps the action row (action_dim floats) becomes a uniform action in [-1, 1]^k. Draws nothing

@@ -6,7 +6,6 @@
 
 #include "agent_service/algorithms/actor_critic.h"
 #include "common/nn/init.h"
-#include "common/nn/loss.h"
 
 namespace bdrl::agent {
 namespace {
@@ -42,26 +41,19 @@ Sac::Sac(int input_dim, int action_dim, SacConfig config, uint64_t seed, int cri
                                                      : -static_cast<float>(action_dim)),
       rng_(seed),
       actor_(GaussianActorConfig(input_dim, action_dim, config_.hidden)),
-      critic1_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
-      critic2_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
-      critic1_target_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
-      critic2_target_(SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs)),
+      critics_(input_dim, action_dim,
+               SacCriticConfig(input_dim, action_dim, config_.hidden, critic_outputs),
+               config_.critic_lr),
       policy_(config_.log_std_min, config_.log_std_max),
       next_policy_(config_.log_std_min, config_.log_std_max) {
   if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Sac: empty input or action");
   if (!(config_.initial_alpha > 0.0f)) throw std::invalid_argument("Sac: initial_alpha <= 0");
   if (config_.target_every < 1) throw std::invalid_argument("Sac: target_every must be >= 1");
   nn::InitPyTorchDefault(actor_, rng_);
-  nn::InitPyTorchDefault(critic1_, rng_);
-  nn::InitPyTorchDefault(critic2_, rng_);
-  critic_params_ = JoinParameters(critic1_.parameters("critic1."), critic2_.parameters("critic2."));
-  critic_target_params_ = JoinParameters(critic1_target_.parameters("critic1_target."),
-                                         critic2_target_.parameters("critic2_target."));
-  nn::HardUpdate(critic_target_params_, critic_params_);
+  critics_.Init(rng_);
   log_alpha_(0, 0) = std::log(config_.initial_alpha);
   actor_adam_ =
       std::make_unique<nn::Adam>(actor_.parameters("actor."), nn::AdamConfig{config_.actor_lr});
-  critic_adam_ = std::make_unique<nn::Adam>(critic_params_, nn::AdamConfig{config_.critic_lr});
   alpha_adam_ = std::make_unique<nn::Adam>(
       std::vector<nn::Parameter>{{"log_alpha", &log_alpha_, &log_alpha_grad_}},
       nn::AdamConfig{config_.alpha_lr});
@@ -94,9 +86,7 @@ void Sac::Sample(const float* inputs, int n, float* actions, float* log_probs) {
 
 void Sac::QValues(const float* inputs, const float* actions, int n, float* q) {
   ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
-  nn::MatrixMap out(q, n, 1);
-  q_out_ = critic1_.Forward(q_sa_);
-  out = q_out_.cwiseMin(critic2_.Forward(q_sa_));
+  critics_.Min(q_sa_, q);
 }
 
 void Sac::Update(const NormalizedBatch& batch) {
@@ -106,25 +96,16 @@ void Sac::Update(const NormalizedBatch& batch) {
   if (config_.learn_alpha) UpdateAlpha();
   stats_.alpha = alpha;
   ++stats_.updates;
-  if (stats_.updates % config_.target_every == 0) {
-    nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
-  }
+  if (stats_.updates % config_.target_every == 0) critics_.SoftUpdate(config_.tau);
 }
 
 void Sac::UpdateCritics(const NormalizedBatch& b, float alpha) {
-  // Soft target with a fresh a' ~ pi(.|s') (Eq. 3 with the soft value of Eq. 3's V).
+  // Soft target with a fresh a' ~ pi(.|s') (Eq. 3 with the soft value of Eq. 3's V), then Eq. 5
+  // for both critics.
   SamplePolicy(b.next_inputs, b.size, &next_policy_);
-  ConcatInputsActions(b.next_inputs, input_dim_, next_policy_.action().data(), action_dim_, b.size,
-                      &sa_);
-  next_q_ = critic1_target_.Forward(sa_);
-  next_q_ = next_q_.cwiseMin(critic2_target_.Forward(sa_)) - alpha * next_policy_.log_prob();
-  target_.resize(b.size, 1);
-  BellmanTargets(b.rewards, next_q_.data(), b.size, config_.gamma, config_.clip_target,
-                 target_.data());
-  // Eq. 5 for both critics; one Adam over both (SB3).
-  ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
   const CriticStepStats c =
-      TwinCriticStep(sa_, target_, critic1_, critic2_, *critic_adam_, &grad_q_);
+      critics_.Update(b, next_policy_.action().data(), next_policy_.log_prob().data(), alpha,
+                      config_.gamma, config_.clip_target);
   stats_.critic_loss = c.loss;
   stats_.mean_q = c.mean_q;
 }
@@ -145,8 +126,10 @@ void Sac::UpdateActor(const NormalizedBatch& b, float alpha) {
 }
 
 void Sac::CriticActionGrad(const NormalizedBatch& b, float alpha) {
-  q1_ = critic1_.Forward(sa_);
-  const nn::ConstMatrixMap q2 = critic2_.Forward(sa_);
+  nn::Mlp& critic1 = critics_.q1();
+  nn::Mlp& critic2 = critics_.q2();
+  q1_ = critic1.Forward(sa_);
+  const nn::ConstMatrixMap q2 = critic2.Forward(sa_);
   q_min_ = q1_.cwiseMin(q2);
   const float inv_b = 1.0f / static_cast<float>(b.size);
   stats_.actor_loss = (alpha * policy_.log_prob() - q_min_).mean();
@@ -154,11 +137,11 @@ void Sac::CriticActionGrad(const NormalizedBatch& b, float alpha) {
   // torch.min), backpropagated to the action only.
   const nn::BackwardOptions to_action{false, false, true, input_dim_};
   grad_q_ = (q1_.array() <= q2.array()).cast<float>() * -inv_b;
-  critic1_.Backward(grad_q_, to_action);
-  grad_action_ = critic1_.input_grad();
+  critic1.Backward(grad_q_, to_action);
+  grad_action_ = critic1.input_grad();
   grad_q_ = (q1_.array() > q2.array()).cast<float>() * -inv_b;
-  critic2_.Backward(grad_q_, to_action);
-  grad_action_ += critic2_.input_grad();
+  critic2.Backward(grad_q_, to_action);
+  grad_action_ += critic2.input_grad();
 }
 
 void Sac::UpdateAlpha() {
@@ -170,9 +153,9 @@ void Sac::UpdateAlpha() {
 std::vector<nn::NamedTensor> Sac::State() {
   const std::vector<nn::Parameter> actor = actor_.parameters("actor.");
   return ActorCriticState(&stats_.updates, {{"log_alpha", &log_alpha_}},
-                          {&actor, &critic_params_, &critic_target_params_},
+                          {&actor, &critics_.params(), &critics_.target_params()},
                           {{actor_adam_.get(), "actor_adam."},
-                           {critic_adam_.get(), "critic_adam."},
+                           {&critics_.adam(), "critic_adam."},
                            {alpha_adam_.get(), "alpha_adam."}});
 }
 

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "agent_service/algorithms/actor_critic.h"
 #include "agent_service/algorithms/algorithm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/optim.h"
@@ -90,14 +91,15 @@ class Sac : public OffPolicyAlgorithm {
   SacConfig config_;
   float target_entropy_;
   nn::Rng rng_;
-  nn::Mlp actor_, critic1_, critic2_, critic1_target_, critic2_target_;
-  std::vector<nn::Parameter> critic_params_, critic_target_params_;
+  nn::Mlp actor_;
+  TwinCritic critics_;
   nn::TanhGaussian policy_, next_policy_;  // samples at s and at s'
   nn::Matrix log_alpha_ = nn::Matrix::Zero(1, 1), log_alpha_grad_ = nn::Matrix::Zero(1, 1);
-  std::unique_ptr<nn::Adam> actor_adam_, critic_adam_, alpha_adam_;
+  std::unique_ptr<nn::Adam> actor_adam_, alpha_adam_;
   TrainStats stats_;
   // Batch-sized workspaces: no allocation after the first Update of a given batch size.
-  nn::Matrix sa_, next_q_, target_, grad_q_, grad_action_, grad_log_prob_, grad_out_, q_min_, q1_;
+  nn::Matrix sa_, grad_q_, grad_action_, grad_log_prob_, grad_out_, q_min_, q1_;
+  nn::Matrix target_;        // TQC's truncated quantile targets
   nn::Matrix q_sa_, q_out_;  // QValues' own workspaces
 
  private:

@@ -5,7 +5,6 @@
 
 #include "agent_service/algorithms/actor_critic.h"
 #include "common/nn/init.h"
-#include "common/nn/loss.h"
 
 namespace bdrl::agent {
 void SmoothTargetActions(float noise_std, float noise_clip, nn::Rng& rng, nn::MatrixRef actions) {
@@ -24,25 +23,17 @@ Td3::Td3(int input_dim, int action_dim, Td3Config config, uint64_t seed)
       config_(std::move(config)),
       rng_(seed),
       actor_(DeterministicActorConfig(input_dim, action_dim, config_.hidden)),
-      critic1_(CriticConfig(input_dim, action_dim, config_.hidden)),
-      critic2_(CriticConfig(input_dim, action_dim, config_.hidden)),
       actor_target_(DeterministicActorConfig(input_dim, action_dim, config_.hidden)),
-      critic1_target_(CriticConfig(input_dim, action_dim, config_.hidden)),
-      critic2_target_(CriticConfig(input_dim, action_dim, config_.hidden)) {
+      critics_(input_dim, action_dim, CriticConfig(input_dim, action_dim, config_.hidden),
+               config_.critic_lr) {
   if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Td3: empty input or action");
   if (config_.policy_delay < 1) throw std::invalid_argument("Td3: policy_delay must be >= 1");
   nn::InitPyTorchDefault(actor_, rng_);
-  nn::InitPyTorchDefault(critic1_, rng_);
-  nn::InitPyTorchDefault(critic2_, rng_);
-  critic_params_ = JoinParameters(critic1_.parameters("critic1."), critic2_.parameters("critic2."));
-  critic_target_params_ = JoinParameters(critic1_target_.parameters("critic1_target."),
-                                         critic2_target_.parameters("critic2_target."));
+  critics_.Init(rng_);
   actor_params_ = actor_.parameters("actor.");
   actor_target_params_ = actor_target_.parameters("actor_target.");
   nn::HardUpdate(actor_target_params_, actor_params_);
-  nn::HardUpdate(critic_target_params_, critic_params_);
   actor_adam_ = std::make_unique<nn::Adam>(actor_params_, nn::AdamConfig{config_.actor_lr});
-  critic_adam_ = std::make_unique<nn::Adam>(critic_params_, nn::AdamConfig{config_.critic_lr});
 }
 
 void Td3::Act(const float* inputs, int n, bool explore, float* actions) {
@@ -53,9 +44,7 @@ void Td3::Act(const float* inputs, int n, bool explore, float* actions) {
 
 void Td3::QValues(const float* inputs, const float* actions, int n, float* q) {
   ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
-  nn::MatrixMap out(q, n, 1);
-  out = critic1_.Forward(q_sa_);
-  out = out.cwiseMin(critic2_.Forward(q_sa_));
+  critics_.Min(q_sa_, q);
 }
 
 void Td3::Update(const NormalizedBatch& batch) {
@@ -65,37 +54,31 @@ void Td3::Update(const NormalizedBatch& batch) {
   if (stats_.updates % config_.policy_delay != 0) return;
   UpdateActor(batch);
   nn::SoftUpdate(actor_target_params_, actor_params_, config_.tau);
-  nn::SoftUpdate(critic_target_params_, critic_params_, config_.tau);
+  critics_.SoftUpdate(config_.tau);
 }
 
 void Td3::UpdateCritics(const NormalizedBatch& b) {
   // Eq. 14-15: smoothed target action, then the clipped double-Q target (Eq. 10).
   next_a_ = actor_target_.Forward(nn::ConstMatrixMap(b.next_inputs, b.size, input_dim_));
   SmoothTargetActions(config_.target_noise, config_.target_noise_clip, rng_, next_a_);
-  ConcatInputsActions(b.next_inputs, input_dim_, next_a_.data(), action_dim_, b.size, &sa_);
-  next_q_ = critic1_target_.Forward(sa_);
-  next_q_ = next_q_.cwiseMin(critic2_target_.Forward(sa_));
-  target_.resize(b.size, 1);
-  BellmanTargets(b.rewards, next_q_.data(), b.size, config_.gamma, config_.clip_target,
-                 target_.data());
-  ConcatInputsActions(b.inputs, input_dim_, b.actions, action_dim_, b.size, &sa_);
   const CriticStepStats c =
-      TwinCriticStep(sa_, target_, critic1_, critic2_, *critic_adam_, &grad_q_);
+      critics_.Update(b, next_a_.data(), nullptr, 0.0f, config_.gamma, config_.clip_target);
   stats_.critic_loss = c.loss;
   stats_.mean_q = c.mean_q;
 }
 
 void Td3::UpdateActor(const NormalizedBatch& b) {
   // The actor loss uses Q_1 only (Fujimoto et al. 2018, Alg. 1).
-  stats_.actor_loss = DeterministicActorStep(b, input_dim_, action_dim_, config_.action_l2, actor_,
-                                             critic1_, *actor_adam_, &sa_, &grad_q_, &grad_action_);
+  stats_.actor_loss =
+      DeterministicActorStep(b, input_dim_, action_dim_, config_.action_l2, actor_, critics_.q1(),
+                             *actor_adam_, &sa_, &grad_q_, &grad_action_);
 }
 
 std::vector<nn::NamedTensor> Td3::State() {
   return ActorCriticState(
       &stats_.updates, {},
-      {&actor_params_, &critic_params_, &actor_target_params_, &critic_target_params_},
-      {{actor_adam_.get(), "actor_adam."}, {critic_adam_.get(), "critic_adam."}});
+      {&actor_params_, &critics_.params(), &actor_target_params_, &critics_.target_params()},
+      {{actor_adam_.get(), "actor_adam."}, {&critics_.adam(), "critic_adam."}});
 }
 
 }  // namespace bdrl::agent

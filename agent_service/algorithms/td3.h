@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "agent_service/algorithms/actor_critic.h"
 #include "agent_service/algorithms/algorithm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/optim.h"
@@ -57,14 +58,14 @@ class Td3 : public OffPolicyAlgorithm {
   int input_dim_, action_dim_;
   Td3Config config_;
   nn::Rng rng_;
-  nn::Mlp actor_, critic1_, critic2_, actor_target_, critic1_target_, critic2_target_;
-  // Parameter lists, built once (parameters() allocates names); critic lists hold both critics.
-  std::vector<nn::Parameter> actor_params_, actor_target_params_, critic_params_,
-      critic_target_params_;
-  std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
+  nn::Mlp actor_, actor_target_;
+  TwinCritic critics_;
+  // Parameter lists, built once (parameters() allocates names).
+  std::vector<nn::Parameter> actor_params_, actor_target_params_;
+  std::unique_ptr<nn::Adam> actor_adam_;
   TrainStats stats_;
-  nn::Matrix sa_, next_a_, next_q_, target_, grad_q_, grad_action_;  // batch-sized workspaces
-  nn::Matrix q_sa_;                                                  // QValues' own workspace
+  nn::Matrix sa_, next_a_, grad_q_, grad_action_;  // batch-sized workspaces
+  nn::Matrix q_sa_;                                // QValues' own workspace
 };
 
 // Target policy smoothing in place on n x action_dim target actions (Eq. 14-15):

@@ -52,8 +52,8 @@ Tqc::Tqc(int input_dim, int action_dim, SacConfig config, uint64_t seed)
 void Tqc::QValues(const float* inputs, const float* actions, int n, float* q) {
   ConcatInputsActions(inputs, input_dim_, actions, action_dim_, n, &q_sa_);
   nn::MatrixMap out(q, n, 1);
-  q_out_ = critic1_.Forward(q_sa_).rowwise().mean();
-  out = 0.5f * (q_out_ + critic2_.Forward(q_sa_).rowwise().mean());
+  q_out_ = critics_.q1().Forward(q_sa_).rowwise().mean();
+  out = 0.5f * (q_out_ + critics_.q2().Forward(q_sa_).rowwise().mean());
 }
 
 void Tqc::UpdateCritics(const NormalizedBatch& b, float alpha) {
@@ -61,8 +61,8 @@ void Tqc::UpdateCritics(const NormalizedBatch& b, float alpha) {
   SamplePolicy(b.next_inputs, b.size, &next_policy_);
   ConcatInputsActions(b.next_inputs, input_dim_, next_policy_.action().data(), action_dim_, b.size,
                       &sa_);
-  const nn::ConstMatrixMap z1 = critic1_target_.Forward(sa_);
-  const nn::ConstMatrixMap z2 = critic2_target_.Forward(sa_);
+  const nn::ConstMatrixMap z1 = critics_.q1_target().Forward(sa_);
+  const nn::ConstMatrixMap z2 = critics_.q2_target().Forward(sa_);
   const int keep = 2 * (config_.quantiles - config_.drop_per_net);
   TruncatedQuantileTargets(b.rewards, z1, z2, next_policy_.log_prob().data(), alpha, config_.gamma,
                            keep, config_.clip_target, &target_);
@@ -71,28 +71,28 @@ void Tqc::UpdateCritics(const NormalizedBatch& b, float alpha) {
   grad_q_.resize(b.size, config_.quantiles);
   stats_.critic_loss = 0.0;
   stats_.mean_q = 0.0;
-  for (nn::Mlp* critic : {&critic1_, &critic2_}) {
+  for (nn::Mlp* critic : {&critics_.q1(), &critics_.q2()}) {
     const nn::ConstMatrixMap z = critic->Forward(sa_);
     stats_.critic_loss += nn::QuantileHuberLoss(z, target_, 1.0f, grad_q_) / 2.0;
     stats_.mean_q += z.mean() / 2.0;
     critic->Backward(grad_q_);
   }
-  critic_adam_->Step();
+  critics_.adam().Step();
 }
 
 void Tqc::CriticActionGrad(const NormalizedBatch& b, float alpha) {
   // L_pi = mean_b (alpha log pi - mean of the 2M quantiles): dL/dtheta_jm = -1/(2 B M) for
   // every quantile of both critics, backpropagated to the action only.
-  const nn::ConstMatrixMap z1 = critic1_.Forward(sa_);
-  const nn::ConstMatrixMap z2 = critic2_.Forward(sa_);
+  const nn::ConstMatrixMap z1 = critics_.q1().Forward(sa_);
+  const nn::ConstMatrixMap z2 = critics_.q2().Forward(sa_);
   const float inv_n = 1.0f / static_cast<float>(2 * b.size * config_.quantiles);
   stats_.actor_loss = alpha * policy_.log_prob().mean() - (z1.sum() + z2.sum()) * inv_n;
   const nn::BackwardOptions to_action{false, false, true, input_dim_};
   grad_q_.setConstant(b.size, config_.quantiles, -inv_n);
-  critic1_.Backward(grad_q_, to_action);
-  grad_action_ = critic1_.input_grad();
-  critic2_.Backward(grad_q_, to_action);
-  grad_action_ += critic2_.input_grad();
+  critics_.q1().Backward(grad_q_, to_action);
+  grad_action_ = critics_.q1().input_grad();
+  critics_.q2().Backward(grad_q_, to_action);
+  grad_action_ += critics_.q2().input_grad();
 }
 
 std::unique_ptr<OffPolicyAlgorithm> MakeSacOrTqc(int input_dim, int action_dim,
