@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -105,25 +106,39 @@ TEST(DiagnosticsWindow, FormatsOneLine) {
             "alpha 0.0500  entropy  -2.00  0 s\n");
 }
 
-std::string ReadAll(std::FILE* f) {
-  std::rewind(f);
-  std::string text;
-  for (int c = std::fgetc(f); c != EOF; c = std::fgetc(f)) text += static_cast<char>(c);
-  return text;
-}
+// A temporary file for the lines a diagnostics object prints.
+class Output {
+ public:
+  Output() : file_(std::tmpfile()) {
+    if (file_ == nullptr) throw std::runtime_error("tmpfile failed");
+  }
+  ~Output() { std::fclose(file_); }
+  Output(const Output&) = delete;
+  Output& operator=(const Output&) = delete;
+  std::FILE* file() const { return file_; }
+  // Everything printed so far (reading to the end, so later lines go on after it).
+  std::string Text() const {
+    std::rewind(file_);
+    std::string text;
+    for (int c = std::fgetc(file_); c != EOF; c = std::fgetc(file_)) text += static_cast<char>(c);
+    return text;
+  }
+
+ private:
+  std::FILE* file_;
+};
 
 TEST(ExperimentDiagnostics, ReportsEachWindowOnceAndStartsAnew) {
-  std::FILE* out = std::tmpfile();
-  ASSERT_NE(out, nullptr);
+  const Output out;
   const episode_data_t pushed = Pushed();
-  ExperimentDiagnostics diag(true, 2, 0.0, out);
+  ExperimentDiagnostics diag(true, 2, 0.0, out.file());
   diag.OnEpisode(MakeSummary(true, -10.0), &pushed);
   EXPECT_EQ(diag.train_window().episodes, 1);
   EXPECT_EQ(diag.train_window().with_data, 1);
-  EXPECT_EQ(ReadAll(out), "");
+  EXPECT_EQ(out.Text(), "");
   diag.OnEpisode(MakeSummary(false, -30.0), nullptr);  // the second: a report
   EXPECT_EQ(diag.train_window().episodes, 0);
-  const std::string train = ReadAll(out);
+  const std::string train = out.Text();
   EXPECT_EQ(train.rfind("train ep      2  success  50.0 %  return -20.00  moved 100.0 %", 0), 0u)
       << train;
   // Evaluation episodes go to their own window, reported after the evaluation.
@@ -132,40 +147,35 @@ TEST(ExperimentDiagnostics, ReportsEachWindowOnceAndStartsAnew) {
   EXPECT_EQ(diag.train_window().episodes, 0);
   diag.OnEvaluation(evaluation_result_t{});
   EXPECT_EQ(diag.eval_window().episodes, 0);
-  const std::string both = ReadAll(out);
+  const std::string both = out.Text();
   EXPECT_NE(both.find("\neval  ep      2  success 100.0 %  return  -5.00  moved 100.0 %"),
             std::string::npos)
       << both;
-  std::fclose(out);
 }
 
 TEST(ExperimentDiagnostics, TasksWithoutAnObjectIgnoreTheData) {
-  std::FILE* out = std::tmpfile();
-  ASSERT_NE(out, nullptr);
+  const Output out;
   const episode_data_t pushed = Pushed();
-  ExperimentDiagnostics diag(false, 0, 0.0, out);
+  ExperimentDiagnostics diag(false, 0, 0.0, out.file());
   diag.OnEpisode(MakeSummary(true, -1.0), &pushed);
   EXPECT_EQ(diag.train_window().episodes, 1);
   EXPECT_EQ(diag.train_window().with_data, 0);
-  EXPECT_EQ(ReadAll(out), "");  // report_every 0: no training lines
-  std::fclose(out);
+  EXPECT_EQ(out.Text(), "");  // report_every 0: no training lines
 }
 
 TEST(ExperimentDiagnostics, ReportsTheOtherStepsOnOneLineEach) {
-  std::FILE* out = std::tmpfile();
-  ASSERT_NE(out, nullptr);
-  ExperimentDiagnostics diag(true, 10, 0.0, out);
+  const Output out;
+  ExperimentDiagnostics diag(true, 10, 0.0, out.file());
   evaluation_result_t r{};
   r.success_rate = 0.25;
   r.mean_return = -37.5;
   diag.ReportCheckpoint("runs/x/checkpoint.bnn", r);
   diag.ReportDemonstrations(20, 0.3, 17);
   diag.ReportFinal(3000, r, 61.0);
-  EXPECT_EQ(ReadAll(out),
+  EXPECT_EQ(out.Text(),
             "checkpoint runs/x/checkpoint.bnn: success 25.0 %, return -37.50\n"
             "stored 20 scripted demonstrations (noise 0.30), 17 successful\n"
             "final: 3000 episodes, eval success 25.0 % return -37.50, 61 s\n");
-  std::fclose(out);
 }
 
 TEST(PushDemonstration, RecordsAWholeEpisodeTheSameForTheSameSeeds) {
