@@ -36,6 +36,17 @@ size_t FindService(const RunPlan& plan, const std::string& name) {
   return SIZE_MAX;
 }
 
+// The effective configuration bdrl-agent `argv` prints (--print-config) into *yaml; false, with
+// *rc the agent's exit code, when the agent rejects the options.
+bool PrintAgentConfig(std::vector<std::string> argv, std::string* yaml, int* rc) {
+  argv.push_back("--print-config");
+  const int status = RunCapture(argv, yaml);
+  if (Succeeded(status)) return true;
+  spdlog::error("bdrl-agent rejected the options ({})", DescribeStatus(status));
+  *rc = ExitCode(status);
+  return false;
+}
+
 }  // namespace
 
 void HeartbeatBook::Add(const heartbeat_t& b) {
@@ -102,14 +113,8 @@ bool RunController::ResolveSettings(int* rc) {
   const LaunchOptions& o = options_.launch;
   std::vector<std::string> probe{o.build_dir + "/agent_service/bdrl-agent"};
   probe.insert(probe.end(), o.agent_args.begin(), o.agent_args.end());
-  probe.push_back("--print-config");
   std::string yaml;
-  const int status = RunCapture(probe, &yaml);
-  if (!Succeeded(status)) {
-    spdlog::error("bdrl-agent rejected the options ({})", DescribeStatus(status));
-    *rc = ExitCode(status);
-    return false;
-  }
+  if (!PrintAgentConfig(probe, &yaml, rc)) return false;
   settings_ = ParseEffectiveConfig(yaml);
   // --run-name, else a name with --run-tag, else the config's run_name (a resumed run keeps
   // its own), else a name tagged with the start time.
@@ -126,15 +131,8 @@ bool RunController::ResolveSettings(int* rc) {
 // The run's config.yaml before any service starts: the agent's effective configuration under
 // the run's name (the agent writes the same bytes again), which bdrl-uncertainty reads.
 bool RunController::WriteRunConfig(int* rc) {
-  std::vector<std::string> named(plan_.agent.argv);
-  named.push_back("--print-config");
   std::string run_yaml;
-  const int status = RunCapture(named, &run_yaml);
-  if (!Succeeded(status)) {
-    spdlog::error("bdrl-agent rejected the options ({})", DescribeStatus(status));
-    *rc = ExitCode(status);
-    return false;
-  }
+  if (!PrintAgentConfig(plan_.agent.argv, &run_yaml, rc)) return false;
   WriteFileAtomically(plan_.run_dir + "/config.yaml", run_yaml);
   return true;
 }
