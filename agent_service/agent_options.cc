@@ -63,6 +63,13 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("stats_every", &t.stats_every, "episode batches between training stats");
   s.Add("critic_gate", &t.critic_gate,
         "execute a Bayesian action only if the critic rates it >= the policy's: off, eval, all");
+  s.Add("bayes_exploration", &t.bayes_exploration,
+        "replaced: the selector sees the policy's exploring action and may replace it; kept: it "
+        "chooses between the policy's mean action and the network's, and the policy's own noise "
+        "and random actions are added to whichever runs (off-policy algorithms)");
+  s.Add("bayes_eval", &t.bayes_eval,
+        "evaluation episodes of a Bayes run: selector (the mechanism's choice) or policy (the "
+        "policy alone)");
 
   AddNetwork(s, "ddpg", &o->ddpg.hidden, &o->ddpg.gamma, &o->ddpg.tau);
   s.Add("ddpg.target_every", &o->ddpg.target_every, "updates between target moves (baselines: 40)");
@@ -136,6 +143,13 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(gate == "off" || gate == "eval" || gate == "all", "critic_gate",
           "'" + gate + "' is not off, eval or all");
   require(gate == "off" || a != "ppo", "critic_gate", "PPO has no action-value critic");
+  const std::string& explore = o.trainer.bayes_exploration;
+  require(explore == "replaced" || explore == "kept", "bayes_exploration",
+          "must be replaced or kept");
+  require(explore == "replaced" || a != "ppo", "bayes_exploration",
+          "kept needs an off-policy algorithm's mean action");
+  require(o.trainer.bayes_eval == "selector" || o.trainer.bayes_eval == "policy", "bayes_eval",
+          "must be selector or policy");
   require(o.trainer.grasp_start >= 0 && o.trainer.grasp_start <= 1, "grasp_start",
           "must be in [0, 1]");
   require(o.trainer.grasp_start == 0 || IsPickAndPlace(o.task), "grasp_start",

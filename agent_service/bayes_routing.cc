@@ -45,6 +45,12 @@ void BayesRouter::BeginEpisodes(int n) {
   prev_action_.assign(static_cast<size_t>(n * action_dim_), 0.0f);
 }
 
+void BayesRouter::SetExecuted(const std::vector<float>& actions) {
+  for (size_t j = 0; j < actions.size() && j < prev_action_.size(); ++j) {
+    prev_action_[j] = std::clamp(actions[j], -1.0f, 1.0f);
+  }
+}
+
 bool BayesRouter::Route(const float* inputs, int n, bool evaluation, int64_t episode,
                         QFunction* critic, std::vector<float>* actions) {
   proposal_.resize(actions->size());

@@ -46,6 +46,9 @@ class BayesRouter {
   // action, actions becomes the selection's actions. Returns whether it did.
   bool Route(const float* inputs, int n, bool evaluation, int64_t episode, QFunction* critic,
              std::vector<float>* actions);
+  // The actions executed after Route when the caller changed them (kept exploration): the
+  // next request's previous actions a_{t-1}.
+  void SetExecuted(const std::vector<float>& actions);
   // The last Route's per-env sources and uncertainties.
   const rl::Selection& selection() const { return selection_; }
   // The last Route's n rows of [U_model, U_aleatoric, U_reward] (VectorEnv::SetStepUncertainty).

@@ -21,6 +21,13 @@ struct EpisodeBatch {
   // Bayesian mechanism, n x T: where each executed action came from, and its uncertainties
   std::vector<int8_t> source;
   std::vector<float> u_model, u_aleatoric, u_reward;
+  // Diagnostics of the mechanism, n x T (0 where not computed; Q is the agent's critic):
+  std::vector<float> q_gap;       // Q(s, a_executed) - Q(s, a_pi)
+  std::vector<float> bayes_adv;   // the return head's g(a_hat) over a_pi
+  std::vector<float> critic_adv;  // Q(s, a_hat) - Q(s, a_pi)
+  std::vector<float> noise;       // |a_pi - mu|, the policy's perturbation of its mean action
+  std::vector<uint8_t> random;    // a_pi was a uniform random action
+  bool has_critic = false;        // q_gap, critic_adv were computed
 };
 
 // sum_t r_t of env i's episode, accumulated in double in step order.

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "agent_service/episode_batch.h"
 #include "bdrl/episode_data_t.hpp"
@@ -18,6 +19,10 @@ struct EpisodeLabels {
   bool bayes = false;
   int64_t seed = 0;
 };
+
+// Spearman's rank correlation of paired samples (average ranks for ties); 0 for fewer than three
+// pairs or a constant sample.
+double SpearmanCorrelation(const std::vector<double>& x, const std::vector<double>& y);
 
 // Env i's episode of b: its return, final success and means over its T steps of the
 // uncertainties and of the Bayesian-action indicator (1/T sum_t x_t, summed term by term).

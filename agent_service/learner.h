@@ -52,6 +52,11 @@ class Learner {
   // The Bayesian selector replaced Act's actions at step t by these executed ones.
   virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/, int /*n*/,
                                int /*t*/, bool /*evaluation*/) {}
+  // The policy's mean (deterministic) action for n rows; false when this kind offers none.
+  // Draws nothing.
+  virtual bool MeanAction(const float* /*inputs*/, int /*n*/, float* /*actions*/) { return false; }
+  // Flags of the rows of the last exploring Act that were uniform random actions; null: none.
+  virtual const uint8_t* random_rows() const { return nullptr; }
   // The action-value critic the critic check consults; null: none.
   virtual QFunction* critic() { return nullptr; }
   // Learns from a finished training batch (and updates the normalisers).

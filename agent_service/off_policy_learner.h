@@ -16,6 +16,14 @@ class OffPolicyLearner final : public Learner {
                    std::unique_ptr<OffPolicyAlgorithm> algorithm);
 
   void Act(const float* inputs, int n, int t, bool evaluation, float* actions) override;
+  bool MeanAction(const float* inputs, int n, float* actions) override {
+    algorithm_->Act(inputs, n, false, actions);
+    return true;
+  }
+  const uint8_t* random_rows() const override {
+    const auto& r = algorithm_->random_rows();
+    return r.empty() ? nullptr : r.data();
+  }
   QFunction* critic() override { return algorithm_.get(); }
   void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
   // Stores the episode and updates the normalisers as for a collected one; no update.

@@ -42,6 +42,8 @@ Trainer::Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<Learner> 
       batch_(std::make_unique<EpisodeBatch>()),
       start_s_(MonotonicSeconds()) {
   if (learner_ == nullptr) throw std::invalid_argument("Trainer needs a learner");
+  kept_exploration_ = config_.bayes_exploration == "kept";
+  eval_policy_ = config_.bayes_eval == "policy";
 }
 
 Trainer::~Trainer() = default;
@@ -71,7 +73,7 @@ void Trainer::RunEpisodes(bool evaluation, EpisodeBatch* b) {
       for (auto& a : actions_) a = uniform(rng_);
     } else {
       learner_->Act(inputs_.data(), n, t, evaluation, actions_.data());
-      if (router_.active()) Route(evaluation, t, b);
+      if (router_.active() && !(evaluation && eval_policy_)) Route(evaluation, t, b);
     }
     ExecuteActions(t, b);
   }
@@ -96,6 +98,12 @@ void Trainer::ResetEnvs(bool evaluation, EpisodeBatch* b) {
   b->u_model.assign(static_cast<size_t>(n * steps), 0.0f);
   b->u_aleatoric.assign(static_cast<size_t>(n * steps), 0.0f);
   b->u_reward.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->q_gap.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->bayes_adv.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->critic_adv.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->noise.assign(static_cast<size_t>(n * steps), 0.0f);
+  b->random.assign(static_cast<size_t>(n * steps), 0);
+  b->has_critic = false;
   std::vector<int64_t> seeds(static_cast<size_t>(n));
   b->grasped.assign(static_cast<size_t>(n), 0);
   for (int i = 0; i < n; ++i) {
@@ -128,8 +136,17 @@ void Trainer::RecordStates(int t, EpisodeBatch* b) {
 }
 
 void Trainer::Route(bool evaluation, int t, EpisodeBatch* b) {
-  const int n = b->n;
-  const bool replaced =
+  const int n = b->n, ad = spec_.action_dim;
+  const size_t na = static_cast<size_t>(n * ad);
+  // a_pi as the policy proposed it (exploring in training), and its mean action mu.
+  policy_.assign(actions_.begin(), actions_.end());
+  mean_.resize(na);
+  const bool have_mean = !evaluation && learner_->MeanAction(inputs_.data(), n, mean_.data());
+  if (!have_mean) mean_ = policy_;  // evaluation: a_pi is the mean action
+  const uint8_t* random = evaluation ? nullptr : learner_->random_rows();
+  const bool kept = kept_exploration_ && have_mean;
+  if (kept) actions_ = mean_;  // the selector chooses between mu and the network's action
+  bool replaced =
       router_.Route(inputs_.data(), n, evaluation, episodes_done_, learner_->critic(), &actions_);
   const rl::Selection& selection = router_.selection();
   for (int i = 0; i < n; ++i) {
@@ -138,9 +155,76 @@ void Trainer::Route(bool evaluation, int t, EpisodeBatch* b) {
     b->u_model[cell] = selection.u_model[e];
     b->u_aleatoric[cell] = selection.u_aleatoric[e];
     b->u_reward[cell] = selection.u_reward[e];
+    b->random[cell] = random != nullptr && random[i] != 0 ? 1 : 0;
+    if (!kept) continue;
+    // Kept exploration: a random action runs as drawn, a Bayesian choice gets a_pi - mu.
+    float* row = &actions_[e * static_cast<size_t>(ad)];
+    const float* pi = &policy_[e * static_cast<size_t>(ad)];
+    const float* mu = &mean_[e * static_cast<size_t>(ad)];
+    if (b->source[cell] != rl::kSourceBayes || b->random[cell] != 0) {
+      std::copy_n(pi, ad, row);
+      b->source[cell] = rl::kSourcePolicy;
+    } else {
+      for (int k = 0; k < ad; ++k) row[k] = std::clamp(row[k] + pi[k] - mu[k], -1.0f, 1.0f);
+    }
   }
+  if (kept) {
+    replaced = false;
+    for (int i = 0; i < n; ++i) {
+      replaced = replaced || b->source[static_cast<size_t>(i * b->steps + t)] == rl::kSourceBayes;
+    }
+    router_.SetExecuted(actions_);
+  }
+  Diagnose(kept ? mean_ : policy_, t, b);
   if (replaced) learner_->ActionsReplaced(inputs_.data(), actions_.data(), n, t, evaluation);
   env_.SetStepUncertainty(router_.step_uncertainty());
+}
+
+void Trainer::Diagnose(const std::vector<float>& reference, int t, EpisodeBatch* b) {
+  const int n = b->n, ad = spec_.action_dim, in = input_dim();
+  const rl::Selection& selection = router_.selection();
+  const size_t na = static_cast<size_t>(n * ad), ni = static_cast<size_t>(n * in);
+  const bool have_hat = selection.mean_action.size() >= na &&
+                        selection.mean_advantage.size() >= static_cast<size_t>(n);
+  for (int i = 0; i < n; ++i) {
+    const size_t cell = static_cast<size_t>(i * b->steps + t), e = static_cast<size_t>(i);
+    double norm = 0.0;
+    for (int k = 0; k < ad; ++k) {
+      const double d = policy_[e * static_cast<size_t>(ad) + static_cast<size_t>(k)] -
+                       mean_[e * static_cast<size_t>(ad) + static_cast<size_t>(k)];
+      norm += d * d;
+    }
+    b->noise[cell] = static_cast<float>(std::sqrt(norm));
+    b->bayes_adv[cell] = have_hat ? selection.mean_advantage[e] : 0.0f;
+  }
+  QFunction* critic = learner_->critic();
+  if (critic == nullptr) return;
+  // One critic pass over [s, a_pi], [s, a_executed], [s, a_hat] (a_hat: the reference without
+  // a reply's diagnostics). Draws nothing, so the run's returns do not change.
+  diag_inputs_.resize(3 * ni);
+  diag_actions_.resize(3 * na);
+  diag_q_.resize(static_cast<size_t>(3 * n));
+  for (size_t r = 0; r < 3; ++r) std::copy_n(inputs_.data(), ni, &diag_inputs_[r * ni]);
+  std::copy_n(policy_.data(), na, &diag_actions_[0]);
+  std::copy_n(actions_.data(), na, &diag_actions_[na]);
+  const std::vector<float>& hat = have_hat ? selection.mean_action : reference;
+  std::copy_n(hat.data(), na, &diag_actions_[2 * na]);
+  critic->QValues(diag_inputs_.data(), diag_actions_.data(), 3 * n, diag_q_.data());
+  // The advantage g(a_hat) is over the action the selector was asked about (`reference`).
+  diag_ref_q_.resize(static_cast<size_t>(n));
+  if (&reference == &policy_) {
+    std::copy_n(diag_q_.data(), n, diag_ref_q_.data());
+  } else {
+    critic->QValues(inputs_.data(), reference.data(), n, diag_ref_q_.data());
+  }
+  for (int i = 0; i < n; ++i) {
+    const size_t cell = static_cast<size_t>(i * b->steps + t), e = static_cast<size_t>(i);
+    if (b->source[cell] == rl::kSourceBayes) {
+      b->q_gap[cell] = diag_q_[static_cast<size_t>(n) + e] - diag_q_[e];
+    }
+    b->critic_adv[cell] = diag_q_[static_cast<size_t>(2 * n) + e] - diag_ref_q_[e];
+  }
+  b->has_critic = true;
 }
 
 void Trainer::ExecuteActions(int t, EpisodeBatch* b) {

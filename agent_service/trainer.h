@@ -49,6 +49,14 @@ struct TrainerConfig {
   // high as the policy's a_pi, Q(s, a_hat) >= Q(s, a_pi); else a_pi. "off", "eval" (evaluation
   // episodes only) or "all" (training too).
   std::string critic_gate = "off";
+  // How the selector meets exploration (DDPG, TD3, SAC). "replaced": it is asked about the
+  // policy's exploring action a_pi and may replace it. "kept": it chooses between the policy's
+  // mean action mu and the network's, and the policy's own perturbation a_pi - mu is added to
+  // a Bayesian choice; a uniform random action (random_eps) always runs as drawn.
+  std::string bayes_exploration = "replaced";
+  // Evaluation episodes of a Bayes run: "selector" (the mechanism's choice) or "policy" (the
+  // policy alone, the selector not asked).
+  std::string bayes_eval = "selector";
   int learning_starts = 1;   // episodes in the buffer before the first update
   int eval_every = 0;        // evaluate every N training episodes (0: never)
   int eval_episodes = 10;    // deterministic episodes per evaluation
@@ -127,6 +135,8 @@ class Trainer {
   void ResetEnvs(bool evaluation, EpisodeBatch* batch);  // sizes the batch, seeds, resets
   void RecordStates(int t, EpisodeBatch* batch);         // the envs' state after step t
   void Route(bool evaluation, int t, EpisodeBatch* batch);
+  // The mechanism's per-step diagnostics (EpisodeBatch); reference: what the selector was asked.
+  void Diagnose(const std::vector<float>& reference, int t, EpisodeBatch* batch);
   void ExecuteActions(int t, EpisodeBatch* batch);
   LearnerContext context();
   void Publish(const EpisodeBatch& batch, bool evaluation);
@@ -142,6 +152,9 @@ class Trainer {
   std::mt19937_64 rng_;
   std::unique_ptr<EpisodeBatch> batch_;
   std::vector<float> inputs_, scratch_obs_, actions_;
+  bool kept_exploration_ = false, eval_policy_ = false;  // bayes_exploration, bayes_eval
+  std::vector<float> policy_, mean_;                     // a_pi and mu of the step being routed
+  std::vector<float> diag_inputs_, diag_actions_, diag_q_, diag_ref_q_;
   std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;

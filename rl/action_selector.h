@@ -17,6 +17,9 @@ struct Selection {
   std::vector<float> action;                          // n x action_dim, executed
   std::vector<int8_t> source;                         // n, kSourcePolicy or kSourceBayes
   std::vector<float> u_model, u_aleatoric, u_reward;  // n each (Eq. 8, 9, 11)
+  // Diagnostics: the network's mean action a_hat (n x action_dim; the policy's action when the
+  // service did not answer) and the return head's advantage g(a_hat) over a_pi (n).
+  std::vector<float> mean_action, mean_advantage;
 };
 
 class ActionSelector {

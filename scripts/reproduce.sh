@@ -83,10 +83,22 @@ run_one() {  # name task algo variant seed port cpu (the run's agent and sim)
   local eval_args=(--resume "$dir" --eval "$eval_episodes" --set runs_dir="$out") eval_name
   eval_name=$("$launch" --print-run-name --run-tag "eval$eval_episodes" "${eval_args[@]}") || {
     echo "FAILED evaluation of $name: no run name (see $log)"; return 0; }
+  test_once "$eval_name" "${eval_args[@]}"
+  # A Bayes run is also tested by its policy alone (the selector not asked): both are reported.
+  if [ "$4" = bayes ]; then
+    eval_args+=(--set bayes_eval=policy)
+    eval_name=$("$launch" --print-run-name --run-tag "eval${eval_episodes}policy" "${eval_args[@]}") || {
+      echo "FAILED evaluation of $name: no run name (see $log)"; return 0; }
+    test_once "$eval_name" "${eval_args[@]}"
+  fi
+}
+
+test_once() {  # eval-run-name launch-args...: one test evaluation, unless it is there already
+  local eval_name=$1; shift
   if [ ! -s "$out/$eval_name/evaluation.csv" ] || [ "$(wc -l < "$out/$eval_name/evaluation.csv")" -lt 2 ]; then
     rm -rf "${out:?}/$eval_name"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$eval_name" \
-      --cpus "$cpus" --progress 60 "${eval_args[@]}" >> "$log" 2>&1 ||
+      --cpus "$cpus" --progress 60 "$@" >> "$log" 2>&1 ||
       echo "FAILED evaluation of $name (see $log)"
   fi
 }

@@ -67,6 +67,8 @@ def test_runs(root):
             continue
         if os.path.exists(config):
             c = read_config(config)
+            if c.get("bayes_eval") == "policy":
+                continue  # a Bayes run's policy-alone test; Table II tests through the selector
             key = (c.get("task"), c.get("algorithm"), c.get("bayes") == "true", c.get("seed"))
         else:
             key = parse_name("__".join(parts[:3]))

@@ -100,6 +100,7 @@ void UncertaintyEstimator::EstimateEnv(int env, const float* policy_action, nn::
 
 void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int count, float* f, float* g) {
   const int t_count = config_.mc_samples;
+  const float kappa = config_.upper_bound ? -config_.kappa : config_.kappa;
   sample_returns_.resize(1, t_count);
   policy_returns_.resize(static_cast<size_t>(t_count));
   for (int c = 0; c < count; ++c) {
@@ -108,7 +109,7 @@ void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int count, float*
     }
     const float mean = sample_returns_.mean();
     const float var = (sample_returns_.array() - mean).square().mean();
-    f[c] = mean - config_.kappa * std::sqrt(var);  // f(a)
+    f[c] = mean - kappa * std::sqrt(var);  // f(a)
     if (c == 0) {
       std::copy(sample_returns_.data(), sample_returns_.data() + t_count, policy_returns_.begin());
       g[0] = 0.0f;
@@ -123,7 +124,7 @@ void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int count, float*
     }
     d_mean /= t_count;
     const double d_var = std::max(0.0, d_sq / t_count - d_mean * d_mean);
-    g[c] = static_cast<float>(d_mean - config_.kappa * std::sqrt(d_var));
+    g[c] = static_cast<float>(d_mean - kappa * std::sqrt(d_var));
   }
 }
 

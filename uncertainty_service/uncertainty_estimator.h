@@ -5,7 +5,7 @@
 //   Eq. 9   U_aleatoric = (1/T) sum_t sigma_t^2 (k-vector; its mean is reported)
 //   Eq. 10  U_reward = KL(E || R), R = (1/T) sum_t R_t(. | s, a_hat_t)
 //   Eq. 11  E = (1/M) sum_m R(. | s, a_m), a_m ~ N(0, sigma_E^2 I) clipped to [-1, 1]
-//   Score   f(a) = E_{R(.|s,a)}[G] - kappa * std_t(E_{R_t(.|s,a)}[G])
+//   Score   f(a) = E_{R(.|s,a)}[G] - kappa * std_t(E_{R_t(.|s,a)}[G])   (+ kappa: upper_bound)
 //   Advantage score (what the selector uses, docs/method.md "The selector"), paired over the T
 //   samples that share their return-head masks across candidates:
 //           d_t(a) = Q_t(a) - Q_t(a_pi),  Q_t(a) = E_{R_t(.|s,a)}[G]
@@ -32,6 +32,10 @@ struct EstimatorConfig {
   float random_action_std = 0.5f;  // sigma_E
   int proposals = 4;               // J
   float kappa = 1.0f;              // score penalty on the spread over samples
+  // false: the lower confidence bounds above (pessimism, the default); true: upper bounds,
+  // mean + kappa * std, so where the network is unsure it is tried (optimism in the face of
+  // uncertainty, the exploration reading of the paper).
+  bool upper_bound = false;
 };
 
 struct EnvEstimate {

@@ -23,6 +23,11 @@ void AddUncertaintyKeys(ConfigSchema* s, UncertaintyOptions* o) {
   s->Add("uncertainty.lockstep_wait", &o->lockstep_wait,
          "seconds a request waits for its snapshot (bayes_lockstep)");
   s->Add("uncertainty.stats_every", &o->stats_every, "episodes between BAYES_TRAIN messages");
+  s->Add("uncertainty.selector", &o->selector,
+         "lower (confidence bound, pessimistic) or upper (optimistic) use of the MC spread");
+  s->Add("uncertainty.kappa", &o->kappa, "weight of the spread over dropout samples in the score");
+  s->Add("uncertainty.margin", &o->margin,
+         "m: a Bayesian action must beat the policy's by this advantage (return units)");
 }
 
 void AddRunKeys(ConfigSchema* s, RunKeys* k) {
@@ -66,6 +71,9 @@ void ValidateUncertaintyOptions(const UncertaintyOptions& u, bool lockstep) {
   require(u.lockstep_gap >= 0 && u.lockstep_gap <= 60, "lockstep_gap", "must be in [0, 60]");
   require(u.lockstep_wait >= 0 && u.lockstep_wait <= 60, "lockstep_wait", "must be in [0, 60]");
   require(u.stats_every >= 1, "stats_every", "must be >= 1");
+  require(u.selector == "lower" || u.selector == "upper", "selector", "must be lower or upper");
+  require(u.kappa >= 0.0f && u.kappa <= 100.0f, "kappa", "must be in [0, 100]");
+  require(u.margin >= -100.0f && u.margin <= 100.0f, "margin", "must be in [-100, 100]");
 }
 
 int TaskStateDim(const std::string& task) {
@@ -82,6 +90,10 @@ UncertaintySettings ResolveUncertainty(const RunKeys& a, const UncertaintyOption
                       "' (set uncertainty.state_dim)");
   }
   c.estimator.mc_samples = u.mc_samples;
+  c.estimator.upper_bound = u.selector == "upper";
+  c.estimator.kappa = u.kappa;
+  c.selector.kappa = u.kappa;
+  c.selector.advantage_margin = u.margin;
   c.network.concrete_dropout = !u.fixed_dropout;
   c.network.dropout = u.dropout;
   c.warmup_episodes = u.warmup_episodes;

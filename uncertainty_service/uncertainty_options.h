@@ -32,6 +32,11 @@ struct UncertaintyOptions {
   double lockstep_gap = LockstepConfig{}.gap_s;
   double lockstep_wait = LockstepConfig{}.wait_s;
   int stats_every = 5;  // episodes between BAYES_TRAIN messages
+  // The selector's use of the spread over dropout samples: "lower" (pessimistic, kappa > 0
+  // penalises it) or "upper" (optimistic: it is a bonus).
+  std::string selector = "lower";
+  float kappa = EstimatorConfig{}.kappa;
+  float margin = SelectorConfig{}.advantage_margin;  // m of the advantage score, return units
 };
 
 // The run keys bdrl-uncertainty follows, under the agent's names; the defaults are the agent's

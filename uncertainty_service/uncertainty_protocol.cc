@@ -36,6 +36,8 @@ bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy
   out->u_model.assign(un, 0.0f);
   out->u_aleatoric.assign(un, 0.0f);
   out->u_reward.assign(un, 0.0f);
+  out->mean_action.assign(policy_action, policy_action + n * action_dim);
+  out->mean_advantage.assign(un, 0.0f);
   const bool usable = reply != nullptr && reply->num_envs == n && reply->action_dim == action_dim &&
                       (reply->status == uncertainty_reply_t::STATUS_OK ||
                        reply->status == uncertainty_reply_t::STATUS_WARMING_UP);
@@ -46,6 +48,16 @@ bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy
       if (std::isfinite(a))
         out->action[i * static_cast<size_t>(action_dim) + static_cast<size_t>(k)] =
             std::clamp(a, -1.0f, 1.0f);
+    }
+    // Older peers send no diagnostics: their rows stay the policy's action and 0.
+    if (reply->mean_action.size() == un && reply->mean_advantage.size() == un) {
+      for (int k = 0; k < action_dim; ++k) {
+        const float a = reply->mean_action[i][static_cast<size_t>(k)];
+        if (std::isfinite(a))
+          out->mean_action[i * static_cast<size_t>(action_dim) + static_cast<size_t>(k)] = a;
+      }
+      if (std::isfinite(reply->mean_advantage[i]))
+        out->mean_advantage[i] = reply->mean_advantage[i];
     }
     out->source[i] = reply->source[i];
     out->u_model[i] = reply->u_model[i];

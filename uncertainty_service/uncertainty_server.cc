@@ -223,6 +223,8 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
     reply->u_aleatoric.clear();
     reply->u_reward.clear();
     reply->acceptance_rate.clear();
+    reply->mean_action.clear();
+    reply->mean_advantage.clear();
     return;
   }
   const int n = request.num_envs, k = request.action_dim;
@@ -244,6 +246,8 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   reply->u_aleatoric.resize(static_cast<size_t>(n));
   reply->u_reward.resize(static_cast<size_t>(n));
   reply->acceptance_rate.resize(static_cast<size_t>(n));
+  reply->mean_action.resize(static_cast<size_t>(n));
+  reply->mean_advantage.resize(static_cast<size_t>(n));
   const float tau = selector_.Temperature(request.episode);
   for (int e = 0; e < n; ++e) {
     const auto i = static_cast<size_t>(e);
@@ -268,6 +272,9 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
     reply->u_aleatoric[i] = est.u_aleatoric;
     reply->u_reward[i] = est.u_reward;
     reply->acceptance_rate[i] = choice.acceptance;
+    const float* mean = s.estimator.mean_action(e);
+    reply->mean_action[i].assign(mean, mean + k);
+    reply->mean_advantage[i] = active ? est.mean_advantage : 0.0f;
   }
 }
 

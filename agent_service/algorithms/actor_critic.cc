@@ -39,18 +39,21 @@ void BellmanTargets(const float* rewards, const float* next_q, int n, float gamm
   }
 }
 
-void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim) {
-  if (eps <= 0.0f || nn::UniformFloat(rng) >= eps) return;
+bool MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim) {
+  if (eps <= 0.0f || nn::UniformFloat(rng) >= eps) return false;
   for (int k = 0; k < action_dim; ++k) row[k] = nn::Uniform(rng, -1.0f, 1.0f);
+  return true;
 }
 
-void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap a) {
+void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap a,
+                         uint8_t* random) {
   for (int i = 0; i < a.rows(); ++i) {
     for (int k = 0; k < a.cols(); ++k) {
       const auto noise = static_cast<float>(nn::StandardNormal(rng));
       a(i, k) = std::clamp(a(i, k) + sigma * noise, -1.0f, 1.0f);
     }
-    MaybeUniformAction(random_eps, rng, &a(i, 0), static_cast<int>(a.cols()));
+    const bool r = MaybeUniformAction(random_eps, rng, &a(i, 0), static_cast<int>(a.cols()));
+    if (random != nullptr) random[i] = r ? 1 : 0;
   }
 }
 

@@ -53,11 +53,14 @@ CriticStepStats TwinCriticStep(const nn::Matrix& sa, const nn::Matrix& targets, 
 // baselines' random_eps exploration, shared by DDPG, TD3 and SAC: with probability
 // eps the action row (action_dim floats) becomes a uniform action in [-1, 1]^k. Draws nothing
 // when eps = 0, so a config without it keeps the random stream of one that never had it.
-void MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim);
+// Returns whether the row became a random action.
+bool MaybeUniformAction(float eps, nn::Rng& rng, float* row, int action_dim);
 
 // baselines _get_actions, the exploration of DDPG and TD3: per row, Gaussian noise of std
 // `sigma` on each component, clipped to [-1, 1], then MaybeUniformAction(random_eps).
-void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap actions);
+// random (null, or one flag per row): which rows became random actions.
+void GaussianExploration(float sigma, float random_eps, nn::Rng& rng, nn::MatrixMap actions,
+                         uint8_t* random = nullptr);
 
 // The checkpoint entries of an actor-critic algorithm: the update count `updates` (int64),
 // then `extra`, the parameter lists and each optimiser's state under its prefix.

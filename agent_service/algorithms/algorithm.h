@@ -54,6 +54,13 @@ class OffPolicyAlgorithm : public QFunction {
   virtual std::vector<nn::NamedTensor> State() = 0;
   // The exploration and sampling stream, checkpointed so a resumed run continues exactly.
   virtual nn::Rng& rng() = 0;
+  // Which rows of the last exploring Act became uniform random actions (random_eps), one
+  // flag per row; empty before the first. For the Bayesian mechanism's diagnostics and its
+  // kept exploration, which leaves random actions as they are.
+  const std::vector<uint8_t>& random_rows() const { return random_rows_; }
+
+ protected:
+  std::vector<uint8_t> random_rows_;
 };
 
 // One PPO rollout: T steps of N envs, row t * N + i.

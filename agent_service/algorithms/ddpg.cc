@@ -35,7 +35,9 @@ Ddpg::Ddpg(int input_dim, int action_dim, DdpgConfig config, uint64_t seed)
 void Ddpg::Act(const float* inputs, int n, bool explore, float* actions) {
   nn::MatrixMap a(actions, n, action_dim_);
   a = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
-  if (explore) GaussianExploration(config_.noise_eps, config_.random_eps, rng_, a);
+  if (!explore) return;
+  random_rows_.assign(static_cast<size_t>(n), 0);
+  GaussianExploration(config_.noise_eps, config_.random_eps, rng_, a, random_rows_.data());
 }
 
 void Ddpg::QValues(const float* inputs, const float* actions, int n, float* q) {

@@ -79,7 +79,11 @@ void Sac::Act(const float* inputs, int n, bool explore, float* actions) {
   if (explore) {
     SamplePolicy(inputs, n, &policy_);
     a = policy_.action();
-    for (int i = 0; i < n; ++i) MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_);
+    random_rows_.assign(static_cast<size_t>(n), 0);
+    for (int i = 0; i < n; ++i) {
+      random_rows_[static_cast<size_t>(i)] =
+          MaybeUniformAction(config_.random_eps, rng_, &a(i, 0), action_dim_) ? 1 : 0;
+    }
   } else {
     const nn::ConstMatrixMap out = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
     nn::TanhGaussian::MeanAction(out.leftCols(action_dim_), a);

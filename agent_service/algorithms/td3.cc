@@ -48,7 +48,9 @@ Td3::Td3(int input_dim, int action_dim, Td3Config config, uint64_t seed)
 void Td3::Act(const float* inputs, int n, bool explore, float* actions) {
   nn::MatrixMap a(actions, n, action_dim_);
   a = actor_.Forward(nn::ConstMatrixMap(inputs, n, input_dim_));
-  if (explore) GaussianExploration(config_.exploration_noise, config_.random_eps, rng_, a);
+  if (!explore) return;
+  random_rows_.assign(static_cast<size_t>(n), 0);
+  GaussianExploration(config_.exploration_noise, config_.random_eps, rng_, a, random_rows_.data());
 }
 
 void Td3::QValues(const float* inputs, const float* actions, int n, float* q) {

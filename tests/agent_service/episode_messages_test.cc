@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "rl/action_selector.h"
@@ -69,6 +70,46 @@ TEST(EpisodeMessagesTest, SummaryAveragesOverTheSteps) {
   EXPECT_EQ(s1.mean_u_model, 0.0);
   EXPECT_TRUE(s1.grasped_start);
   EXPECT_EQ(EpisodeReturn(b, 1), -2.0);
+}
+
+TEST(EpisodeMessagesTest, DiagnosticsAverageOverTheBayesianSteps) {
+  EpisodeBatch b;
+  b.n = 1;
+  b.steps = 4;
+  b.obs_dim = b.action_dim = 1;
+  b.goal_dim = 3;
+  b.episode = {0};
+  b.obs.assign(5, 0.0f);
+  b.achieved.assign(15, 0.0f);
+  b.goal.assign(3, 0.0f);
+  b.action.assign(4, 0.0f);
+  b.reward.assign(4, -1.0f);
+  b.success = {0};
+  b.grasped = {0};
+  b.u_model = b.u_aleatoric = b.u_reward = {0, 0, 0, 0};
+  b.source = {rl::kSourceBayes, rl::kSourcePolicy, rl::kSourceBayes, rl::kSourceBayes};
+  b.q_gap = {-1.0f, 0.0f, 0.5f, -2.5f};
+  b.random = {1, 1, 0, 0};
+  b.noise = {2.0f, 2.0f, 0.5f, 0.5f};      // mean 1.25 over all steps, 1.0 over the Bayesian ones
+  b.bayes_adv = {0.1f, 0.2f, 0.3f, 0.0f};  // 0: not scored (warming up)
+  b.critic_adv = {-3.0f, -2.0f, -1.0f, 9.0f};
+  b.has_critic = true;
+  const episode_summary_t s = MakeEpisodeSummary(b, 0, false, {"r", "t", "sac", true, 1}, 0, 0, 0);
+  EXPECT_DOUBLE_EQ(s.bayes_q_gap, -1.0);  // (-1 + 0.5 - 2.5) / 3
+  EXPECT_DOUBLE_EQ(s.bayes_replaced_random, 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(s.bayes_replaced_noise, 1.0 / 1.25);
+  EXPECT_DOUBLE_EQ(s.bayes_rank_corr, 1.0);  // the three scored steps rise together
+  EXPECT_DOUBLE_EQ(s.bayes_action_fraction, 0.75);
+}
+
+TEST(EpisodeMessagesTest, SpearmanCorrelationRanksWithTies) {
+  EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3, 4}, {10, 20, 30, 45}), 1.0);
+  EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0);
+  EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2}, {1, 2}), 0.0);        // too few pairs
+  EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3}, {5, 5, 5}), 0.0);  // constant
+  // Ranks x: 0 1 2 3, y (ties at 1 and 2 share 1.5): 0 1.5 1.5 3.
+  // Pearson of the ranks: 4.5 / sqrt(5 * 4.5).
+  EXPECT_NEAR(SpearmanCorrelation({1, 2, 3, 4}, {0, 7, 7, 9}), 4.5 / std::sqrt(5.0 * 4.5), 1e-12);
 }
 
 TEST(EpisodeMessagesTest, DataHoldsOneEnvsRows) {

@@ -11,8 +11,8 @@
 
 #include "agent_service/agent_options.h"
 #include "agent_service/algorithms/sac.h"
-#include "common/config_schema.h"
 #include "agent_service/point_mass_env.h"
+#include "common/config_schema.h"
 #include "common/nn/serialize.h"
 
 namespace bdrl::agent {
@@ -357,6 +357,142 @@ TEST(TrainerTest, SelectedActionsAreExecutedAndRecordedWithUncertainties) {
   EXPECT_NEAR(rec.summaries[0].mean_u_model, 0.5, 1e-6);
   EXPECT_NEAR(rec.summaries[0].mean_u_reward, 0.125, 1e-6);
   EXPECT_NEAR(rec.summaries[0].bayes_action_fraction, 1.0, 1e-9);
+}
+
+// Marks every step Bayesian and returns the action it was asked about unchanged.
+struct EchoSelector : FixedSelector {
+  bool Select(const float* inputs, const float* prev, const float* policy, int n, int in, int ad,
+              bool evaluation, int64_t episode, rl::Selection* out) override {
+    FixedSelector::Select(inputs, prev, policy, n, in, ad, evaluation, episode, out);
+    out->source.assign(static_cast<size_t>(n), rl::kSourceBayes);
+    return true;
+  }
+};
+
+std::unique_ptr<Trainer> SacTrainer(PointMassEnv& env, TrainerObserver* observer,
+                                    const TrainerConfig& config, float random_eps) {
+  const int in = env.spec().obs_dim + env.spec().goal_dim;
+  SacConfig sac = SmallSac();
+  sac.random_eps = random_eps;
+  return std::make_unique<Trainer>(
+      config, env, std::make_unique<Sac>(in, env.spec().action_dim, sac, 3), nullptr, observer);
+}
+
+// bayes_exploration: kept. The selector is asked about the policy's mean action mu; a Bayesian
+// choice a gets the policy's own perturbation, a + (a_pi - mu). A selector that echoes mu
+// therefore executes a_pi itself: the same actions (to rounding) and the same noise stream as
+// the run without a selector. Uniform random actions run as drawn and are not Bayesian.
+TEST(TrainerTest, KeptExplorationAddsThePolicysOwnNoiseToTheChosenAction) {
+  PointMassEnv env_plain({}), env_kept({});
+  Recorder plain_rec, kept_rec;
+  TrainerConfig config = SmallConfig();
+  config.updates_per_step = 0.0;
+  auto plain = SacTrainer(env_plain, &plain_rec, config, 0.3f);
+  config.bayes_exploration = "kept";
+  auto kept = SacTrainer(env_kept, &kept_rec, config, 0.3f);
+  EchoSelector echo;
+  kept->set_action_selector(&echo);
+  plain->Train(3);
+  kept->Train(3);
+  ASSERT_EQ(plain_rec.data.size(), kept_rec.data.size());
+  int random = 0, bayes = 0;
+  for (size_t e = 0; e < plain_rec.data.size(); ++e) {
+    const auto& p = plain_rec.data[e];
+    const auto& k = kept_rec.data[e];
+    for (int t = 0; t < p.num_steps; ++t) {
+      const auto ut = static_cast<size_t>(t);
+      for (size_t j = 0; j < p.action[ut].size(); ++j) {
+        EXPECT_NEAR(k.action[ut][j], p.action[ut][j], 1e-5f) << "episode " << e << " step " << t;
+      }
+      if (k.source[ut] == rl::kSourceBayes) {
+        ++bayes;
+      } else {
+        ++random;  // only random actions stay the policy's
+      }
+    }
+  }
+  EXPECT_GT(bayes, 0);
+  EXPECT_GT(random, 0);
+  EXPECT_NEAR(static_cast<double>(random) / (random + bayes), 0.3, 0.06);
+  // What the selector saw was the policy's mean action: the deterministic action of those states.
+  EXPECT_EQ(plain->returns(), kept->returns());
+}
+
+// With every action random, kept exploration leaves the whole run as it is without a selector.
+TEST(TrainerTest, KeptExplorationNeverReplacesRandomActions) {
+  PointMassEnv env_plain({}), env_kept({});
+  TrainerConfig config = SmallConfig();
+  auto plain = SacTrainer(env_plain, nullptr, config, 1.0f);
+  config.bayes_exploration = "kept";
+  Recorder rec;
+  auto kept = SacTrainer(env_kept, &rec, config, 1.0f);
+  FixedSelector bayes;
+  bayes.replace = true;
+  kept->set_action_selector(&bayes);
+  plain->Train(4);
+  kept->Train(4);
+  EXPECT_GT(bayes.calls, 0);
+  EXPECT_EQ(plain->returns(), kept->returns());
+  for (const auto& s : rec.summaries) EXPECT_EQ(s.bayes_action_fraction, 0.0);
+}
+
+// bayes_eval: policy tests the policy alone: the selector is not asked in evaluation episodes.
+TEST(TrainerTest, PolicyEvaluationDoesNotAskTheSelector) {
+  for (const std::string mode : {"selector", "policy"}) {
+    PointMassEnv env({});
+    TrainerConfig config = SmallConfig();
+    config.bayes_eval = mode;
+    auto trainer = MakeTrainer(env, nullptr, config);
+    FixedSelector selector;
+    selector.replace = true;
+    trainer->set_action_selector(&selector);
+    trainer->Train(1);
+    const int during_training = selector.calls;
+    const evaluation_result_t r = trainer->Evaluate(4);
+    if (mode == "policy") {
+      EXPECT_EQ(selector.calls, during_training);
+    } else {
+      EXPECT_GT(selector.calls, during_training);
+    }
+    EXPECT_EQ(r.num_episodes, 4);
+  }
+}
+
+// The summary's Q gap is the critic's Q(s, a_executed) - Q(s, a_pi), averaged over the
+// Bayesian steps, recomputed here from what the selector saw.
+TEST(TrainerTest, QGapDiagnosticIsTheCriticsValueOfTheExecutedBayesianAction) {
+  PointMassEnv env({});
+  Recorder rec;
+  TrainerConfig config = SmallConfig();
+  config.updates_per_step = 0.0;  // the critic stays as initialised
+  const int in = env.spec().obs_dim + env.spec().goal_dim, ad = env.spec().action_dim;
+  auto sac = std::make_unique<Sac>(in, ad, SmallSac(), 3);
+  Sac* critic = sac.get();
+  Trainer trainer(config, env, std::move(sac), nullptr, &rec);
+  RecordingSelector selector;
+  selector.replace = true;
+  trainer.set_action_selector(&selector);
+  trainer.Train(2);
+  const int n = env.spec().num_envs, steps = env.spec().max_steps;
+  const std::vector<float> bayes(static_cast<size_t>(ad), 0.25f);
+  ASSERT_EQ(rec.summaries.size(), static_cast<size_t>(2 * n));
+  for (size_t e = 0; e < rec.summaries.size(); ++e) {
+    const size_t batch = e / static_cast<size_t>(n), i = e % static_cast<size_t>(n);
+    double gap = 0.0;
+    for (int t = 0; t < steps; ++t) {
+      const size_t row =
+          (batch * static_cast<size_t>(steps) + static_cast<size_t>(t)) * static_cast<size_t>(n) +
+          i;
+      float q_pi = 0, q_bayes = 0;
+      critic->QValues(&selector.seen_inputs[row * static_cast<size_t>(in)],
+                      &selector.seen_policy[row * static_cast<size_t>(ad)], 1, &q_pi);
+      critic->QValues(&selector.seen_inputs[row * static_cast<size_t>(in)], bayes.data(), 1,
+                      &q_bayes);
+      gap += (double{q_bayes} - q_pi) / steps;
+    }
+    EXPECT_NEAR(rec.summaries[e].bayes_q_gap, gap, 1e-4);
+    EXPECT_EQ(rec.summaries[e].bayes_replaced_random, 0.0);  // SmallSac has no random actions
+  }
 }
 
 TEST(AgentOptionsTest, UnknownKeysAndBadValuesAreNamed) {

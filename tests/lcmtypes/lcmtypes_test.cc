@@ -51,7 +51,7 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["episode_data_t"] = {0x612cbf6a6933ffa8ULL,
                              static_cast<uint64_t>(bdrl::episode_data_t::getHash()),
                              EncodedFingerprint<bdrl::episode_data_t>()};
-  types["episode_summary_t"] = {0xca85c3a9867fcc6eULL,
+  types["episode_summary_t"] = {0xa1cef68930dd6111ULL,
                                 static_cast<uint64_t>(bdrl::episode_summary_t::getHash()),
                                 EncodedFingerprint<bdrl::episode_summary_t>()};
   types["evaluation_result_t"] = {0x7b8a5a21d9c37043ULL,
@@ -78,7 +78,7 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["training_stats_t"] = {0x2564228a3b236f29ULL,
                                static_cast<uint64_t>(bdrl::training_stats_t::getHash()),
                                EncodedFingerprint<bdrl::training_stats_t>()};
-  types["uncertainty_reply_t"] = {0xe2f5ce0a47bd4cc4ULL,
+  types["uncertainty_reply_t"] = {0xb1550c6f9ea9733fULL,
                                   static_cast<uint64_t>(bdrl::uncertainty_reply_t::getHash()),
                                   EncodedFingerprint<bdrl::uncertainty_reply_t>()};
   types["uncertainty_request_t"] = {0xf7c51bc4288dba53ULL,

@@ -70,6 +70,8 @@ inline uncertainty_reply_t Reply() {
   r.u_aleatoric = {0.3f, 0.4f};
   r.u_reward = {0.5f, 0.6f};
   r.acceptance_rate = {0.7f, 0.8f};
+  r.mean_action = Rows(2, 4, -0.2f);
+  r.mean_advantage = {1.5f, -0.5f};
   return r;
 }
 

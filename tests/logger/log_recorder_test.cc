@@ -78,7 +78,8 @@ TEST(LogRecorderTest, WritesLogAndCsvsWithHeadersAndRowCounts) {
   EXPECT_EQ(Header(run + "/episodes.csv"),
             "utime,run_id,task,algorithm,bayes,seed,episode,env_id,evaluation,episode_return,"
             "success,length,env_steps,wall_time_s,mean_u_model,mean_u_aleatoric,mean_u_reward,"
-            "bayes_action_fraction,grasped_start");
+            "bayes_action_fraction,grasped_start,bayes_q_gap,bayes_rank_corr,bayes_replaced_random,"
+            "bayes_replaced_noise");
   EXPECT_EQ(Header(run + "/uncertainty.csv"),
             "utime,run_id,episode,env_id,env_steps,mean_u_model,mean_u_aleatoric,mean_u_reward,"
             "bayes_action_fraction");

@@ -114,6 +114,44 @@ TEST(UncertaintyEstimatorTest, RewardUncertaintyIsNonNegativeAndZeroWhenEEqualsR
   for (int e = 0; e < 3; ++e) EXPECT_NEAR(estimator.estimate(e).u_reward, 0.0f, 1e-6f);
 }
 
+// uncertainty.selector: upper scores a candidate by mean + kappa * std of its paired advantage,
+// lower by mean - kappa * std, on the same dropout draws: upper - lower = 2 kappa std >= 0, and
+// the two agree where the spread is zero (kappa 0).
+TEST(UncertaintyEstimatorTest, UpperBoundAddsTheSpreadTheLowerBoundSubtracts) {
+  BayesianNetwork net_lo(SmallConfig(), 11), net_hi(SmallConfig(), 11);
+  EstimatorConfig lower, upper;
+  lower.mc_samples = upper.mc_samples = 16;
+  lower.kappa = upper.kappa = 1.0f;
+  upper.upper_bound = true;
+  UncertaintyEstimator lo(net_lo, lower), hi(net_hi, upper);
+  const Matrix state = Matrix::Random(3, 5), prev = Matrix::Random(3, 4) * 0.5f,
+               policy = Matrix::Random(3, 4) * 0.5f;
+  nn::Rng rng_lo(9), rng_hi(9);
+  lo.Estimate(state.data(), prev.data(), policy.data(), 3, rng_lo);
+  hi.Estimate(state.data(), prev.data(), policy.data(), 3, rng_hi);
+  int wider = 0;
+  for (int e = 0; e < 3; ++e) {
+    EXPECT_EQ(lo.estimate(e).u_model, hi.estimate(e).u_model);  // same draws
+    const float d_lo = lo.estimate(e).mean_advantage, d_hi = hi.estimate(e).mean_advantage;
+    EXPECT_GE(d_hi, d_lo);
+    // mean = (hi + lo) / 2 is the plain mean advantage in both.
+    for (int j = 0; j < lower.proposals; ++j) {
+      EXPECT_GE(hi.proposal_advantages(e)[j], lo.proposal_advantages(e)[j]);
+      wider += hi.proposal_advantages(e)[j] > lo.proposal_advantages(e)[j] + 1e-6f ? 1 : 0;
+    }
+    EXPECT_GE(hi.estimate(e).policy_score, lo.estimate(e).policy_score);
+  }
+  EXPECT_GT(wider, 0);  // dropout 0.3: the samples disagree, so the bounds differ
+  upper.kappa = lower.kappa = 0.0f;
+  UncertaintyEstimator lo0(net_lo, lower), hi0(net_hi, upper);
+  nn::Rng a(4), b(4);
+  lo0.Estimate(state.data(), prev.data(), policy.data(), 3, a);
+  hi0.Estimate(state.data(), prev.data(), policy.data(), 3, b);
+  for (int e = 0; e < 3; ++e) {
+    EXPECT_EQ(lo0.estimate(e).mean_advantage, hi0.estimate(e).mean_advantage);
+  }
+}
+
 // A 1-D toy regression through the action head: x = [s, 0, a_prev = 0] (a constant goal input),
 // target y in action space.
 struct Toy {

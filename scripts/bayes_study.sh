@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# The Bayesian-mechanism study of docs/bayes_study.md: each variant of the mechanism (a set of
+# config keys) on the same tasks, algorithms and seeds, every run a whole bdrl-launch run of
+# scripts/reproduce.sh with its 300-episode tests (Bayes runs: through the selector and by the
+# policy alone), each variant in its own folder <out>/<variant>; then the study report
+# (scripts/bayes_study_report.py): <results>/bayes_study.md and one success plot per task.
+# Finished runs are skipped, so it resumes where it stopped.
+#   scripts/bayes_study.sh [--variants "plain default kept upper kept_upper fixed gate"]
+#     [--algos "sac ddpg"] [--tasks "FetchPush FetchPickAndPlace"] [--seeds "1 2"] [--jobs N]
+#     [--episodes 3000] [--config configs/reproduce_fast.yaml] [--out runs/bayes_study]
+#     [--results results/bayes_study] [--no-build] [--report-only]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+variants="plain default kept upper kept_upper fixed gate"; algos="sac ddpg"; seeds="1 2"
+tasks="FetchPush FetchPickAndPlace"; jobs=1; episodes=3000
+config="$root/configs/reproduce_fast.yaml"; out="$root/runs/bayes_study"
+results="$root/results/bayes_study"; pass=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --variants) variants="$2"; shift 2 ;;
+    --algos) algos="$2"; shift 2 ;;
+    --tasks) tasks="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
+    --episodes) episodes="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --results) results="$2"; shift 2 ;;
+    --no-build) pass+=(--no-build); shift ;;
+    --report-only) pass+=(--report-only); shift ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    *) echo "bayes_study.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+
+# The variants, as config keys (docs/method.md, "Variants of the mechanism").
+variant_sets() {  # variant -> the --set arguments of its runs
+  case "$1" in
+    plain|default) ;;
+    kept) echo "--set bayes_exploration=kept" ;;
+    upper) echo "--set uncertainty.selector=upper" ;;
+    kept_upper) echo "--set bayes_exploration=kept --set uncertainty.selector=upper" ;;
+    fixed) echo "--set uncertainty.fixed_dropout=true" ;;
+    gate) echo "--set critic_gate=all" ;;
+    *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
+  esac
+}
+
+for v in $variants; do
+  sets=$(variant_sets "$v")
+  kind=bayes
+  if [ "$v" = plain ]; then kind=plain; fi
+  # shellcheck disable=SC2086
+  "$root/scripts/reproduce.sh" --config "$config" --algos "$algos" --variants "$kind" \
+    --tasks "$tasks" --seeds "$seeds" --episodes "$episodes" --eval-algos "$algos" \
+    --jobs "$jobs" --out "$out/$v" --results "$out/$v/report" $sets "${pass[@]}"
+  case " ${pass[*]:-} " in *" --no-build "*) ;; *) pass+=(--no-build) ;; esac  # built once
+done
+python3 "$root/scripts/bayes_study_report.py" --runs "$out" --results "$results" \
+  --variants "$variants"
