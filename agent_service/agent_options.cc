@@ -118,6 +118,8 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("ppo.minibatch_size", &o->ppo.minibatch_size, "");
   s.Add("ppo.log_std_init", &o->ppo.log_std_init, "");
   s.Add("ppo.normalize_advantage", &o->ppo.normalize_advantage, "");
+  s.Add("ppo.rollout_batches", &o->ppo.rollout_batches,
+        "episode batches (of all envs) per rollout: T x envs x this many steps per update");
   return s;
 }
 

@@ -52,6 +52,9 @@ class Learner {
   // The Bayesian selector replaced Act's actions at step t by these executed ones.
   virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/, int /*n*/,
                                int /*t*/, bool /*evaluation*/) {}
+  // Whether random_episodes apply: the first training episodes act uniformly at random.
+  // On-policy learning cannot use them (its rollout needs the policy's own samples).
+  virtual bool TakesRandomEpisodes() const { return true; }
   // The policy's mean (deterministic) action for n rows; false when this kind offers none.
   // Draws nothing.
   virtual bool MeanAction(const float* /*inputs*/, int /*n*/, float* /*actions*/) { return false; }

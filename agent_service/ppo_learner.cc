@@ -48,17 +48,31 @@ void PpoLearner::ActionsReplaced(const float* inputs, const float* actions, int 
 
 void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
   const int n = b.n, steps = b.steps, od = b.obs_dim, gd = b.goal_dim, ad = b.action_dim;
-  Rollout r;
-  r.num_steps = steps;
-  r.num_envs = n;
-  r.inputs = inputs_;
-  r.log_probs = log_prob_;
-  r.values = value_;
-  r.actions = sampled_action_;  // the env clips; the ratio needs the sampled action (SB3)
-  r.rewards.resize(static_cast<size_t>(steps * n));
+  const int batches = algorithm_->rollout_batches(), envs = batches * n, k = pending_;
+  Rollout& r = rollout_;
+  if (k == 0) {
+    r.num_steps = steps;
+    r.num_envs = envs;
+    const size_t rows = static_cast<size_t>(steps * envs);
+    r.inputs.resize(rows * static_cast<size_t>(input_dim_));
+    r.log_probs.resize(rows);
+    r.values.resize(rows);
+    r.actions.resize(rows * static_cast<size_t>(ad));  // the sampled actions (SB3: the env clips)
+    r.rewards.resize(rows);
+    r.last_values.resize(static_cast<size_t>(envs));
+  }
+  // This batch's rows t * n + i become rollout rows t * envs + k n + i.
   for (int t = 0; t < steps; ++t) {
     for (int i = 0; i < n; ++i) {
-      r.rewards[static_cast<size_t>(t * n + i)] = b.reward[static_cast<size_t>(i * steps + t)];
+      const size_t src = static_cast<size_t>(t * n + i),
+                   dst = static_cast<size_t>(t * envs + k * n + i);
+      std::copy_n(&inputs_[src * static_cast<size_t>(input_dim_)], input_dim_,
+                  &r.inputs[dst * static_cast<size_t>(input_dim_)]);
+      std::copy_n(&sampled_action_[src * static_cast<size_t>(ad)], ad,
+                  &r.actions[dst * static_cast<size_t>(ad)]);
+      r.log_probs[dst] = log_prob_[src];
+      r.values[dst] = value_[src];
+      r.rewards[dst] = b.reward[static_cast<size_t>(i * steps + t)];
     }
   }
   // V(s_T) of the final state, which the time limit truncated, with the statistics used to act.
@@ -69,15 +83,17 @@ void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
   }
   last_inputs_.resize(static_cast<size_t>(n * (od + gd)));
   context.NormalizeInputs(scratch_obs_.data(), b.goal.data(), n, last_inputs_.data());
-  r.last_values.resize(static_cast<size_t>(n));
-  std::vector<float> last_logp(static_cast<size_t>(n));
-  const std::vector<float> zeros(static_cast<size_t>(n * ad), 0.0f);
-  algorithm_->Evaluate(last_inputs_.data(), zeros.data(), n, last_logp.data(),
-                       r.last_values.data());
-  const double start = MonotonicSeconds();
-  algorithm_->Update(r);
-  context.update_seconds += MonotonicSeconds() - start;
-  context.updates = algorithm_->stats().updates;
+  last_logp_.resize(static_cast<size_t>(n));
+  zeros_.assign(static_cast<size_t>(n * ad), 0.0f);
+  algorithm_->Evaluate(last_inputs_.data(), zeros_.data(), n, last_logp_.data(),
+                       &r.last_values[static_cast<size_t>(k * n)]);
+  if (++pending_ == batches) {
+    pending_ = 0;
+    const double start = MonotonicSeconds();
+    algorithm_->Update(r);
+    context.update_seconds += MonotonicSeconds() - start;
+    context.updates = algorithm_->stats().updates;
+  }
   context.obs_norm.Update(b.obs.data(), n * (steps + 1));
   std::vector<float> goals;
   for (int i = 0; i < n; ++i)

@@ -22,6 +22,9 @@ class PpoLearner final : public Learner {
   void ActionsReplaced(const float* inputs, const float* actions, int n, int t,
                        bool evaluation) override;
   void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
+  // A rollout of uniform random actions would hold no inputs, log-probs or values of the
+  // policy: PPO starts with its own samples.
+  bool TakesRandomEpisodes() const override { return false; }
   // As the off-policy learner's: PPO never samples the replay, but the episode's relabelled
   // states move the normalisers, and checkpoints keep it.
   void AddDemonstration(const rl::Episode& episode, LearnerContext& context) override;
@@ -42,6 +45,11 @@ class PpoLearner final : public Learner {
   std::vector<float> sampled_action_;  // unclipped samples: their log-probs are what PPO stored
   std::vector<float> eval_log_prob_, eval_value_;  // evaluation steps' outputs, unused
   std::vector<float> scratch_obs_, scratch_goal_, last_inputs_;
+  // The rollout being collected: `pending_` of rollout_batches() batches, each as n more envs
+  // (rows t * (K n) + k n + i). A checkpoint does not hold a partial rollout.
+  Rollout rollout_;
+  int pending_ = 0;
+  std::vector<float> last_logp_, zeros_;
 };
 
 }  // namespace bdrl::agent

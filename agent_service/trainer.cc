@@ -58,7 +58,8 @@ void Trainer::RunEpisodes(bool evaluation, EpisodeBatch* b) {
   const int n = spec_.num_envs, steps = spec_.max_steps;
   const double env_start = MonotonicSeconds();
   ResetEnvs(evaluation, b);
-  const bool random = !evaluation && episodes_done_ < config_.random_episodes;
+  const bool random =
+      !evaluation && episodes_done_ < config_.random_episodes && learner_->TakesRandomEpisodes();
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   inputs_.resize(static_cast<size_t>(n * input_dim()));
   scratch_obs_.resize(static_cast<size_t>(n * spec_.obs_dim));

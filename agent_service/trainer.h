@@ -39,7 +39,8 @@ struct TrainerConfig {
   int batch_size = 256;                // minibatch of each update
   int64_t buffer_size = 1000000;       // replay capacity in transitions
   double updates_per_step = 1.0;       // update-to-data ratio: updates per env step collected
-  int random_episodes = 0;             // first episodes act uniformly at random (all envs together)
+  int random_episodes = 0;             // first episodes act uniformly at random (all envs together;
+                                       // off-policy only: PPO learns from its own samples)
   // Probability that a training episode starts with the object held in the closed gripper
   // (HER paper Sec. 4.1: "start half of the training episodes from this state"); 0: never.
   // Evaluation episodes always start as the task does.

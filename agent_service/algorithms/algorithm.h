@@ -90,6 +90,8 @@ class OnPolicyAlgorithm {
   virtual TrainStats stats() const = 0;
   virtual std::vector<nn::NamedTensor> State() = 0;  // as OffPolicyAlgorithm::State
   virtual nn::Rng& rng() = 0;                        // as OffPolicyAlgorithm::rng
+  // Episode batches (of all envs) collected into one rollout before an update.
+  virtual int rollout_batches() const { return 1; }
 };
 
 }  // namespace bdrl::agent

@@ -45,8 +45,8 @@ Ppo::Ppo(int input_dim, int action_dim, PpoConfig config, uint64_t seed)
       log_std_(nn::Matrix::Constant(1, action_dim, config_.log_std_init)),
       log_std_grad_(nn::Matrix::Zero(1, action_dim)) {
   if (input_dim < 1 || action_dim < 1) throw std::invalid_argument("Ppo: empty input or action");
-  if (config_.minibatch_size < 1 || config_.num_epochs < 1) {
-    throw std::invalid_argument("Ppo: minibatch_size and num_epochs must be >= 1");
+  if (config_.minibatch_size < 1 || config_.num_epochs < 1 || config_.rollout_batches < 1) {
+    throw std::invalid_argument("Ppo: minibatch_size, num_epochs and rollout_batches must be >= 1");
   }
   // Orthogonal init, gain sqrt(2) for hidden layers, 0.01 policy head, 1.0 value head (14).
   nn::InitOrthogonal(actor_, std::sqrt(2.0f), 0.01f, rng_);

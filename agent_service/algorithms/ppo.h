@@ -49,6 +49,9 @@ struct PpoConfig {
   int minibatch_size = 64;          // SB3 batch_size; the last minibatch may be smaller
   float log_std_init = 0.0f;        // initial state-independent log std (std 1)
   bool normalize_advantage = true;  // per minibatch, (A - mean) / (std + 1e-8)
+  // Episode batches per rollout: an update sees rollout_batches x envs episodes of T steps
+  // (SB3 collects 2048 steps per env; one batch of 2 Fetch envs is only 100).
+  int rollout_batches = 1;
 };
 
 // GAE over a rollout of T steps x N envs (row t * N + i) without terminals: step T-1 is
@@ -71,6 +74,7 @@ class Ppo : public OnPolicyAlgorithm {
   std::vector<nn::NamedTensor> State() override;
   nn::Rng& rng() override { return rng_; }
   const PpoConfig& config() const { return config_; }
+  int rollout_batches() const override { return config_.rollout_batches; }
 
  private:
   // log N(a; mu, exp(log_std)) per row of the last actor pass into log_probs.

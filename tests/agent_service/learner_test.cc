@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -119,6 +120,84 @@ TEST(LearnerTest, PpoEvaluationLeavesTheTrainingRolloutAlone) {
   with_eval.eval_every = 2;
   with_eval.eval_episodes = 2;
   Trainer a(with_eval, env_a, nullptr, SmallPpo(env_a), nullptr);
+  Trainer b(without, env_b, nullptr, SmallPpo(env_b), nullptr);
+  a.Train();
+  b.Train();
+  EXPECT_EQ(a.returns(), b.returns());
+}
+
+// An on-policy algorithm that acts with zeros and keeps every rollout it is asked to learn.
+struct RolloutRecorder : OnPolicyAlgorithm {
+  explicit RolloutRecorder(int rollout) : batches(rollout) {}
+  std::string name() const override { return "ppo"; }
+  void Act(const float*, int n, bool, float* actions, float* log_probs, float* values) override {
+    std::fill_n(actions, n * 2, 0.0f);
+    std::fill_n(log_probs, n, -1.0f);
+    std::fill_n(values, n, 0.5f);
+  }
+  void Evaluate(const float*, const float*, int n, float* log_probs, float* values) override {
+    std::fill_n(log_probs, n, -1.0f);
+    for (int i = 0; i < n; ++i) values[i] = static_cast<float>(++evaluations);
+  }
+  void Update(const Rollout& r) override { rollouts.push_back(r); }
+  TrainStats stats() const override { return {}; }
+  std::vector<nn::NamedTensor> State() override { return {}; }
+  nn::Rng& rng() override { return rng_; }
+  int rollout_batches() const override { return batches; }
+  int batches, evaluations = 0;
+  std::vector<Rollout> rollouts;
+  nn::Rng rng_{1};
+};
+
+struct DataRecorder : TrainerObserver {
+  void OnEpisode(const episode_summary_t&, const episode_data_t* d) override {
+    if (d) data.push_back(*d);
+  }
+  void OnTrainStats(const training_stats_t&) override {}
+  void OnEvaluation(const evaluation_result_t&) override {}
+  std::vector<episode_data_t> data;
+};
+
+// ppo.rollout_batches = 2: one update per two episode batches, on a rollout that holds batch k's
+// env i as env k n + i (its rewards, and its own bootstrap value V(s_T)).
+TEST(LearnerTest, PpoRolloutOfTwoBatchesHoldsBothAsEnvs) {
+  PointMassEnv env({});
+  ASSERT_EQ(env.spec().action_dim, 2);
+  const int n = env.spec().num_envs, steps = env.spec().max_steps;
+  auto algo = std::make_unique<RolloutRecorder>(2);
+  RolloutRecorder* rec = algo.get();
+  DataRecorder data;
+  Trainer trainer(PpoConfigFor(4 * n), env, nullptr, std::move(algo), &data);
+  trainer.Train();
+  ASSERT_EQ(rec->rollouts.size(), 2u);  // 4 batches
+  ASSERT_EQ(data.data.size(), static_cast<size_t>(4 * n));
+  for (size_t u = 0; u < 2; ++u) {
+    const Rollout& r = rec->rollouts[u];
+    EXPECT_EQ(r.num_envs, 2 * n);
+    EXPECT_EQ(r.num_steps, steps);
+    ASSERT_EQ(r.rewards.size(), static_cast<size_t>(2 * n * steps));
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 0; i < n; ++i) {
+        const auto& d = data.data[(2 * u + static_cast<size_t>(k)) * static_cast<size_t>(n) +
+                                  static_cast<size_t>(i)];
+        for (int t = 0; t < steps; ++t) {
+          EXPECT_EQ(r.rewards[static_cast<size_t>(t * 2 * n + k * n + i)],
+                    d.reward[static_cast<size_t>(t)]);
+        }
+        // Evaluate numbers its rows: batch k's env i got value (batch index) * n + i + 1.
+        EXPECT_EQ(r.last_values[static_cast<size_t>(k * n + i)],
+                  static_cast<float>((2 * static_cast<int>(u) + k) * n + i + 1));
+      }
+    }
+  }
+}
+
+// random_episodes does not apply to PPO: its rollouts need the policy's own samples.
+TEST(LearnerTest, PpoIgnoresRandomEpisodes) {
+  PointMassEnv env_a({}), env_b({});
+  TrainerConfig with_random = PpoConfigFor(8), without = PpoConfigFor(8);
+  with_random.random_episodes = 4;
+  Trainer a(with_random, env_a, nullptr, SmallPpo(env_a), nullptr);
   Trainer b(without, env_b, nullptr, SmallPpo(env_b), nullptr);
   a.Train();
   b.Train();
