@@ -11,8 +11,8 @@
 #include "agent_service/algorithms/sac.h"
 #include "agent_service/algorithms/td3.h"
 #include "agent_service/algorithms/tqc.h"
-#include "common/config_schema.h"
 #include "agent_service/trainer.h"
+#include "common/config_schema.h"
 
 namespace bdrl::agent {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "common/config_schema.h"
 #include "agent_service/vector_env.h"
+#include "common/config_schema.h"
 #include "common/lcm_bus.h"
 #include "sim_service/fetch_env.h"
 #include "sim_service/sim_client.h"

@@ -49,9 +49,11 @@ class Learner {
   virtual ~Learner() = default;
   // The policy's actions at step t for n rows of normalised inputs; evaluation: deterministic.
   virtual void Act(const float* inputs, int n, int t, bool evaluation, float* actions) = 0;
-  // The Bayesian selector replaced Act's actions at step t by these executed ones.
-  virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/, int /*n*/,
-                               int /*t*/, bool /*evaluation*/) {}
+  // The Bayesian selector replaced Act's actions at step t: the executed actions of the n
+  // envs, and where each came from (rl::kSourceBayes: replaced; else Act's own).
+  virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/,
+                               const int8_t* /*source*/, int /*n*/, int /*t*/,
+                               bool /*evaluation*/) {}
   // Whether random_episodes apply: the first training episodes act uniformly at random.
   // On-policy learning cannot use them (its rollout needs the policy's own samples).
   virtual bool TakesRandomEpisodes() const { return true; }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "rl/action_selector.h"
+
 #include "agent_service/trainer.h"
 #include "common/clock.h"
 
@@ -21,6 +23,7 @@ PpoLearner::PpoLearner(const TrainerConfig& config, const VectorEnv& env,
   log_prob_.resize(rows);
   value_.resize(rows);
   sampled_action_.resize(rows * static_cast<size_t>(action_dim_));
+  foreign_.assign(rows, 0);
 }
 
 void PpoLearner::Act(const float* inputs, int n, int t, bool evaluation, float* actions) {
@@ -35,15 +38,24 @@ void PpoLearner::Act(const float* inputs, int n, int t, bool evaluation, float* 
   std::copy_n(inputs, n * input_dim_, inputs_.begin() + static_cast<long>(row * input_dim_));
   std::copy_n(actions, n * action_dim_,
               sampled_action_.begin() + static_cast<long>(row * action_dim_));
+  std::fill_n(&foreign_[row], n, uint8_t{0});
 }
 
-void PpoLearner::ActionsReplaced(const float* inputs, const float* actions, int n, int t,
-                                 bool evaluation) {
+void PpoLearner::ActionsReplaced(const float* inputs, const float* actions, const int8_t* source,
+                                 int n, int t, bool evaluation) {
   if (evaluation) return;
-  const size_t row = static_cast<size_t>(t * n);
-  algorithm_->Evaluate(inputs, actions, n, &log_prob_[row], &value_[row]);
-  std::copy_n(actions, n * action_dim_,
-              sampled_action_.begin() + static_cast<long>(row * action_dim_));
+  replaced_logp_.resize(static_cast<size_t>(n));
+  replaced_value_.resize(static_cast<size_t>(n));
+  algorithm_->Evaluate(inputs, actions, n, replaced_logp_.data(), replaced_value_.data());
+  for (int i = 0; i < n; ++i) {
+    if (source[i] != rl::kSourceBayes) continue;
+    const size_t row = static_cast<size_t>(t * n + i), e = static_cast<size_t>(i);
+    log_prob_[row] = replaced_logp_[e];
+    value_[row] = replaced_value_[e];
+    foreign_[row] = 1;
+    std::copy_n(actions + i * action_dim_, action_dim_,
+                &sampled_action_[row * static_cast<size_t>(action_dim_)]);
+  }
 }
 
 void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
@@ -60,6 +72,7 @@ void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
     r.actions.resize(rows * static_cast<size_t>(ad));  // the sampled actions (SB3: the env clips)
     r.rewards.resize(rows);
     r.last_values.resize(static_cast<size_t>(envs));
+    r.foreign.assign(rows, 0);
   }
   // This batch's rows t * n + i become rollout rows t * envs + k n + i.
   for (int t = 0; t < steps; ++t) {
@@ -73,6 +86,7 @@ void PpoLearner::Learn(const EpisodeBatch& b, LearnerContext& context) {
       r.log_probs[dst] = log_prob_[src];
       r.values[dst] = value_[src];
       r.rewards[dst] = b.reward[static_cast<size_t>(i * steps + t)];
+      r.foreign[dst] = foreign_[src];
     }
   }
   // V(s_T) of the final state, which the time limit truncated, with the statistics used to act.

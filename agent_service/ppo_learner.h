@@ -18,9 +18,12 @@ class PpoLearner final : public Learner {
   // Training steps fill rollout row t (inputs, sampled action, log-prob, value); evaluation
   // steps leave the rollout as it is.
   void Act(const float* inputs, int n, int t, bool evaluation, float* actions) override;
-  // PPO learns from the executed action: its log-probability under the current policy.
-  void ActionsReplaced(const float* inputs, const float* actions, int n, int t,
-                       bool evaluation) override;
+  // A replaced (Bayesian) action is foreign: the policy did not sample it, and its behaviour
+  // density is not known (the selector's chain). Its row keeps the executed action, its
+  // log-probability under the current policy and the foreign flag; ppo.foreign_actions decides
+  // whether the surrogate uses it. Rows the policy kept stay as Act wrote them.
+  void ActionsReplaced(const float* inputs, const float* actions, const int8_t* source, int n,
+                       int t, bool evaluation) override;
   void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
   // A rollout of uniform random actions would hold no inputs, log-probs or values of the
   // policy: PPO starts with its own samples.
@@ -42,6 +45,7 @@ class PpoLearner final : public Learner {
   // The rollout, rows t * n + i. Steps that act uniformly at random (random_episodes) leave
   // their rows as the previous training batch wrote them.
   std::vector<float> inputs_, log_prob_, value_;
+  std::vector<uint8_t> foreign_;       // rows whose executed action the selector chose
   std::vector<float> sampled_action_;  // unclipped samples: their log-probs are what PPO stored
   std::vector<float> eval_log_prob_, eval_value_;  // evaluation steps' outputs, unused
   std::vector<float> scratch_obs_, scratch_goal_, last_inputs_;
@@ -49,7 +53,7 @@ class PpoLearner final : public Learner {
   // (rows t * (K n) + k n + i). A checkpoint does not hold a partial rollout.
   Rollout rollout_;
   int pending_ = 0;
-  std::vector<float> last_logp_, zeros_;
+  std::vector<float> last_logp_, zeros_, replaced_logp_, replaced_value_;
 };
 
 }  // namespace bdrl::agent

@@ -177,7 +177,14 @@ void Trainer::Route(bool evaluation, int t, EpisodeBatch* b) {
     router_.SetExecuted(actions_);
   }
   Diagnose(kept ? mean_ : policy_, t, b);
-  if (replaced) learner_->ActionsReplaced(inputs_.data(), actions_.data(), n, t, evaluation);
+  if (replaced) {
+    step_source_.resize(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      step_source_[static_cast<size_t>(i)] = b->source[static_cast<size_t>(i * b->steps + t)];
+    }
+    learner_->ActionsReplaced(inputs_.data(), actions_.data(), step_source_.data(), n, t,
+                              evaluation);
+  }
   env_.SetStepUncertainty(router_.step_uncertainty());
 }
 

@@ -155,6 +155,7 @@ class Trainer {
   std::vector<float> inputs_, scratch_obs_, actions_;
   bool kept_exploration_ = false, eval_policy_ = false;  // bayes_exploration, bayes_eval
   std::vector<float> policy_, mean_;                     // a_pi and mu of the step being routed
+  std::vector<int8_t> step_source_;                      // the routed step's sources
   std::vector<float> diag_inputs_, diag_actions_, diag_q_, diag_ref_q_;
   std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;

@@ -73,6 +73,9 @@ struct Rollout {
   std::vector<float> values;       // T*N, V_old(s)
   std::vector<float> rewards;      // T*N
   std::vector<float> last_values;  // N, V(s_T): bootstrap on truncation (time limit)
+  // T*N or empty: 1 where the executed action was chosen by the Bayesian selector, not sampled
+  // by the policy (log_probs then holds the current policy's log-density of it).
+  std::vector<uint8_t> foreign;
 };
 
 // PPO.

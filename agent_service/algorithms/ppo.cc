@@ -48,6 +48,10 @@ Ppo::Ppo(int input_dim, int action_dim, PpoConfig config, uint64_t seed)
   if (config_.minibatch_size < 1 || config_.num_epochs < 1 || config_.rollout_batches < 1) {
     throw std::invalid_argument("Ppo: minibatch_size, num_epochs and rollout_batches must be >= 1");
   }
+  if (config_.foreign_actions != "exclude" && config_.foreign_actions != "surrogate") {
+    throw std::invalid_argument("Ppo: foreign_actions must be exclude or surrogate");
+  }
+  exclude_foreign_ = config_.foreign_actions == "exclude";
   // Orthogonal init, gain sqrt(2) for hidden layers, 0.01 policy head, 1.0 value head (14).
   nn::InitOrthogonal(actor_, std::sqrt(2.0f), 0.01f, rng_);
   nn::InitOrthogonal(critic_, std::sqrt(2.0f), 1.0f, rng_);
@@ -150,12 +154,31 @@ void Ppo::UpdateMinibatch(const Rollout& r, const int* rows, int m) {
         nn::ConstMatrixMap(&r.actions[row * static_cast<size_t>(action_dim_)], 1, action_dim_);
     adv(j, 0) = advantages_[row];
   }
-  if (config_.normalize_advantage && m > 1) {  // per minibatch (unbiased std, SB3)
+  // The rows the surrogate uses: all, or without the foreign ones (ppo.foreign_actions).
+  nn::MatrixMap use = use_ws_.View(m, 1);
+  int used = m;
+  if (exclude_foreign_ && !r.foreign.empty()) {
+    used = 0;
+    for (int j = 0; j < m; ++j) {
+      use(j, 0) = r.foreign[static_cast<size_t>(rows[j])] != 0 ? 0.0f : 1.0f;
+      used += r.foreign[static_cast<size_t>(rows[j])] != 0 ? 0 : 1;
+    }
+  } else {
+    use.setOnes();
+  }
+  if (config_.normalize_advantage && used == m && m > 1) {  // per minibatch (unbiased std, SB3)
     const float mean = adv.mean();
     const float std = std::sqrt((adv.array() - mean).square().sum() / static_cast<float>(m - 1));
     adv = (adv.array() - mean) / (std + 1e-8f);
+  } else if (config_.normalize_advantage && used > 1) {  // over the rows the surrogate uses
+    const float mean = (adv.array() * use.array()).sum() / static_cast<float>(used);
+    const float std = std::sqrt(((adv.array() - mean).square() * use.array()).sum() /
+                                static_cast<float>(used - 1));
+    adv = (adv.array() - mean) / (std + 1e-8f) * use.array();
+  } else if (used < m) {
+    adv = adv.array() * use.array();
   }
-  stats_.actor_loss = PolicyLossAndGrads(r, rows, inputs, actions, adv);
+  stats_.actor_loss = PolicyLossAndGrads(r, rows, inputs, actions, adv, used);
   stats_.critic_loss = ValueLossAndGrads(r, rows, inputs);
   nn::ClipGradNorm(params_, config_.max_grad_norm);
   adam_->Step();
@@ -164,7 +187,8 @@ void Ppo::UpdateMinibatch(const Rollout& r, const int* rows, int m) {
 }
 
 double Ppo::PolicyLossAndGrads(const Rollout& r, const int* rows, const nn::ConstMatrixRef& inputs,
-                               const nn::ConstMatrixRef& actions, const nn::ConstMatrixRef& adv) {
+                               const nn::ConstMatrixRef& actions, const nn::ConstMatrixRef& adv,
+                               int used) {
   // Clipped surrogate (Eq. 7): dL/dlog pi = -A ratio / m where the unclipped term is the min.
   const int m = static_cast<int>(inputs.rows());
   const nn::ConstMatrixMap mu = actor_.Forward(inputs);
@@ -172,7 +196,8 @@ double Ppo::PolicyLossAndGrads(const Rollout& r, const int* rows, const nn::Cons
   LogProbs(mu, actions.data(), m, log_prob.data());
   nn::MatrixMap grad_mu = grad_mu_ws_.View(m, action_dim_);
   log_std_grad_.setConstant(-config_.ent_coef);  // d(-c_H H)/dlog_std, H = sum log_std + c
-  const float inv_m = 1.0f / static_cast<float>(m);
+  // Excluded rows carry A = 0, so they add nothing; the mean is over the used rows.
+  const float inv_m = 1.0f / static_cast<float>(std::max(used, 1));
   double loss = 0.0;
   for (int j = 0; j < m; ++j) {
     const float ratio = std::exp(log_prob(j, 0) - r.log_probs[static_cast<size_t>(rows[j])]);
@@ -189,7 +214,7 @@ double Ppo::PolicyLossAndGrads(const Rollout& r, const int* rows, const nn::Cons
     }
   }
   actor_.Backward(grad_mu);
-  return loss * inv_m;
+  return loss * static_cast<double>(inv_m);
 }
 
 double Ppo::ValueLossAndGrads(const Rollout& r, const int* rows, const nn::ConstMatrixRef& inputs) {

@@ -52,6 +52,11 @@ struct PpoConfig {
   // Episode batches per rollout: an update sees rollout_batches x envs episodes of T steps
   // (SB3 collects 2048 steps per env; one batch of 2 Fetch envs is only 100).
   int rollout_batches = 1;
+  // Rows whose action the Bayesian selector chose (Rollout::foreign): "exclude" leaves them out
+  // of the clipped surrogate (their behaviour density is unknown, so no importance weight can
+  // correct them; they still train V through the returns), "surrogate" treats them as sampled
+  // by pi_old, as if pi_old(a) were their behaviour probability.
+  std::string foreign_actions = "exclude";
 };
 
 // GAE over a rollout of T steps x N envs (row t * N + i) without terminals: step T-1 is
@@ -81,9 +86,10 @@ class Ppo : public OnPolicyAlgorithm {
   void LogProbs(const nn::ConstMatrixRef& mu, const float* actions, int n, float* log_probs) const;
   void UpdateMinibatch(const Rollout& rollout, const int* rows, int m);
   // Each returns its loss and leaves its gradients in the parameters' grad tensors.
+  // `used`: the rows the surrogate averages over (the others carry advantage 0).
   double PolicyLossAndGrads(const Rollout& rollout, const int* rows,
                             const nn::ConstMatrixRef& inputs, const nn::ConstMatrixRef& actions,
-                            const nn::ConstMatrixRef& advantages);
+                            const nn::ConstMatrixRef& advantages, int used);
   double ValueLossAndGrads(const Rollout& rollout, const int* rows,
                            const nn::ConstMatrixRef& inputs);
 
@@ -98,7 +104,8 @@ class Ppo : public OnPolicyAlgorithm {
   // Rollout-sized and minibatch-sized workspaces.
   std::vector<float> advantages_, returns_;
   std::vector<int> order_;
-  nn::Workspace inputs_ws_, actions_ws_, adv_ws_, log_prob_ws_, grad_mu_ws_, grad_v_ws_;
+  nn::Workspace inputs_ws_, actions_ws_, adv_ws_, log_prob_ws_, grad_mu_ws_, grad_v_ws_, use_ws_;
+  bool exclude_foreign_ = true;  // foreign_actions == "exclude"
 };
 
 }  // namespace bdrl::agent

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 #include <vector>
 
 #include "agent_service/point_mass_env.h"
@@ -149,6 +150,44 @@ TEST(PpoTest, CheckpointRestoresTheAgent) {
   restored.Act(inputs.data(), 1, false, b.data(), lp2.data(), v2.data());
   EXPECT_EQ(a, b);
   EXPECT_EQ(v, v2);
+}
+
+// ppo.foreign_actions: a rollout whose every action the Bayesian selector chose gives the
+// policy no gradient when excluded (only V learns; log_std moves only by the entropy term,
+// here 0), and moves the policy when used in the surrogate.
+TEST(PpoTest, ForeignActionsAreLeftOutOfTheSurrogate) {
+  const std::vector<float> inputs = {0.1f, -0.3f, 0.7f, 1.0f, -0.5f, 0.2f, 0.0f, 0.9f};
+  const auto policy_output = [&](Ppo& ppo) {
+    std::vector<float> a(4), lp(2), v(2);
+    ppo.Act(inputs.data(), 2, false, a.data(), lp.data(), v.data());
+    return std::make_pair(a, v);
+  };
+  std::vector<std::pair<std::vector<float>, std::vector<float>>> before, after;
+  for (const char* mode : {"exclude", "surrogate"}) {
+    PpoConfig c;
+    c.hidden = {8};
+    c.foreign_actions = mode;
+    Ppo ppo(4, 2, c, 1);
+    Rollout r;
+    r.num_steps = 1;
+    r.num_envs = 2;
+    r.inputs = inputs;
+    r.actions = {0.9f, -0.9f, -0.8f, 0.7f};  // not the policy's samples
+    r.log_probs.resize(2);
+    r.values.resize(2);
+    std::vector<float> sampled(4);
+    ppo.Act(inputs.data(), 2, true, sampled.data(), r.log_probs.data(), r.values.data());
+    ppo.Evaluate(inputs.data(), r.actions.data(), 2, r.log_probs.data(), r.values.data());
+    r.rewards = {-1.0f, 0.0f};  // different advantages, so the surrogate has a gradient
+    r.last_values = {0.0f, 0.0f};
+    r.foreign = {1, 1};
+    before.push_back(policy_output(ppo));
+    ppo.Update(r);
+    after.push_back(policy_output(ppo));
+  }
+  EXPECT_EQ(after[0].first, before[0].first);    // exclude: mu unchanged
+  EXPECT_NE(after[0].second, before[0].second);  // ... V trained
+  EXPECT_NE(after[1].first, before[1].first);    // surrogate: mu moved
 }
 
 TEST(PpoTest, RejectsMismatchedRollout) {
