@@ -49,9 +49,19 @@ class Learner {
   virtual ~Learner() = default;
   // The policy's actions at step t for n rows of normalised inputs; evaluation: deterministic.
   virtual void Act(const float* inputs, int n, int t, bool evaluation, float* actions) = 0;
-  // The Bayesian selector replaced Act's actions at step t by these executed ones.
-  virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/, int /*n*/,
-                               int /*t*/, bool /*evaluation*/) {}
+  // The Bayesian selector replaced Act's actions at step t: the executed actions of the n
+  // envs, and where each came from (rl::kSourceBayes: replaced; else Act's own).
+  virtual void ActionsReplaced(const float* /*inputs*/, const float* /*actions*/,
+                               const int8_t* /*source*/, int /*n*/, int /*t*/,
+                               bool /*evaluation*/) {}
+  // Whether random_episodes apply: the first training episodes act uniformly at random.
+  // On-policy learning cannot use them (its rollout needs the policy's own samples).
+  virtual bool TakesRandomEpisodes() const { return true; }
+  // The policy's mean (deterministic) action for n rows; false when this kind offers none.
+  // Draws nothing.
+  virtual bool MeanAction(const float* /*inputs*/, int /*n*/, float* /*actions*/) { return false; }
+  // Flags of the rows of the last exploring Act that were uniform random actions; null: none.
+  virtual const uint8_t* random_rows() const { return nullptr; }
   // The action-value critic the critic check consults; null: none.
   virtual QFunction* critic() { return nullptr; }
   // Learns from a finished training batch (and updates the normalisers).

@@ -54,6 +54,13 @@ class OffPolicyAlgorithm : public QFunction {
   virtual std::vector<nn::NamedTensor> State() = 0;
   // The exploration and sampling stream, checkpointed so a resumed run continues exactly.
   virtual nn::Rng& rng() = 0;
+  // Which rows of the last exploring Act became uniform random actions (random_eps), one
+  // flag per row; empty before the first. For the Bayesian mechanism's diagnostics and its
+  // kept exploration, which leaves random actions as they are.
+  const std::vector<uint8_t>& random_rows() const { return random_rows_; }
+
+ protected:
+  std::vector<uint8_t> random_rows_;
 };
 
 // One PPO rollout: T steps of N envs, row t * N + i.
@@ -66,6 +73,9 @@ struct Rollout {
   std::vector<float> values;       // T*N, V_old(s)
   std::vector<float> rewards;      // T*N
   std::vector<float> last_values;  // N, V(s_T): bootstrap on truncation (time limit)
+  // T*N or empty: 1 where the executed action was chosen by the Bayesian selector, not sampled
+  // by the policy (log_probs then holds the current policy's log-density of it).
+  std::vector<uint8_t> foreign;
 };
 
 // PPO.
@@ -83,6 +93,8 @@ class OnPolicyAlgorithm {
   virtual TrainStats stats() const = 0;
   virtual std::vector<nn::NamedTensor> State() = 0;  // as OffPolicyAlgorithm::State
   virtual nn::Rng& rng() = 0;                        // as OffPolicyAlgorithm::rng
+  // Episode batches (of all envs) collected into one rollout before an update.
+  virtual int rollout_batches() const { return 1; }
 };
 
 }  // namespace bdrl::agent
