@@ -9,7 +9,8 @@
 
 namespace bdrl::sim {
 
-RenderEndpoint::RenderEndpoint(RenderWorker& worker, LcmBus& bus) : worker_(worker), bus_(bus) {
+RenderEndpoint::RenderEndpoint(RenderWorker& worker, LcmBus& bus, std::string run_id)
+    : worker_(worker), bus_(bus), run_id_(std::move(run_id)) {
   // A deep subscriber queue: a recorded episode arrives as a burst of 51 states.
   subscription_ = bus_.Subscribe<sim_state_t>(
       kSimStateChannel, [this](const std::string&, const sim_state_t& state) { OnState(state); },
@@ -19,6 +20,10 @@ RenderEndpoint::RenderEndpoint(RenderWorker& worker, LcmBus& bus) : worker_(work
 RenderEndpoint::~RenderEndpoint() { bus_.Unsubscribe(subscription_); }
 
 void RenderEndpoint::OnState(const sim_state_t& state) {
+  if (!run_id_.empty() && state.run_id != run_id_) {
+    worker_.Count("foreign_run");
+    return;
+  }
   const int64_t incomplete = collector_.incomplete_episodes();
   const int64_t bad = collector_.bad_states();
   std::optional<RecordedEpisode> done = collector_.Add(state);

@@ -19,8 +19,10 @@ inline constexpr const char* kRenderVideoChannel = "RENDER_VIDEO";
 
 class RenderEndpoint {
  public:
-  // Subscribes on `bus`; both must outlive the endpoint.
-  RenderEndpoint(RenderWorker& worker, LcmBus& bus);
+  // Subscribes on `bus`; both must outlive the endpoint. run_id: render only that run's states
+  // ("" = any run); another run's are counted as foreign_run, so two runs on one LCM URL never
+  // write each other's videos.
+  RenderEndpoint(RenderWorker& worker, LcmBus& bus, std::string run_id = "");
   ~RenderEndpoint();
   RenderEndpoint(const RenderEndpoint&) = delete;
   RenderEndpoint& operator=(const RenderEndpoint&) = delete;
@@ -33,6 +35,7 @@ class RenderEndpoint {
 
   RenderWorker& worker_;
   LcmBus& bus_;
+  std::string run_id_;
   EpisodeCollector collector_;
   int subscription_ = -1;
 };

@@ -30,7 +30,7 @@ int Run(const bdrl::sim::RenderWorkerOptions& options, const std::string& url,
   bdrl::LcmBus bus(url);
   bdrl::sim::RenderWorker worker(options);
   bdrl::Heartbeat heartbeat("bdrl-render", "out " + options.out_dir, run_id);
-  bdrl::sim::RenderEndpoint endpoint(worker, bus);
+  bdrl::sim::RenderEndpoint endpoint(worker, bus, run_id);
 
   worker.Start();
   spdlog::info("bdrl-render: {} -> {} on {}", bdrl::sim::kSimStateChannel, options.out_dir,
@@ -80,7 +80,8 @@ int main(int argc, char** argv) {
   app.add_option("--fps", options.video.fps, "video frame rate")->check(CLI::Range(1, 240));
   app.add_flag("!--no-overlay", options.render.overlay, "no text overlay");
   app.add_option("--lcm-url", url, "LCM URL (default: $LCM_DEFAULT_URL, then udpm ttl=0)");
-  app.add_option("--run-id", run_id, "run id reported on the heartbeat");
+  app.add_option("--run-id", run_id,
+                 "render only this run's episodes (empty: any run); also on the heartbeat");
   CLI11_PARSE(app, argc, argv);
   if (options.render.width % 2 != 0 || options.render.height % 2 != 0) {
     spdlog::error("--width and --height must be even (yuv420p)");

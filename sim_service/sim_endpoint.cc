@@ -34,6 +34,7 @@ void SimEndpoint::OnCommand(const void* data, int size) {
   if (status != WireStatus::kOk || !DecodeLcm(data, static_cast<size_t>(size), &command_).ok()) {
     return Drop("decode_error", kSimCommandChannel, size);
   }
+  if (!server_.Accepts(command_.run_id)) return;  // another run's command: no reply
   if (!server_.Serves(command_.env_id)) {
     server_.CountForeign();
     return;
@@ -54,6 +55,7 @@ void SimEndpoint::OnBatch(const void* data, int size) {
   if (status != WireStatus::kOk || !DecodeLcm(data, static_cast<size_t>(size), &batch_).ok()) {
     return Drop("bad_batch", kSimCommandBatchChannel, size);
   }
+  if (!server_.Accepts(batch_.run_id)) return;  // another run's batch: no reply
   int num_states = 0;
   if (!server_.HandleBatch(batch_, &batch_reply_, &states_, &num_states)) {
     return LogDrop("bad_batch", kSimCommandBatchChannel, size);  // counted by the server

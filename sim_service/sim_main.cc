@@ -54,7 +54,6 @@ int main(int argc, char** argv) {
   CLI::App app{"bdrl-sim: the four sparse-reward Fetch tasks served over LCM"};
   std::string task = "FetchReach";
   std::string url;
-  std::string run_id;
   bdrl::sim::SimServerOptions options;
   app.add_option("--task", task, "FetchReach, FetchPush, FetchPickAndPlace or FetchSlide");
   app.add_option("--envs", options.num_envs, "env instances in this process")
@@ -63,7 +62,8 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--model-dir", options.model_dir, "directory of the task models");
   app.add_option("--lcm-url", url, "LCM URL (default: $LCM_DEFAULT_URL, then udpm ttl=0)");
-  app.add_option("--run-id", run_id, "run id reported on the heartbeat");
+  app.add_option("--run-id", options.run_id,
+                 "serve only this run's commands (empty: any run); also on the heartbeat");
   CLI11_PARSE(app, argc, argv);
 
   const auto task_id = bdrl::sim::ParseTask(task);
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   options.task = *task_id;
   bdrl::InstallStopHandlers();
   try {
-    return Run(options, url, run_id);
+    return Run(options, url, options.run_id);
   } catch (const std::exception& e) {
     spdlog::error("bdrl-sim: {}", e.what());
     return 1;

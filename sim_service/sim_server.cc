@@ -25,6 +25,13 @@ SimServer::SimServer(const SimServerOptions& options) : options_(options), actio
   counters_.Register("oversized");
   batches_ = counters_.Register("batches");
   bad_batch_ = counters_.Register("bad_batch");
+  foreign_run_ = counters_.Register("foreign_run");
+}
+
+bool SimServer::Accepts(const std::string& run_id) {
+  if (options_.run_id.empty() || run_id == options_.run_id) return true;
+  counters_.Add(foreign_run_);
+  return false;
 }
 
 bool SimServer::Serves(int env_id) const {

@@ -24,6 +24,9 @@ struct SimServerOptions {
   int num_envs = 1;
   int id_offset = 0;
   std::string model_dir = DefaultModelDir();
+  // Serve only this run's commands ("" = any run): two runs on one LCM URL then never step each
+  // other's envs. Commands and batches of another run get no reply and count as foreign_run.
+  std::string run_id;
 };
 
 class SimServer {
@@ -31,6 +34,9 @@ class SimServer {
   explicit SimServer(const SimServerOptions& options);
 
   bool Serves(int env_id) const;
+  // The command's run is the one this server serves (options.run_id, or any when empty); if
+  // not, counts it as foreign_run.
+  bool Accepts(const std::string& run_id);
   // Handles one command for an env this server serves (Serves() must be true). Writes the
   // reply; when the episode is recorded and the env moved, also writes `state` and sets
   // *has_state. Returns false when the command was a duplicate answered from the cache.
@@ -79,7 +85,7 @@ class SimServer {
   std::vector<double> action_;
   CounterSet counters_;
   int commands_, resets_, steps_, duplicates_, bad_action_, bad_command_, not_reset_, stale_seq_,
-      foreign_, batches_, bad_batch_;
+      foreign_, batches_, bad_batch_, foreign_run_;
 };
 
 }  // namespace bdrl::sim

@@ -38,14 +38,20 @@ class LauncherNetnsTest : public ::testing::Test {
         "HEARTBEAT",
         [this](const std::string&, const heartbeat_t& b) {
           if (b.run_id == run_) pids_[b.service].insert(b.pid);
+          for (int i = 0; i < b.num_counters; ++i) {
+            const auto c = static_cast<size_t>(i);
+            counters_[b.run_id + " " + b.service][b.counter_names[c]] = b.counter_values[c];
+          }
         },
         nullptr, 200);
   }
 
-  std::unique_ptr<testing::ChildProcess> Launch(const std::string& run, int episodes) {
+  std::unique_ptr<testing::ChildProcess> Launch(const std::string& run, int episodes,
+                                                int seed = 1) {
     run_ = run;
     return std::make_unique<testing::ChildProcess>(
         std::vector<std::string>{kLaunch,           "--no-dashboard",
+                                 "--seed",          std::to_string(seed),
                                  "--run-name",      run,
                                  "--restart-delay", "0.2",
                                  "--progress",      "5",
@@ -80,6 +86,8 @@ class LauncherNetnsTest : public ::testing::Test {
   std::string runs_, run_;
   std::unique_ptr<LcmBus> bus_;
   std::map<std::string, std::set<int>> pids_;
+  // "<run> <service>" -> the newest heartbeat's counters
+  std::map<std::string, std::map<std::string, int64_t>> counters_;
 };
 
 TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder) {
@@ -140,6 +148,33 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   EXPECT_EQ(replay, episodes);
   for (const auto& [service, pids] : pids_) {
     for (int pid : pids) EXPECT_NE(kill(pid, 0), 0) << service << " pid " << pid << " left";
+  }
+}
+
+// Two whole runs at once on one LCM URL (seeds 1 and 2, Bayes on): each sim and each renderer
+// serves only its own run (--run-id) and counts the other's traffic; both runs complete with
+// exactly their own episodes.
+TEST_F(LauncherNetnsTest, TwoRunsOnOneUrlDoNotMix) {
+  auto a = Launch("mix_a", 12, 1);
+  auto b = Launch("mix_b", 12, 2);
+  ASSERT_TRUE(HandleUntil([&] { return !a->running() && !b->running(); }, 400.0))
+      << "the runs did not end";
+  for (auto* launcher : {a.get(), b.get()}) {
+    const int status = launcher->Stop();
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+  }
+  for (const std::string run : {"mix_a", "mix_b"}) {
+    const std::string csv = Read(runs_ + "/" + run + "/episodes.csv");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 12 + 2) << run;
+    std::istringstream lines(csv);
+    std::string line;
+    std::getline(lines, line);  // header
+    while (std::getline(lines, line)) EXPECT_NE(line.find("," + run + ","), std::string::npos);
+    const nlohmann::json summary = nlohmann::json::parse(Read(runs_ + "/" + run + "/summary.json"));
+    EXPECT_EQ(summary.at("episodes"), 12) << run;
+    // Each sim saw the other run's batches and answered none of them.
+    EXPECT_GT(counters_[run + " bdrl-sim"]["foreign_run"], 0) << run;
   }
 }
 

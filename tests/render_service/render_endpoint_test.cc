@@ -94,6 +94,22 @@ TEST_F(RenderEndpointTest, RecordedEpisodeBecomesAnnouncedVideo) {
   EXPECT_EQ(counters_.Get("frames"), 5);
 }
 
+TEST_F(RenderEndpointTest, AnotherRunsEpisodesAreCountedNotRendered) {
+  RenderWorker worker(options_);
+  RenderEndpoint endpoint(worker, bus_, "my run");
+  worker.Start();
+  for (const sim_state_t& s : Episode(3, 4)) bus_.Publish(kSimStateChannel, s);  // "ep run"
+  std::vector<sim_state_t> mine = Episode(4, 4);
+  for (sim_state_t& s : mine) s.run_id = "my run";
+  for (const sim_state_t& s : mine) bus_.Publish(kSimStateChannel, s);
+  PumpUntilVideos(endpoint, 1);
+  ASSERT_EQ(videos_.size(), 1u);
+  EXPECT_EQ(videos_[0].run_id, "my run");
+  EXPECT_EQ(videos_[0].episode, 4);
+  EXPECT_EQ(counters_.Get("foreign_run"), 5);
+  EXPECT_FALSE(fs::exists(dir_ / "ep_run"));
+}
+
 TEST_F(RenderEndpointTest, BadInputIsCountedNotRendered) {
   RenderWorker worker(options_);  // not started: anything submitted would stay queued
   RenderEndpoint endpoint(worker, bus_);

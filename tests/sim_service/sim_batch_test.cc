@@ -29,13 +29,15 @@ using bdrl::testing::StepCommand;
 
 // One bdrl-sim in the test process: its logic and its LCM side on `bus`.
 struct Service {
-  Service(LcmBus& bus, TaskId task, int num_envs, int id_offset)
-      : server(Options(task, num_envs, id_offset)), endpoint(server, bus) {}
-  static SimServerOptions Options(TaskId task, int num_envs, int id_offset) {
+  Service(LcmBus& bus, TaskId task, int num_envs, int id_offset, const std::string& run_id = "")
+      : server(Options(task, num_envs, id_offset, run_id)), endpoint(server, bus) {}
+  static SimServerOptions Options(TaskId task, int num_envs, int id_offset,
+                                  const std::string& run_id) {
     SimServerOptions options;
     options.task = task;
     options.num_envs = num_envs;
     options.id_offset = id_offset;
+    options.run_id = run_id;
     return options;
   }
   int64_t Count(const std::string& name) const { return server.counters().Get(name); }
@@ -137,6 +139,54 @@ TEST(SimBatchTest, TwoServersOfDisjointIdsBothAnswerOneBatch) {
   client.Step(actions.data());
   client.CheckOk();
   EXPECT_EQ(client.observation(2).step, 1);
+}
+
+// Two runs on one bus, each sim serving the same env ids but only its own run (--run-id): each
+// client is answered by its own sim alone, batches and lone commands both, and the other sim
+// counts the foreign run's messages without replying or stepping.
+TEST(SimBatchTest, TwoRunsOnOneBusNeverStepEachOthersEnvs) {
+  LcmBus bus("memq://");
+  Service sim_a(bus, TaskId::kReach, 2, 0, "run-a");
+  Service sim_b(bus, TaskId::kReach, 2, 0, "run-b");
+  int replies_a = 0, replies_b = 0;
+  bus.Subscribe<sim_batch_observation_t>(
+      kSimObservationBatchChannel, [&](const std::string&, const sim_batch_observation_t& reply) {
+        (reply.run_id == "run-a" ? replies_a : replies_b) += 1;
+      });
+  SimClient client_a(bus, "run-a", {0, 1});
+  SimClient client_b(bus, "run-b", {0, 1});
+  client_a.Reset({1, 2});
+  client_a.CheckOk();
+  client_b.Reset({3, 4});
+  client_b.CheckOk();
+  const std::vector<double> actions = Actions(2, 1);
+  for (int t = 0; t < 3; ++t) {
+    client_a.Step(actions.data());
+    client_a.CheckOk();
+  }
+  client_b.Step(actions.data());
+  client_b.CheckOk();
+  EXPECT_EQ(client_a.observation(0).step, 3);
+  EXPECT_EQ(client_b.observation(0).step, 1);
+  EXPECT_EQ(sim_a.Count("steps"), 3 * 2);
+  EXPECT_EQ(sim_b.Count("steps"), 1 * 2);
+  EXPECT_EQ(sim_a.Count("foreign_run"), 2);  // run-b's reset and step batches
+  EXPECT_EQ(sim_b.Count("foreign_run"), 4);
+  EXPECT_EQ(replies_a, 4);  // one reply per batch: only its own sim answered
+  EXPECT_EQ(replies_b, 2);
+  // A lone command of another run gets no reply either.
+  sim_observation_t lone_reply{};
+  int lone = 0;
+  bus.Subscribe<sim_observation_t>(kSimObservationChannel,
+                                   [&](const std::string&, const sim_observation_t& r) {
+                                     lone_reply = r;
+                                     ++lone;
+                                   });
+  bus.Publish(kSimCommandChannel, bdrl::testing::ResetCommand(0, 99, 5, "run-c"));
+  Drain(bus);
+  EXPECT_EQ(lone, 0);
+  EXPECT_EQ(sim_a.Count("foreign_run"), 3);
+  EXPECT_EQ(sim_b.Count("foreign_run"), 5);
 }
 
 TEST(SimBatchTest, RepeatedBatchOnTheWireIsAnsweredFromTheCache) {
