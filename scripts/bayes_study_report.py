@@ -25,14 +25,15 @@ def truthy(v):
 
 
 def training_rows(path):
-    rows = []
+    """Standard-start training episodes in order; an episode a resumed run trained again keeps
+    its last row (the one on the run's final timeline)."""
+    by_episode = {}
     with open(path) as f:
         for r in csv.DictReader(f):
             if truthy(r["evaluation"]) or truthy(r.get("grasped_start", "0")):
                 continue
-            rows.append(r)
-    rows.sort(key=lambda r: int(r["episode"]))
-    return rows
+            by_episode[int(r["episode"])] = r
+    return [by_episode[e] for e in sorted(by_episode)]
 
 
 def moving_success(rows):

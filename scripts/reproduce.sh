@@ -4,8 +4,8 @@
 # meet), as many at once as there are cores; then 300 deterministic test episodes of the SAC runs
 # (bdrl-agent --resume <run> --eval N) and the report: results/table2.md (Table II, ours beside
 # the paper's), results/fig4_<task>_<algo>.png (return per episode, mean +- std over seeds) and
-# results/fig5_success.png (SAC vs SAC+Bayes). Finished runs (summary.json) are skipped, so it
-# resumes where it stopped.
+# results/fig5_success.png (SAC vs SAC+Bayes). Finished runs (summary.json) are skipped and a run
+# stopped midway continues from its last checkpoint, so it resumes where it stopped.
 #   scripts/reproduce.sh [--algos "ddpg td3 sac ppo"] [--variants "plain bayes"]
 #     [--tasks "FetchReach FetchPush FetchPickAndPlace FetchSlide"] [--seeds "1 2 3"]
 #     [--episodes 3000] [--eval-episodes 300] [--eval-algos sac] [--jobs N]
@@ -74,9 +74,16 @@ run_one() {  # name task algo variant seed port cpu (the run's agent and sim)
   cell_args "$2" "$3" "$4" "$5"
   local dir="$out/$name" log="$out/$name.log"
   if [ ! -f "$dir/summary.json" ]; then
-    rm -rf "$dir"
+    local start=("${cell[@]}")
+    # A run stopped midway continues from its last checkpoint (bdrl-launch --resume).
+    if [ -f "$dir/checkpoint.bnn" ] && [ -f "$dir/config.yaml" ]; then
+      start=(--resume "$dir")
+      echo "resuming $name from its checkpoint" >> "$log"
+    else
+      rm -rf "$dir"
+    fi
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$name" \
-      --cpus "$cpus" --progress 60 "${cell[@]}" >> "$log" 2>&1 || {
+      --cpus "$cpus" --progress 60 "${start[@]}" >> "$log" 2>&1 || {
         echo "FAILED $name (see $log)"; return 0; }
   fi
   case " $eval_algos " in *" $algo "*) ;; *) return 0 ;; esac
