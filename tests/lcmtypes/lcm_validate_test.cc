@@ -77,6 +77,7 @@ std::vector<Case> AllCases() {
           MakeCase(samples::Training()),
           MakeCase(samples::Reply()),
           MakeCase(samples::Request("request-run", 2, 13, 4)),
+          MakeCase(samples::RecordAck()),
           MakeCase(samples::Video())};
 }
 
@@ -87,7 +88,7 @@ LcmCheck ValidateCopy(const Case& c, const std::vector<uint8_t>& bytes, size_t s
 }
 
 TEST(LcmValidateTest, EveryTypeIsCovered) {
-  EXPECT_EQ(AllCases().size(), 13u);  // one per lcmtypes/*.lcm (lcmtypes_test pins the files)
+  EXPECT_EQ(AllCases().size(), 14u);  // one per lcmtypes/*.lcm (lcmtypes_test pins the files)
 }
 
 TEST(LcmValidateTest, ValidMessagesPassAndDecodeExactly) {
@@ -105,19 +106,14 @@ TEST(LcmValidateTest, ValidMessagesPassAndDecodeExactly) {
 
 TEST(LcmValidateTest, DefaultMessagesPass) {
   // Empty strings and zero counts everywhere: the smallest legitimate encodings.
-  const std::vector<Case> cases = {MakeCase(episode_data_t{}),
-                                   MakeCase(episode_summary_t{}),
-                                   MakeCase(evaluation_result_t{}),
-                                   MakeCase(heartbeat_t{}),
-                                   MakeCase(sim_batch_command_t{}),
-                                   MakeCase(sim_batch_observation_t{}),
-                                   MakeCase(sim_command_t{}),
-                                   MakeCase(sim_observation_t{}),
-                                   MakeCase(sim_state_t{}),
-                                   MakeCase(training_stats_t{}),
-                                   MakeCase(uncertainty_reply_t{}),
-                                   MakeCase(uncertainty_request_t{}),
-                                   MakeCase(video_t{})};
+  const std::vector<Case> cases = {
+      MakeCase(episode_data_t{}),      MakeCase(episode_summary_t{}),
+      MakeCase(evaluation_result_t{}), MakeCase(heartbeat_t{}),
+      MakeCase(sim_batch_command_t{}), MakeCase(sim_batch_observation_t{}),
+      MakeCase(sim_command_t{}),       MakeCase(sim_observation_t{}),
+      MakeCase(sim_state_t{}),         MakeCase(training_stats_t{}),
+      MakeCase(uncertainty_reply_t{}), MakeCase(uncertainty_request_t{}),
+      MakeCase(record_ack_t{}),        MakeCase(video_t{})};
   for (const Case& c : cases) {
     EXPECT_TRUE(c.decode(c.bytes.data(), c.bytes.size()).ok()) << c.name;
   }

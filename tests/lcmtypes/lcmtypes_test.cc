@@ -16,6 +16,7 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/record_ack_t.hpp"
 #include "bdrl/sim_batch_command_t.hpp"
 #include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
@@ -51,15 +52,18 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["episode_data_t"] = {0x612cbf6a6933ffa8ULL,
                              static_cast<uint64_t>(bdrl::episode_data_t::getHash()),
                              EncodedFingerprint<bdrl::episode_data_t>()};
-  types["episode_summary_t"] = {0xca85c3a9867fcc6eULL,
+  types["episode_summary_t"] = {0x1bc4bc1e272219d1ULL,
                                 static_cast<uint64_t>(bdrl::episode_summary_t::getHash()),
                                 EncodedFingerprint<bdrl::episode_summary_t>()};
-  types["evaluation_result_t"] = {0x7b8a5a21d9c37043ULL,
+  types["evaluation_result_t"] = {0xa524dcaf8edb8d60ULL,
                                   static_cast<uint64_t>(bdrl::evaluation_result_t::getHash()),
                                   EncodedFingerprint<bdrl::evaluation_result_t>()};
   types["heartbeat_t"] = {0x90169126a1b118faULL,
                           static_cast<uint64_t>(bdrl::heartbeat_t::getHash()),
                           EncodedFingerprint<bdrl::heartbeat_t>()};
+  types["record_ack_t"] = {0x66f6a5d28e8ce87fULL,
+                           static_cast<uint64_t>(bdrl::record_ack_t::getHash()),
+                           EncodedFingerprint<bdrl::record_ack_t>()};
   types["sim_batch_command_t"] = {0x2fb692afb6a12bdbULL,
                                   static_cast<uint64_t>(bdrl::sim_batch_command_t::getHash()),
                                   EncodedFingerprint<bdrl::sim_batch_command_t>()};

@@ -12,6 +12,7 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/record_ack_t.hpp"
 #include "bdrl/sim_batch_command_t.hpp"
 #include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
@@ -192,6 +193,15 @@ inline training_stats_t Training() {
   t.algorithm = "sac";
   t.updates = 1000;
   return t;
+}
+
+inline record_ack_t RecordAck() {
+  record_ack_t a{};
+  a.run_id = "ack-run";
+  a.timeline = 1700000000000000;
+  a.next_record = 42;
+  a.records = 42;
+  return a;
 }
 
 inline video_t Video() {

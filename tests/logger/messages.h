@@ -42,7 +42,7 @@ inline heartbeat_t Beat(const std::string& service, const std::string& instance,
 // Training episode `index` of `run_id`: return -50 + index (capped at 0), success every
 // `success_every`-th episode.
 inline episode_summary_t Episode(const std::string& run_id, int64_t index, int success_every = 2) {
-  episode_summary_t e;
+  episode_summary_t e{};
   e.utime = 1700000000000000 + index * 100000;
   e.run_id = run_id;
   e.task = "FetchPush";
@@ -81,7 +81,7 @@ inline training_stats_t Training(const std::string& run_id, const std::string& s
 }
 
 inline evaluation_result_t Evaluation(const std::string& run_id, int64_t episode) {
-  evaluation_result_t r;
+  evaluation_result_t r{};
   r.utime = 1700000000000000 + episode;
   r.run_id = run_id;
   r.episode = episode;
