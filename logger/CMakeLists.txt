@@ -1,9 +1,11 @@
-# bdrl_logger: the event-log writer/reader, CSV metrics and the recorder (no LCM library).
+# bdrl_logger: the event-log writer/reader, CSV metrics, the record ledger and audit, and the
+# recorder (no LCM library).
 # bdrl_dashboard: the dashboard model and its text layout (no LCM, no ncurses).
 # The executables are thin shells; ncurses is confined to curses_screen.cc.
-add_library(bdrl_logger event_log.cc csv_writer.cc run_filter.cc log_recorder.cc)
+add_library(bdrl_logger event_log.cc csv_writer.cc run_filter.cc record_ledger.cc log_recorder.cc)
 target_include_directories(bdrl_logger PUBLIC "${CMAKE_SOURCE_DIR}")
-target_link_libraries(bdrl_logger PUBLIC bdrl_common bdrl_lcmtypes PRIVATE bdrl_warnings)
+target_link_libraries(bdrl_logger PUBLIC bdrl_common bdrl_lcmtypes
+                      PRIVATE nlohmann_json::nlohmann_json bdrl_warnings)
 
 add_library(bdrl_dashboard dashboard_model.cc dashboard_layout.cc)
 target_link_libraries(bdrl_dashboard PUBLIC bdrl_logger PRIVATE bdrl_warnings)

@@ -95,6 +95,7 @@ void DashboardModel::OnHeartbeat(const heartbeat_t& beat, double now_s) {
 void DashboardModel::OnEpisode(const episode_summary_t& e) {
   RunState* run = RunFor(e.run_id);
   if (run == nullptr) return;
+  if (e.timeline != 0 && !run->records_seen.insert({e.timeline, e.record}).second) return;
   run->task = e.task;
   run->algorithm = e.algorithm;
   run->bayes = e.bayes;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -57,6 +58,9 @@ struct RunState {
   std::optional<training_stats_t> agent_train, bayes_train;
   std::optional<evaluation_result_t> last_eval;
   std::optional<video_t> last_video;
+  // (timeline, record) of the numbered episodes counted: the agent re-sends a record a logger
+  // lacks on the same channel, and the dashboard must not count it twice.
+  std::set<std::pair<int64_t, int64_t>> records_seen;
 };
 
 // True for names like decode_error, bad_action, not_reset, stale_seq, oversized, timeouts.

@@ -150,7 +150,10 @@ bool EventLogReader::ReadExact(void* out, size_t size) {
   return size == 0 || std::fread(out, 1, size, file_) == size;
 }
 
-std::optional<LogEvent> EventLogReader::Next() {
+std::optional<LogEvent> EventLogReader::Next() { return NextOn(nullptr); }
+
+std::optional<LogEvent> EventLogReader::NextOn(
+    const std::function<bool(const std::string&)>& want) {
   truncated_ = false;
   while (true) {
     std::clearerr(file_);
@@ -179,13 +182,26 @@ std::optional<LogEvent> EventLogReader::Next() {
     event.event_number = static_cast<int64_t>(GetBigEndian(h + 4, 8));
     event.timestamp_us = static_cast<int64_t>(GetBigEndian(h + 12, 8));
     event.channel.resize(channel_bytes);
-    event.data.resize(data_bytes);
-    if (!ReadExact(event.channel.data(), channel_bytes) ||
-        !ReadExact(event.data.data(), data_bytes)) {
+    if (!ReadExact(event.channel.data(), channel_bytes)) {
       truncated_ = true;
       return std::nullopt;
     }
-    offset_ += static_cast<long>(sizeof(h) + channel_bytes + data_bytes);
+    const long next = offset_ + static_cast<long>(sizeof(h) + channel_bytes + data_bytes);
+    if (want && !want(event.channel)) {
+      // Skipped unread, but only when the whole event is there: a cut-off one ends the file.
+      if (std::fseek(file_, 0, SEEK_END) != 0 || std::ftell(file_) < next) {
+        truncated_ = true;
+        return std::nullopt;
+      }
+      offset_ = next;
+      continue;
+    }
+    event.data.resize(data_bytes);
+    if (!ReadExact(event.data.data(), data_bytes)) {
+      truncated_ = true;
+      return std::nullopt;
+    }
+    offset_ = next;
     return event;
   }
 }

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -90,6 +91,9 @@ class EventLogReader {
   // The next whole event, or nullopt at the end of the file or of the whole events. When
   // the file grows later (a live log), a later call goes on from the same place.
   std::optional<LogEvent> Next();
+  // The next whole event on a channel `want` accepts; the data of the others is skipped
+  // unread, so scanning a large log for a few channels stays cheap.
+  std::optional<LogEvent> NextOn(const std::function<bool(const std::string&)>& want);
 
   bool truncated() const { return truncated_; }  // the last Next() met a partial event
   int64_t skipped_bytes() const { return skipped_bytes_; }

@@ -16,6 +16,10 @@
 namespace bdrl::logger {
 namespace {
 
+// A record stamped more than a day after its arrival has no believable timeline: an agent's
+// timeline is its start time. Clocks of two hosts may differ, but not by that much.
+constexpr int64_t kMaxTimelineLeadUs = int64_t{86400} * 1000000;
+
 void MakeDirectory(const std::string& path) {
   if (mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) {
     throw std::runtime_error("cannot create run folder '" + path + "': " + std::strerror(errno));
@@ -26,6 +30,12 @@ void MakeDirectory(const std::string& path) {
 template <typename Msg>
 bool Decode(const void* data, size_t size, Msg* msg) {
   return DecodeLcm(data, size, msg).ok();
+}
+
+// The record id of one row of `table`; unnumbered (timeline 0) when the row has none.
+RecordId RowId(const CsvTable& table, const CsvRow& row) {
+  const std::vector<RecordEntry> entries = RecordsOfRows(table.columns(), {row}, false);
+  return entries.empty() ? RecordId{} : entries.front().id;
 }
 
 }  // namespace
@@ -41,6 +51,46 @@ LogRecorder::LogRecorder(LogRecorderOptions options) : options_(std::move(option
   filtered_ = counters_.Register("filtered");
   rotations_ = counters_.Register("rotations");
   decode_error_ = counters_.Register("decode_error");
+  records_ = counters_.Register("records");
+  duplicates_ = counters_.Register("duplicates");
+  abandoned_ = counters_.Register("abandoned");
+  bad_record_ = counters_.Register("bad_record");
+  LoadHeld();
+}
+
+// What the run folder already holds, so that a restarted logger writes each record once.
+void LogRecorder::LoadHeld() {
+  const MetricsCsv& metrics = *metrics_;
+  for (const CsvTable* table :
+       {&metrics.episodes(), &metrics.evaluation(), &metrics.uncertainty(), &metrics.training()}) {
+    if (!table->legacy_path().empty()) {
+      notes_.push_back(table->path() + " had another layout: moved to " + table->legacy_path());
+    }
+    if (table->truncated_line()) {
+      notes_.push_back(table->path() + ": removed a last line cut off by a killed writer");
+    }
+  }
+  const auto learn = [this](const std::vector<RecordEntry>& entries, std::set<Key>* held) {
+    for (const RecordEntry& e : entries) {
+      if (timelines_.Learn(e.id)) held->insert(e.id.key());
+    }
+  };
+  learn(RecordsOfRows(metrics_->episodes().columns(), metrics_->episodes().ReadRows(), false),
+        &in_csv_);
+  learn(RecordsOfRows(metrics_->evaluation().columns(), metrics_->evaluation().ReadRows(), true),
+        &in_csv_);
+  learn(ReadCsvRecords(options_.run_dir + "/abandoned_episodes.csv", false), &in_abandoned_);
+  learn(ReadCsvRecords(options_.run_dir + "/abandoned_evaluation.csv", true), &in_abandoned_);
+  learn(ReadLogRecords(log_base(), options_.run_id), &in_log_);
+  if (!in_csv_.empty() || !in_log_.empty()) {
+    notes_.push_back("found " + std::to_string(in_csv_.size()) + " records in the CSVs and " +
+                     std::to_string(in_log_.size()) + " in the event log; newest timeline " +
+                     std::to_string(timelines_.latest()) + " from record " +
+                     std::to_string(timelines_.latest_start()));
+  }
+  AbandonSuperseded();  // rows a crash left behind a rewrite
+  ack_next_ = timelines_.latest_start();
+  AdvanceAck();
 }
 
 void LogRecorder::OnMessage(const std::string& channel, const void* data, size_t size,
@@ -56,9 +106,132 @@ void LogRecorder::OnMessage(const std::string& channel, const void* data, size_t
       counters_.Add(decode_error_);
       return;
   }
+  if (channel == kEpisodeChannel) {
+    episode_summary_t e;
+    if (Decode(data, size, &e) && IdOf(e).numbered()) {
+      OnRecord(
+          channel, data, size, receive_utime, IdOf(e), false,
+          [&] {
+            metrics_->Add(e);
+            ++episodes_;
+          },
+          EpisodeRow(e));
+      FlushAll(now_s);  // every record is on disk before it is acknowledged
+      SyncCounters();
+      return;
+    }
+  } else if (channel == kEvalChannel) {
+    evaluation_result_t r;
+    if (Decode(data, size, &r) && IdOf(r).numbered()) {
+      OnRecord(
+          channel, data, size, receive_utime, IdOf(r), true, [&] { metrics_->Add(r); },
+          EvaluationRow(r));
+      FlushAll(now_s);
+      SyncCounters();
+      return;
+    }
+  }
   if (!log_->Write(receive_utime, channel, data, size)) counters_.Add(dropped_);
   DecodeMetrics(channel, data, size, now_s);
   SyncCounters();
+}
+
+void LogRecorder::OnRecord(const std::string& channel, const void* data, size_t size,
+                           int64_t receive_utime, const RecordId& id, bool evaluation_result,
+                           const std::function<void()>& write_row, const CsvRow& abandoned_row) {
+  if (id.timeline > receive_utime + kMaxTimelineLeadUs) {
+    counters_.Add(bad_record_);
+    return;
+  }
+  const int64_t latest = timelines_.latest();
+  if (!timelines_.Learn(id)) {
+    counters_.Add(bad_record_);
+    return;
+  }
+  if (timelines_.latest() != latest) {
+    // A newer timeline (a resumed run's first record): what it redoes leaves the CSVs.
+    AbandonSuperseded();
+    ack_next_ = timelines_.latest_start();
+    ack_changed_ = true;
+  }
+  bool added = false;
+  if (in_log_.count(id.key()) == 0) {
+    if (log_->Write(receive_utime, channel, data, size)) {
+      in_log_.insert(id.key());
+      added = true;
+    } else {
+      counters_.Add(dropped_);
+    }
+  }
+  if (timelines_.Live(id)) {
+    if (in_csv_.count(id.key()) == 0) {
+      write_row();
+      in_csv_.insert(id.key());
+      counters_.Add(records_);
+      added = true;
+    }
+  } else if (in_abandoned_.count(id.key()) == 0) {
+    // A record of a timeline a resume has superseded, arriving late.
+    WriteAbandoned(evaluation_result, abandoned_row, id);
+    added = true;
+  }
+  if (!added) counters_.Add(duplicates_);
+  if (id.timeline == timelines_.latest()) AdvanceAck();
+  ack_changed_ = true;
+}
+
+void LogRecorder::AbandonSuperseded() {
+  const auto rewrite = [this](CsvTable& table, bool evaluation_result, bool keep_removed) {
+    const std::vector<CsvRow> removed = table.Rewrite([&](const CsvRow& row) {
+      const RecordId id = RowId(table, row);
+      return !id.numbered() || timelines_.Live(id);
+    });
+    for (const CsvRow& row : removed) {
+      const RecordId id = RowId(table, row);
+      in_csv_.erase(id.key());
+      if (keep_removed) WriteAbandoned(evaluation_result, row, id);
+    }
+  };
+  // Each row goes to its abandoned file before the file it leaves is replaced.
+  rewrite(metrics_->episodes(), false, true);
+  rewrite(metrics_->evaluation(), true, true);
+  rewrite(metrics_->uncertainty(), false, false);  // a view of episodes.csv's rows
+}
+
+void LogRecorder::WriteAbandoned(bool evaluation_result, const CsvRow& row, const RecordId& id) {
+  if (in_abandoned_.count(id.key()) != 0) return;
+  std::unique_ptr<CsvTable>& table =
+      evaluation_result ? abandoned_evaluation_ : abandoned_episodes_;
+  if (!table) {
+    table = std::make_unique<CsvTable>(
+        options_.run_dir +
+            (evaluation_result ? "/abandoned_evaluation.csv" : "/abandoned_episodes.csv"),
+        evaluation_result ? EvaluationColumns() : EpisodeColumns());
+  }
+  table->AddRow(row);
+  table->Flush();
+  in_abandoned_.insert(id.key());
+  counters_.Add(abandoned_);
+}
+
+void LogRecorder::AdvanceAck() {
+  const int64_t timeline = timelines_.latest();
+  while (in_csv_.count({timeline, ack_next_}) != 0 && in_log_.count({timeline, ack_next_}) != 0) {
+    ++ack_next_;
+  }
+}
+
+std::optional<record_ack_t> LogRecorder::TakeAck(int64_t utime, double now_s) {
+  if (!ack_changed_ && now_s - last_ack_s_ < kAckPeriodS) return std::nullopt;
+  ack_changed_ = false;
+  last_ack_s_ = now_s;
+  record_ack_t ack{};
+  ack.utime = utime;
+  ack.run_id = options_.run_id;
+  ack.timeline = timelines_.latest();
+  ack.next_record = ack_next_;
+  ack.records = static_cast<int64_t>(in_csv_.size());
+  return ack;
 }
 
 void LogRecorder::DecodeMetrics(const std::string& channel, const void* data, size_t size,

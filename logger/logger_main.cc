@@ -1,6 +1,7 @@
 // bdrl-logger: records every LCM message into runs/<run>/log.lcmlog.NN (a standard LCM event
-// log) and the run's CSV metrics; a thin shell around LogRecorder. SIGINT/SIGTERM close the
-// files cleanly; a heartbeat carries the counters.
+// log) and the run's CSV metrics, and acknowledges the agent's records on RECORD_ACK; a thin
+// shell around LogRecorder. SIGINT/SIGTERM close the files cleanly; a heartbeat carries the
+// counters.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -42,6 +43,7 @@ int Run(bdrl::logger::LogRecorderOptions options, const std::string& url,
                            bdrl::MonotonicSeconds());
       },
       kQueueCapacity);
+  for (const std::string& note : recorder.startup_notes()) spdlog::info("bdrl-logger: {}", note);
   spdlog::info("bdrl-logger: {} -> {}.NN on {}", channels, recorder.log_base(), bus.url());
   heartbeat.SetState(bdrl::heartbeat_t::STATE_OK, "logging to " + recorder.log().current_path());
 
@@ -51,6 +53,9 @@ int Run(bdrl::logger::LogRecorderOptions options, const std::string& url,
     bus.Handle(100);
     const double now = bdrl::MonotonicSeconds();
     recorder.Tick(now);
+    if (const auto ack = recorder.TakeAck(bdrl::WallMicros(), now)) {
+      bus.Publish(bdrl::logger::kRecordAckChannel, *ack);
+    }
     if (!heartbeat.Due(now)) continue;
     heartbeat.SetState(bdrl::heartbeat_t::STATE_OK, "logging to " + recorder.log().current_path());
     const double rate = static_cast<double>(recorder.log().events() - events_at_beat) /

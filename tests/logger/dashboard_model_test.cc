@@ -81,6 +81,20 @@ TEST(DashboardModelTest, MovingAverageAndLastHundredSuccess) {
   EXPECT_DOUBLE_EQ(TrailingMean({1, 2}, 5), 1.5);
 }
 
+// The agent re-sends a record the logger lacks on AGENT_EPISODE itself: the dashboard, which
+// hears both copies, counts it once.
+TEST(DashboardModelTest, ReSentRecordsAreCountedOnce) {
+  DashboardModel model;
+  for (int i = 0; i < 4; ++i) {
+    auto e = Episode("run", i);
+    e.record = i;
+    e.timeline = 1700000000000000;
+    model.OnEpisode(e);
+    if (i == 2) model.OnEpisode(e);
+  }
+  EXPECT_EQ(model.current_run()->returns.size(), 4u);
+}
+
 TEST(DashboardModelTest, RunInfoEtaLossesVideoAndEvaluationEpisodes) {
   DashboardOptions options;
   options.target_episodes = 40;

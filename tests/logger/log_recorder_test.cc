@@ -78,12 +78,13 @@ TEST(LogRecorderTest, WritesLogAndCsvsWithHeadersAndRowCounts) {
   EXPECT_EQ(Header(run + "/episodes.csv"),
             "utime,run_id,task,algorithm,bayes,seed,episode,env_id,evaluation,episode_return,"
             "success,length,env_steps,wall_time_s,mean_u_model,mean_u_aleatoric,mean_u_reward,"
-            "bayes_action_fraction,grasped_start");
+            "bayes_action_fraction,grasped_start,record,timeline,timeline_start");
   EXPECT_EQ(Header(run + "/uncertainty.csv"),
             "utime,run_id,episode,env_id,env_steps,mean_u_model,mean_u_aleatoric,mean_u_reward,"
-            "bayes_action_fraction");
+            "bayes_action_fraction,record,timeline,timeline_start");
   EXPECT_EQ(Header(run + "/evaluation.csv"),
-            "utime,run_id,episode,env_steps,num_episodes,success_rate,mean_return,std_return");
+            "utime,run_id,episode,env_steps,num_episodes,success_rate,mean_return,std_return,"
+            "record,timeline,timeline_start");
   EXPECT_EQ(Header(run + "/training.csv"),
             "utime,run_id,channel,source,algorithm,episode,env_steps,updates,actor_loss,"
             "critic_loss,mean_q,alpha,entropy,updates_per_s,env_steps_per_s,bayes_action_loss,"
