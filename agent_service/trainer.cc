@@ -160,12 +160,20 @@ void Trainer::AddDemonstration(const rl::Episode& e) {
   learner_->AddDemonstration(e, c);
 }
 
+void Trainer::BeginTimeline(int64_t timeline) {
+  timeline_ = timeline;
+  timeline_start_ = records_;
+}
+
 void Trainer::Publish(const EpisodeBatch& b, bool evaluation) {
   const EpisodeLabels labels{config_.run_id, spec_.task, config_.algorithm, config_.bayes,
                              config_.seed};
   for (int i = 0; i < b.n; ++i) {
-    const episode_summary_t s = MakeEpisodeSummary(b, i, evaluation, labels, env_steps_,
-                                                   MonotonicSeconds() - start_s_, WallMicros());
+    episode_summary_t s = MakeEpisodeSummary(b, i, evaluation, labels, env_steps_,
+                                             MonotonicSeconds() - start_s_, WallMicros());
+    s.record = records_++;
+    s.timeline = timeline_;
+    s.timeline_start = timeline_start_;
     if (!evaluation && !s.grasped_start) {
       returns_.push_back(s.episode_return);
       successes_.push_back(s.success ? 1 : 0);
@@ -247,6 +255,9 @@ evaluation_result_t Trainer::Evaluate(int n) {
   result.success_rate = static_cast<double>(successes) / n;
   result.mean_return = mean;
   result.std_return = std::sqrt(var);
+  result.record = records_++;
+  result.timeline = timeline_;
+  result.timeline_start = timeline_start_;
   if (observer_) observer_->OnEvaluation(result);
   return result;
 }

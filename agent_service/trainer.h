@@ -96,10 +96,24 @@ class Trainer {
   // Checkpoint: network and optimiser tensors, normalisers, counters, the random streams (the
   // trainer's and the algorithm's), the returns so far and the replay buffer, all exact, so a
   // run resumed at an episode boundary continues bit for bit as if it had not stopped (with
-  // the Bayesian selector off: bdrl-uncertainty keeps its own state). Written atomically.
+  // the Bayesian selector off: bdrl-uncertainty keeps its own state); and the record count and
+  // timeline. Written atomically.
   void SaveCheckpoint(const std::string& path);
-  // Throws std::runtime_error naming the file, also on a file of an older format.
+  // Throws std::runtime_error naming the file, also on a file of an older format. A checkpoint
+  // written before records were numbered loads with a record count of 0.
   void LoadCheckpoint(const std::string& path);
+
+  // Record numbering (episode_summary_t.record, .timeline, .timeline_start): every published
+  // summary and evaluation result takes the next number. BeginTimeline starts a new timeline
+  // at the current count: a new run at 0, a resumed one where its checkpoint stopped, so that
+  // the logger drops what the earlier process published after that checkpoint. The id must be
+  // larger than every earlier timeline of the run (the checkpoint's, timeline()).
+  void BeginTimeline(int64_t timeline);
+  // Numbers from 0 again: a resumed checkpoint whose records go to a run folder of their own.
+  void RestartRecords() { records_ = 0; }
+  int64_t records() const { return records_; }  // the next record's number
+  int64_t timeline() const { return timeline_; }
+  int64_t timeline_start() const { return timeline_start_; }
 
   int64_t episodes_done() const { return episodes_done_; }
   int64_t env_steps() const { return env_steps_; }
@@ -144,6 +158,7 @@ class Trainer {
   std::vector<float> inputs_, scratch_obs_, actions_;
   std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
+  int64_t records_ = 0, timeline_ = 0, timeline_start_ = 0;
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
   std::vector<double> returns_;
   std::vector<char> successes_;

@@ -1,6 +1,7 @@
 // Trainer checkpoints: the algorithm's tensors plus everything else a resumed run needs to go on
-// exactly (normalisers, counters, random streams, returns, the replay buffer), in one
-// named-tensor file (common/nn/serialize.h: atomic write, checksummed, all-or-nothing load).
+// exactly (normalisers, counters, random streams, returns, the replay buffer, the record count
+// and timeline), in one named-tensor file (common/nn/serialize.h: atomic write, checksummed,
+// all-or-nothing load).
 #include <algorithm>
 
 #include "agent_service/trainer.h"
@@ -32,6 +33,11 @@ struct TrainerState {
   }
 };
 
+// The record entries come last and are optional on load: checkpoints written before records
+// were numbered still resume.
+constexpr const char* kRecordsEntry = "trainer.records";
+constexpr const char* kTimelineEntry = "trainer.timeline";
+
 }  // namespace
 
 void Trainer::SaveCheckpoint(const std::string& path) {
@@ -51,6 +57,9 @@ void Trainer::SaveCheckpoint(const std::string& path) {
   rl::ReplayTensors replay;
   replay.Fill(learner_->replay());
   replay.Append(&tensors);
+  int64_t records = records_, timeline = timeline_;
+  tensors.push_back(nn::NamedTensor::Int64(kRecordsEntry, &records));
+  tensors.push_back(nn::NamedTensor::Int64(kTimelineEntry, &timeline));
   nn::SaveTensors(path, tensors);
 }
 
@@ -73,6 +82,11 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   rl::ReplayTensors replay;
   replay.Resize(static_cast<int>(replay_info.shape[0]), learner_->replay());
   replay.Append(&tensors);
+  int64_t records = 0, timeline = 0;
+  if (nn::FindTensor(info, kRecordsEntry) != nullptr) {
+    tensors.push_back(nn::NamedTensor::Int64(kRecordsEntry, &records));
+    tensors.push_back(nn::NamedTensor::Int64(kTimelineEntry, &timeline));
+  }
   nn::LoadTensors(path, tensors);  // names, dtypes and shapes checked against ours
   // Decode everything before applying any of it.
   nn::Rng rng, alg_rng;
@@ -93,6 +107,9 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   successes_.assign(t.successes.size(), 0);
   for (size_t i = 0; i < successes_.size(); ++i) successes_[i] = t.successes[i] != 0 ? 1 : 0;
   replay.StoreInto(&learner_->replay());
+  records_ = records;
+  timeline_ = timeline;
+  timeline_start_ = records;
 }
 
 }  // namespace bdrl::agent

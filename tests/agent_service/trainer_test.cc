@@ -11,8 +11,8 @@
 
 #include "agent_service/agent_options.h"
 #include "agent_service/algorithms/sac.h"
-#include "common/config_schema.h"
 #include "agent_service/point_mass_env.h"
+#include "common/config_schema.h"
 #include "common/nn/serialize.h"
 
 namespace bdrl::agent {
@@ -139,6 +139,92 @@ TEST(TrainerTest, ResumedRunContinuesBitForBit) {
   const auto ra = a->Evaluate(6);
   const auto rb = b->Evaluate(6);
   EXPECT_EQ(ra.mean_return, rb.mean_return);
+}
+
+TEST(TrainerTest, SummariesAndEvaluationResultsShareOneRecordSequence) {
+  PointMassEnv env({});
+  Recorder rec;
+  auto trainer = MakeTrainer(env, &rec);
+  trainer->BeginTimeline(1700000000000000);
+  trainer->Train(2);     // 4 training episodes: records 0-3
+  trainer->Evaluate(3);  // 2 batches of 2 episodes (4-7), then the result (8)
+  ASSERT_EQ(rec.summaries.size(), 8u);
+  for (size_t i = 0; i < rec.summaries.size(); ++i) {
+    EXPECT_EQ(rec.summaries[i].record, static_cast<int64_t>(i));
+    EXPECT_EQ(rec.summaries[i].timeline, 1700000000000000);
+    EXPECT_EQ(rec.summaries[i].timeline_start, 0);
+  }
+  ASSERT_EQ(rec.evals.size(), 1u);
+  EXPECT_EQ(rec.evals[0].record, 8);
+  EXPECT_EQ(rec.evals[0].timeline, 1700000000000000);
+  EXPECT_EQ(trainer->records(), 9);
+}
+
+// A resume continues the numbers where its checkpoint stopped, in a new timeline that starts
+// there; what the killed process numbered after the checkpoint is what the logger abandons.
+TEST(TrainerTest, CheckpointKeepsTheRecordCountAndTimeline) {
+  const std::string path = ::testing::TempDir() + "/trainer_records.bnn";
+  PointMassEnv env_a({}), env_b({});
+  Recorder rec_b;
+  auto a = MakeTrainer(env_a, nullptr);
+  a->BeginTimeline(1700000000000000);
+  a->Train(2);
+  a->Evaluate(2);
+  a->SaveCheckpoint(path);  // 4 episodes, 2 evaluation episodes, 1 result
+  a->Train(1);
+  auto b = MakeTrainer(env_b, &rec_b);
+  b->LoadCheckpoint(path);
+  EXPECT_EQ(b->records(), 7);
+  EXPECT_EQ(b->timeline(), 1700000000000000);
+  b->BeginTimeline(b->timeline() + 5);
+  b->Train(1);
+  ASSERT_EQ(rec_b.summaries.size(), 2u);
+  EXPECT_EQ(rec_b.summaries[0].record, 7);
+  EXPECT_EQ(rec_b.summaries[0].timeline, 1700000000000005);
+  EXPECT_EQ(rec_b.summaries[0].timeline_start, 7);
+  EXPECT_EQ(rec_b.summaries[0].episode, 4);
+  b->RestartRecords();  // a run folder of its own
+  b->BeginTimeline(b->timeline() + 1);
+  EXPECT_EQ(b->Evaluate(2).record, 2);
+  EXPECT_EQ(rec_b.summaries.back().timeline_start, 0);
+}
+
+// Checkpoints written before records were numbered lack the two entries; they still resume.
+TEST(TrainerTest, CheckpointWithoutRecordEntriesLoadsWithCountZero) {
+  const std::string path = ::testing::TempDir() + "/trainer_unnumbered.bnn";
+  PointMassEnv env_a({}), env_b({});
+  auto a = MakeTrainer(env_a, nullptr);
+  a->BeginTimeline(1700000000000000);
+  a->Train(2);
+  a->SaveCheckpoint(path);
+  // Copy every entry but the record ones into a file of their own.
+  std::vector<nn::TensorInfo> info = nn::ReadTensorInfo(path);
+  std::vector<nn::Matrix> matrices(info.size());
+  std::vector<std::vector<int64_t>> ints(info.size());
+  std::vector<std::vector<uint64_t>> uints(info.size());
+  std::vector<nn::NamedTensor> all, kept;
+  for (size_t i = 0; i < info.size(); ++i) {
+    const nn::TensorInfo& t = info[i];
+    if (t.dtype == nn::DType::kFloat32) {
+      matrices[i].resize(t.shape[0], t.shape[1]);
+      all.emplace_back(t.name, &matrices[i]);
+    } else if (t.dtype == nn::DType::kInt64) {
+      ints[i].resize(t.size());
+      all.push_back(nn::NamedTensor::Int64(t.name, &ints[i]));
+    } else {
+      uints[i].resize(t.size());
+      all.push_back(nn::NamedTensor::Uint64(t.name, &uints[i]));
+    }
+    if (t.name != "trainer.records" && t.name != "trainer.timeline") kept.push_back(all.back());
+  }
+  nn::LoadTensors(path, all);
+  ASSERT_EQ(kept.size() + 2, all.size());
+  nn::SaveTensors(path, kept);
+  auto b = MakeTrainer(env_b, nullptr);
+  b->LoadCheckpoint(path);
+  EXPECT_EQ(b->episodes_done(), 4);
+  EXPECT_EQ(b->records(), 0);
+  EXPECT_EQ(b->timeline(), 0);
 }
 
 TEST(TrainerTest, CheckpointOfAnOlderFormatIsRejected) {
