@@ -59,6 +59,9 @@ int main(int argc, char** argv) {
   app.add_option("--resume", cli.run.resume, "run folder to continue from its checkpoint");
   app.add_option("--eval", cli.run.eval, "only run N deterministic episodes (with --resume)");
   app.add_option("--lcm-url", cli.run.url, "LCM URL (default: $LCM_DEFAULT_URL)");
+  app.add_option("--record-drain", cli.run.record_drain_s,
+                 "at the end, wait up to S s for bdrl-logger to acknowledge every record")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--print-config", cli.print_config, "print the effective config and exit");
   CLI11_PARSE(app, argc, argv);
   if (!task.empty()) shortcuts["task"] = task;

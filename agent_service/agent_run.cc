@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -15,8 +16,10 @@
 #include <vector>
 
 #include "agent_service/env_adapters.h"
+#include "agent_service/record_outbox.h"
 #include "agent_service/run_summary.h"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/record_ack_t.hpp"
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
@@ -27,12 +30,25 @@
 namespace bdrl::agent {
 namespace {
 
-// Publishes what the trainer produces; counts for the heartbeat.
+constexpr const char* kRecordAckChannel = "RECORD_ACK";  // logger/record_ledger.h
+
+template <typename Msg>
+std::vector<uint8_t> Encode(const Msg& msg) {
+  std::vector<uint8_t> bytes(static_cast<size_t>(msg.getEncodedSize()));
+  if (msg.encode(bytes.data(), 0, static_cast<int>(bytes.size())) !=
+      static_cast<int>(bytes.size())) {
+    throw std::runtime_error(std::string("cannot encode ") + Msg::getTypeName());
+  }
+  return bytes;
+}
+
+// Publishes what the trainer produces; counts for the heartbeat. The records (summaries and
+// evaluation results) also go into the outbox until bdrl-logger acknowledges them.
 class LcmObserver : public TrainerObserver {
  public:
   explicit LcmObserver(LcmBus& bus) : bus_(bus) {}
   void OnEpisode(const episode_summary_t& s, const episode_data_t* d) override {
-    bus_.Publish("AGENT_EPISODE", s);
+    PublishRecord("AGENT_EPISODE", s.record, Encode(s));
     if (d != nullptr) bus_.Publish("AGENT_EPISODE_DATA", *d);
     std::lock_guard<std::mutex> lock(mutex);
     last = s;
@@ -43,21 +59,33 @@ class LcmObserver : public TrainerObserver {
   }
   void OnTrainStats(const training_stats_t& s) override { bus_.Publish("AGENT_TRAIN", s); }
   void OnEvaluation(const evaluation_result_t& r) override {
-    bus_.Publish("AGENT_EVAL", r);
+    PublishRecord("AGENT_EVAL", r.record, Encode(r));
     spdlog::info("evaluation after {} episodes: success {:.1f} %, return {:.2f} +- {:.2f}",
                  r.episode, 100.0 * r.success_rate, r.mean_return, r.std_return);
   }
   std::mutex mutex;
+  std::condition_variable acknowledged;  // the outbox shrank
+  std::unique_ptr<RecordOutbox> outbox;  // set before the first record
   episode_summary_t last{};
   int64_t episodes = 0;
   double recent_success = 0.0;
 
  private:
+  void PublishRecord(const char* channel, int64_t record, std::vector<uint8_t> bytes) {
+    // Into the outbox first: the acknowledgement may come back before PublishRaw returns.
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      outbox->Add(record, channel, bytes, MonotonicSeconds());
+    }
+    bus_.PublishRaw(channel, bytes.data(), static_cast<int>(bytes.size()));
+  }
+
   LcmBus& bus_;
 };
 
-// The agent's heartbeat, on a bus and a thread of its own: a long update phase must not silence
-// it. Beats from construction until Stop() (or destruction).
+// The agent's heartbeat and the logger's acknowledgements, on a bus and a thread of their own: a
+// long update phase must not silence the beat, nor hold back the re-sending of records a logger
+// lacks. Runs from construction until Stop() (or destruction).
 class HeartbeatThread {
  public:
   HeartbeatThread(const std::string& url, const AgentOptions& o, LcmObserver& observer,
@@ -81,14 +109,31 @@ class HeartbeatThread {
     LcmBus bus(url);
     Heartbeat beat("bdrl-agent", instance, run_id);
     CounterSet counters;
+    bus.Subscribe<record_ack_t>(
+        kRecordAckChannel,
+        [this, &bus, &run_id](const std::string&, const record_ack_t& ack) {
+          if (ack.run_id != run_id) return;
+          std::vector<RecordOutbox::Message> resend;
+          {
+            std::lock_guard<std::mutex> lock(observer_.mutex);
+            if (!observer_.outbox) return;
+            resend = observer_.outbox->OnAck(ack.timeline, ack.next_record, MonotonicSeconds());
+          }
+          observer_.acknowledged.notify_all();
+          for (const auto& m : resend) {
+            bus.PublishRaw(m.channel, m.bytes.data(), static_cast<int>(m.bytes.size()));
+          }
+        },
+        nullptr, 1000);
     while (!done_) {
       const double now = MonotonicSeconds();
       if (beat.Due(now)) {
         Update(&beat, &counters);
         beat.Tick(bus, now, counters, 0.0);
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // beat cadence, not a wait
+      bus.Handle(50);  // acknowledgements; returns at the latest after the beat cadence
     }
+    Update(&beat, &counters);  // the final counts, on the last beat
     beat.SetState(heartbeat_t::STATE_STOPPED, "stopped");
     beat.Tick(bus, MonotonicSeconds(), counters, 0.0);
   }
@@ -103,6 +148,16 @@ class HeartbeatThread {
     counters->Add("bayes_degraded_steps", degraded - counters->Get("bayes_degraded_steps"));
     counters->Add("episodes", observer_.episodes - counters->Get("episodes"));
     counters->Add("sim_retransmits", sim_.retransmits() - counters->Get("sim_retransmits"));
+    if (const RecordOutbox* o = observer_.outbox.get()) {
+      const auto set = [counters](const char* name, int64_t value) {
+        counters->Add(name, value - counters->Get(name));
+      };
+      set("records", o->published());
+      set("records_acked", o->acknowledged());
+      set("records_resent", o->resent());
+      set("records_dropped", o->dropped());
+      set("records_unacked", static_cast<int64_t>(o->pending()));
+    }
   }
 
   LcmObserver& observer_;
@@ -199,6 +254,51 @@ void Train(const AgentOptions& o, const std::filesystem::path& run_dir,
       r.mean_return, run_dir.c_str());
 }
 
+// Waits up to timeout_s for bdrl-logger to acknowledge every record (the heartbeat thread
+// re-sends what it lacks). No wait when no logger has ever acknowledged one: the agent was
+// started without one.
+void DrainRecords(LcmObserver& observer, double timeout_s) {
+  std::unique_lock<std::mutex> lock(observer.mutex);
+  RecordOutbox& outbox = *observer.outbox;
+  if (outbox.pending() == 0) return;
+  if (!outbox.heard()) {
+    spdlog::warn("no bdrl-logger acknowledged any record: records {} unacknowledged",
+                 outbox.DescribePending());
+    return;
+  }
+  spdlog::info("waiting up to {:.0f} s for bdrl-logger to acknowledge records {}", timeout_s,
+               outbox.DescribePending());
+  const double deadline = MonotonicSeconds() + timeout_s;
+  while (outbox.pending() > 0 && !StopRequested() && MonotonicSeconds() < deadline) {
+    // Slices, so that a stop signal ends the wait promptly.
+    observer.acknowledged.wait_for(lock, std::chrono::milliseconds(100));
+  }
+  if (outbox.pending() > 0) {
+    spdlog::error(
+        "bdrl-logger did not acknowledge records {} within {:.0f} s: the run's records are short",
+        outbox.DescribePending(), timeout_s);
+  } else {
+    spdlog::info("bdrl-logger acknowledged every record");
+  }
+}
+
+// runs/<run>/records.json, after the drain.
+void WriteRecords(const std::filesystem::path& run_dir, LcmObserver& observer,
+                  const Trainer& trainer, int64_t first_episode) {
+  std::lock_guard<std::mutex> lock(observer.mutex);
+  RecordCount c;
+  c.records = trainer.records();
+  c.first_episode = first_episode;
+  c.episodes = trainer.episodes_done();
+  c.timeline = trainer.timeline();
+  c.timeline_start = trainer.timeline_start();
+  c.published = observer.outbox->published();
+  c.acknowledged = observer.outbox->acknowledged();
+  c.resent = observer.outbox->resent();
+  c.unacknowledged = observer.outbox->DescribePending();
+  WriteRecordCount((run_dir / "records.json").string(), c);
+}
+
 // The run's work (evaluation only, or training); returns the exit code.
 int Work(const AgentOptions& o, const AgentRunOptions& run, const std::filesystem::path& run_dir,
          const std::string& config_yaml, Trainer& trainer, HeartbeatThread& beat) {
@@ -256,12 +356,29 @@ int RunAgent(AgentOptions& o, const ConfigSchema& schema, const AgentRunOptions&
   Trainer trainer(o.trainer, env, std::move(algo.off_policy), std::move(algo.on_policy), &observer);
   const std::unique_ptr<uncertainty::BayesClient> bayes = MakeBayesClient(bus, o);
   if (bayes) trainer.set_action_selector(bayes.get());
+  int64_t first_episode = 0;  // the first training episode this run folder holds
   if (!run.resume.empty()) {
     trainer.LoadCheckpoint(run.resume + "/checkpoint.bnn");
-    spdlog::info("resumed {} at episode {}", run.resume, trainer.episodes_done());
+    spdlog::info("resumed {} at episode {}, record {}", run.resume, trainer.episodes_done(),
+                 trainer.records());
+    std::error_code ec;
+    // Another folder (an evaluation of a finished run) holds records of its own, from 0; so
+    // does a checkpoint from before records were numbered (timeline 0), whose run's CSVs the
+    // logger moves aside (logger/csv_writer.h).
+    if (!std::filesystem::equivalent(run.resume, run_dir, ec) || trainer.timeline() == 0) {
+      trainer.RestartRecords();
+      first_episode = trainer.episodes_done();
+    }
   }
+  // Larger than every earlier timeline of the run even if the clock went back.
+  trainer.BeginTimeline(std::max(WallMicros(), trainer.timeline() + 1));
+  observer.outbox = std::make_unique<RecordOutbox>(trainer.timeline());
   HeartbeatThread beat(run.url, o, observer, bayes.get(), env.client());
   const int rc = Work(o, run, run_dir, config_yaml, trainer, beat);
+  if (!StopRequested()) {
+    DrainRecords(observer, run.record_drain_s);
+    WriteRecords(run_dir, observer, trainer, first_episode);
+  }
   beat.Stop();
   return rc;
 }

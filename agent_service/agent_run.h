@@ -15,11 +15,16 @@ struct AgentRunOptions {
   std::string resume;  // run folder to continue from its checkpoint ("" = a new run)
   std::string url;     // LCM URL ("" = $LCM_DEFAULT_URL)
   int eval = 0;        // > 0: only this many deterministic episodes, no training
+  // At the end, wait up to this long for bdrl-logger to acknowledge every record (re-sending
+  // what it lacks); long enough for bdrl-launch to replace a hung logger (30 s).
+  double record_drain_s = 60.0;
 };
 
 // Runs `options` (its run_name is set when empty); `schema` is bound to `options` and gives the
-// run's config.yaml. Returns the exit code: 0, 1 (no bdrl-sim, or an error), 3 (bdrl-sim stopped
-// answering; the checkpoint is saved). Throws for errors before the training starts.
+// run's config.yaml. At the end, after the records are acknowledged or record_drain_s passed,
+// writes the run folder's records.json (the count the logger's files must match). Returns the
+// exit code: 0, 1 (no bdrl-sim, or an error), 3 (bdrl-sim stopped answering; the checkpoint is
+// saved). Throws for errors before the training starts.
 int RunAgent(AgentOptions& options, const ConfigSchema& schema, const AgentRunOptions& run);
 
 }  // namespace bdrl::agent

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "common/run_identity.h"
+
 namespace bdrl::agent {
 
 void SummarizeReturns(const std::vector<double>& r, const std::vector<char>& s, RunSummary* out) {
@@ -45,6 +47,20 @@ void WriteRunSummary(const std::string& path, const RunSummary& s) {
   out << j.dump(2) << "\n";
   out.close();
   if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+void WriteRecordCount(const std::string& path, const RecordCount& c) {
+  nlohmann::ordered_json j;
+  j["records"] = c.records;
+  j["first_episode"] = c.first_episode;
+  j["episodes"] = c.episodes;
+  j["timeline"] = c.timeline;
+  j["timeline_start"] = c.timeline_start;
+  j["published"] = c.published;
+  j["acknowledged"] = c.acknowledged;
+  j["resent"] = c.resent;
+  j["unacknowledged"] = c.unacknowledged;
+  WriteFileAtomically(path, j.dump(2) + "\n");
 }
 
 }  // namespace bdrl::agent

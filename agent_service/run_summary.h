@@ -29,4 +29,20 @@ void SummarizeReturns(const std::vector<double>& returns, const std::vector<char
 // Writes `summary` as a JSON object; throws std::runtime_error when the file cannot be written.
 void WriteRunSummary(const std::string& path, const RunSummary& summary);
 
+// runs/<run>/records.json: what the agent published into the run folder, written by every
+// bdrl-agent process that ends by itself, after bdrl-logger acknowledged its records (or the
+// wait for that ran out). bdrl-launch checks the folder's CSVs and event log against it
+// (logger/record_ledger.h reads it).
+struct RecordCount {
+  int64_t records = 0;        // the folder holds records 0 .. records-1
+  int64_t first_episode = 0;  // and training episodes first_episode .. episodes-1
+  int64_t episodes = 0;
+  int64_t timeline = 0, timeline_start = 0;  // this process's timeline
+  int64_t published = 0, acknowledged = 0;   // by this process
+  int64_t resent = 0;                        // re-sent to a logger that lacked them
+  std::string unacknowledged;                // record numbers, e.g. "100-149" ("" when none)
+};
+// Written atomically; throws std::runtime_error when the file cannot be written.
+void WriteRecordCount(const std::string& path, const RecordCount& count);
+
 }  // namespace bdrl::agent
