@@ -18,6 +18,7 @@
 #include "common/lcm_bus.h"
 #include "common/run_identity.h"
 #include "common/signals.h"
+#include "logger/record_ledger.h"
 #include "sim_service/sim_protocol.h"
 
 namespace bdrl::launcher {
@@ -91,8 +92,15 @@ int RunController::Run() {
   DrainRenderer(rc);
   for (const auto& name : sup_.StopAll()) spdlog::info("stopped {}", name);
   const bool summary = std::filesystem::exists(plan_.run_dir + "/summary.json");
-  spdlog::info("run folder {}: {}", plan_.run_dir,
-               summary ? "complete (summary.json written)" : "no summary.json (run not finished)");
+  std::string records;
+  if (rc == 0 && !CheckRecords(&records)) {
+    spdlog::error("run folder {}: NOT complete: {}", plan_.run_dir, records);
+    rc = kRecordsShortExit;
+  } else {
+    spdlog::info("run folder {}: {}{}", plan_.run_dir,
+                 summary ? "complete (summary.json written" : "no summary.json (run not finished",
+                 records.empty() ? ")" : "; " + records + ")");
+  }
   std::printf("run_dir=%s\n", plan_.run_dir.c_str());
   return rc;
 }
@@ -207,6 +215,8 @@ int RunController::RunAgent() {
   int rc = 0;
   if (!StopRequested() && gave_up_ < 0) {
     spdlog::info("all services beating; starting bdrl-agent (log {})", plan_.agent.log_path);
+    // The agent writes a new one at its end; an earlier process's must not stand in for it.
+    std::filesystem::remove(plan_.run_dir + "/records.json");
     sup_.Start(agent_);
     if (dash_ != SIZE_MAX) {
       console_->set_level(spdlog::level::off);  // the dashboard owns the terminal
@@ -263,6 +273,28 @@ void RunController::DrainRenderer(int rc) {
     if (done >= recorded_) break;
   }
   spdlog::info("bdrl-render: {} of {} recorded episodes done", done, recorded_);
+}
+
+bool RunController::CheckRecords(std::string* verdict) {
+  const std::string path = plan_.run_dir + "/records.json";
+  const auto expected = logger::ReadRecordExpectation(path);
+  if (!expected) {
+    *verdict = "records short: bdrl-agent wrote no readable " + path +
+               ", so its records cannot be checked";
+    return false;
+  }
+  const logger::RecordAudit audit =
+      logger::AuditRunRecords(plan_.run_dir, plan_.run_name, *expected);
+  if (!audit.ok()) {
+    *verdict = "records short: " + audit.Describe();
+    return false;
+  }
+  *verdict = std::to_string(expected->records) +
+             " records, each once in the CSVs and the event log" +
+             (audit.abandoned > 0 ? ", " + std::to_string(audit.abandoned) +
+                                        " rows of abandoned timelines in abandoned_*.csv"
+                                  : "");
+  return true;
 }
 
 // One round of LCM and supervision; reports the services' deaths, hangs and restarts (the

@@ -1,7 +1,8 @@
 // RunController: one whole run of bdrl-launch. Reads the agent's effective configuration, makes
 // the run plan, starts the services and waits for their heartbeats, runs bdrl-agent (and
-// bdrl-dashboard), restarts a service that dies, lets bdrl-render finish the recorded videos and
-// reports the run folder. The LCM side of the launcher; bdrl_launcher below it has no LCM.
+// bdrl-dashboard), restarts a service that dies, lets bdrl-render finish the recorded videos,
+// checks the run folder's records against the agent's count and reports the run folder. The LCM
+// side of the launcher; bdrl_launcher below it has no LCM.
 #pragma once
 
 #include <cstddef>
@@ -26,6 +27,10 @@ class LcmBus;
 }  // namespace bdrl
 
 namespace bdrl::launcher {
+
+// Exit status of a run whose agent succeeded but whose run folder lacks records, or holds some
+// twice (episodes.csv, evaluation.csv or the event log against the agent's records.json).
+inline constexpr int kRecordsShortExit = 4;
 
 struct RunControlOptions {
   LaunchOptions launch;
@@ -53,8 +58,9 @@ class RunController {
   RunController(const RunController&) = delete;
   RunController& operator=(const RunController&) = delete;
 
-  // The run from start to end; returns the process exit code (the agent's, 128 + signal, or 1
-  // when a service gave up or never beat). Throws on a bad plan or a failed fork.
+  // The run from start to end; returns the process exit code (the agent's, 128 + signal, 1
+  // when a service gave up or never beat, kRecordsShortExit). Throws on a bad plan or a failed
+  // fork.
   int Run();
 
  private:
@@ -67,6 +73,9 @@ class RunController {
   bool StartServices();  // false: a service sent no heartbeat in time
   int RunAgent();
   void DrainRenderer(int rc);
+  // After a successful agent and every service stopped: false (with the shortfall in the launch
+  // log) when the folder's records do not match the agent's records.json.
+  bool CheckRecords(std::string* verdict);
   void Pump();
 
   RunControlOptions options_;

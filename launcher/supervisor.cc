@@ -159,6 +159,7 @@ int Supervisor::Stop(size_t index) {
   const pid_t target = s.spec.own_process_group ? -s.pid : s.pid;
   int status = 0;
   kill(target, SIGTERM);
+  kill(target, SIGCONT);  // a stopped (SIGSTOP) service handles the SIGTERM only once running
   if (!WaitFor(s.pid, s.spec.stop_timeout_s, &status)) {
     kill(target, SIGKILL);
     waitpid(s.pid, &status, 0);

@@ -1,6 +1,7 @@
 // The launcher's process supervision and run plan, with real short-lived processes and no LCM:
 // a dying service is restarted within its budget and then given up on; the agent is never
-// restarted; StopAll goes in reverse start order and SIGKILLs a service that ignores SIGTERM;
+// restarted; StopAll goes in reverse start order and SIGKILLs a service that ignores SIGTERM; a
+// stopped service is continued so that it handles SIGTERM;
 // every service of a plan gets the same run id and run folder; the agent and its sim share one
 // pinned CPU and a child really runs with the CPU affinity its spec names.
 #include <gtest/gtest.h>
@@ -187,6 +188,27 @@ TEST(LauncherSupervisor, StopAllInReverseStartOrderAndKillsAStubbornService) {
   for (pid_t p : pids) EXPECT_NE(kill(p, 0), 0) << "pid " << p << " still there";
   for (size_t i = 0; i < sup.size(); ++i) EXPECT_FALSE(sup.running(i));
   EXPECT_TRUE(sup.Poll(Now() + 100.0).empty());  // stopped services are not restarted
+}
+
+// A stopped service (SIGSTOP: a debugger, a fault test) acts on SIGTERM only once it runs again:
+// Stop continues it, so it exits through its own handler instead of waiting out the timeout for
+// SIGKILL.
+TEST(LauncherSupervisor, StopEndsAStoppedServiceThroughItsHandler) {
+  const std::string ready = ::testing::TempDir() + "/launcher_stopped_ready";
+  std::remove(ready.c_str());
+  Supervisor sup;
+  ServiceSpec spec =
+      Shell("logger", "trap 'exit 0' TERM; : > " + ready + "; while :; do sleep 0.05; done");
+  spec.stop_timeout_s = 5.0;
+  const size_t i = sup.Add(spec);
+  sup.Start(i);
+  PollUntil(sup, [&] { return static_cast<bool>(std::ifstream(ready)); });
+  ASSERT_TRUE(std::ifstream(ready)) << "the shell did not set its trap";
+  ASSERT_EQ(kill(-sup.pid(i), SIGSTOP), 0);
+  const double t0 = Now();
+  const int status = sup.Stop(i);
+  EXPECT_LT(Now() - t0, 4.0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << DescribeStatus(status);
 }
 
 TEST(LauncherSupervisor, FailedExecShowsAsExit127) {
