@@ -12,7 +12,7 @@ set(BDRL_TEST_LIBS_sim_service bdrl_sim_env bdrl_sim_server bdrl_sim_endpoint bd
 set(BDRL_TEST_LIBS_render_service bdrl_render bdrl_render_endpoint)
 set(BDRL_TEST_LIBS_agent_service bdrl_agent bdrl_agent_envs nlohmann_json::nlohmann_json)
 set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs bdrl_uncertainty
-    bdrl_launcher nlohmann_json::nlohmann_json)
+    bdrl_launcher bdrl_logger nlohmann_json::nlohmann_json)
 set(BDRL_TEST_LIBS_logger bdrl_dashboard bdrl_logger bdrl_transport)
 set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_uncertainty_client
     bdrl_uncertainty_options bdrl_transport)
