@@ -52,7 +52,7 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["episode_data_t"] = {0x612cbf6a6933ffa8ULL,
                              static_cast<uint64_t>(bdrl::episode_data_t::getHash()),
                              EncodedFingerprint<bdrl::episode_data_t>()};
-  types["episode_summary_t"] = {0x1bc4bc1e272219d1ULL,
+  types["episode_summary_t"] = {0xef0cebd925c52364ULL,
                                 static_cast<uint64_t>(bdrl::episode_summary_t::getHash()),
                                 EncodedFingerprint<bdrl::episode_summary_t>()};
   types["evaluation_result_t"] = {0xa524dcaf8edb8d60ULL,
