@@ -42,6 +42,10 @@ bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy
                       (reply->status == uncertainty_reply_t::STATUS_OK ||
                        reply->status == uncertainty_reply_t::STATUS_WARMING_UP);
   if (!usable) return false;
+  // A decoded reply always holds them (num_envs rows); one built in process may leave them
+  // empty, and then a_hat stays the policy's action and g(a_hat) 0.
+  const bool has_diagnostics =
+      reply->mean_action.size() == un && reply->mean_advantage.size() == un;
   for (size_t i = 0; i < un; ++i) {
     for (int k = 0; k < action_dim; ++k) {
       const float a = reply->action[i][static_cast<size_t>(k)];
@@ -49,8 +53,7 @@ bool ApplyUncertaintyReply(const uncertainty_reply_t* reply, const float* policy
         out->action[i * static_cast<size_t>(action_dim) + static_cast<size_t>(k)] =
             std::clamp(a, -1.0f, 1.0f);
     }
-    // Older peers send no diagnostics: their rows stay the policy's action and 0.
-    if (reply->mean_action.size() == un && reply->mean_advantage.size() == un) {
+    if (has_diagnostics) {
       for (int k = 0; k < action_dim; ++k) {
         const float a = reply->mean_action[i][static_cast<size_t>(k)];
         if (std::isfinite(a))
