@@ -5,7 +5,7 @@
 # bdrl-sim. bdrl_uncertainty_endpoint: the service's LCM side and threads. bdrl-uncertainty: the
 # options around them.
 add_library(bdrl_uncertainty bayesian_network.cc bayesian_trainer.cc hindsight_return_replay.cc
-            metropolis_hastings_selector.cc return_distribution.cc lockstep.cc
+            metropolis_hastings_selector.cc policy_targets.cc return_distribution.cc lockstep.cc
             reference_tracker.cc reply_cache.cc uncertainty_estimator.cc uncertainty_server.cc)
 target_include_directories(bdrl_uncertainty PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_uncertainty PUBLIC bdrl_rl bdrl_nn bdrl_common bdrl_lcmtypes

@@ -24,7 +24,8 @@ BayesianTrainer::BayesianTrainer(BayesianNetwork& net, int obs_dim, int goal_dim
       obs_norm_(obs_dim),
       goal_norm_(goal_dim),
       rng_(seed * 0x9E3779B97F4A7C15ull + 29),
-      adam_(net.parameters(), nn::AdamConfig{config.lr, 0.9f, 0.999f, 1e-8f, config.weight_decay}) {
+      adam_(net.parameters(), nn::AdamConfig{config.lr, 0.9f, 0.999f, 1e-8f, config.weight_decay}),
+      policy_targets_(obs_dim, goal_dim, net.config().action_dim) {
   if (obs_dim + goal_dim != net.config().state_dim) {
     throw std::invalid_argument("BayesianTrainer: obs_dim + goal_dim != state_dim");
   }
@@ -98,12 +99,31 @@ TrainStats BayesianTrainer::Update() {
   replay_.Sample(b, future_p_, rng_, &batch_);
   MatrixMap x = x_.View(b, net_.input_dim());
   NormalizeInputs(batch_.obs.data(), batch_.goal.data(), batch_.prev_action.data(), b, x.data());
-  return UpdateOnBatch(x, ConstMatrixMap(batch_.action.data(), b, net_.action_dim()),
-                       batch_.return_to_go.data());
+  // The variants' targets draw nothing: the batches and masks stay those of the default.
+  const float* return_target = nullptr;
+  const float* action_target = nullptr;
+  const bool ready = policy_targets_.ready();
+  if (config_.critic_return_target && ready) {
+    bootstrapped_.resize(static_cast<size_t>(b));
+    policy_targets_.BootstrappedTargets(batch_.next_obs.data(), batch_.goal.data(),
+                                        batch_.reward.data(), b, bootstrapped_.data());
+    return_target = bootstrapped_.data();
+  }
+  if (config_.policy_action_target && ready) {
+    policy_actions_.resize(static_cast<size_t>(b) * static_cast<size_t>(net_.action_dim()));
+    policy_targets_.PolicyActions(batch_.obs.data(), batch_.goal.data(), b, policy_actions_.data());
+    action_target = policy_actions_.data();
+  }
+  TrainStats stats = UpdateOnBatch(x, ConstMatrixMap(batch_.action.data(), b, net_.action_dim()),
+                                   batch_.return_to_go.data(), return_target, action_target);
+  stats.return_fallback = config_.critic_return_target && !ready;
+  stats.action_fallback = config_.policy_action_target && !ready;
+  return stats;
 }
 
 TrainStats BayesianTrainer::UpdateOnBatch(const ConstMatrixRef& x, const ConstMatrixRef& action,
-                                          const float* return_to_go) {
+                                          const float* return_to_go, const float* return_target,
+                                          const float* action_target) {
   const Index b = x.rows(), k = net_.action_dim(), h = net_.feature_dim();
   const BayesianNetworkConfig& nc = net_.config();
   net_.ForwardPolicy(x, rng_);
@@ -117,11 +137,15 @@ TrainStats BayesianTrainer::UpdateOnBatch(const ConstMatrixRef& x, const ConstMa
     w(i, 0) = static_cast<float>(
         std::min(std::exp(config_.beta * (return_to_go[i] - mean_g)), double{config_.w_max}));
   }
+  if (action_target != nullptr) w.setOnes();  // the policy's action: every row alike
 
   // Heteroscedastic NLL in action space; chain rule through tanh(f / delta) and the clamp.
   MatrixMap gmu = grad_mu_.View(b, k), glv = grad_log_var_.View(b, k);
   TrainStats stats;
-  stats.action_loss = nn::GaussianNllLoss(net_.action(), net_.log_var(), action, w, gmu, glv);
+  stats.action_loss = action_target != nullptr
+                          ? nn::GaussianNllLoss(net_.action(), net_.log_var(),
+                                                ConstMatrixMap(action_target, b, k), w, gmu, glv)
+                          : nn::GaussianNllLoss(net_.action(), net_.log_var(), action, w, gmu, glv);
   const ConstMatrixMap mu = net_.action();
   const ConstMatrixMap raw = net_.raw_head();
   MatrixMap graw = grad_raw_.View(b, 2 * k);
@@ -133,13 +157,14 @@ TrainStats BayesianTrainer::UpdateOnBatch(const ConstMatrixRef& x, const ConstMa
     }
   }
 
-  // Return head on [h, a_t] toward the two-hot G_t.
+  // Return head on [h, a_t] toward the two-hot G_t (or the bootstrapped y).
   MatrixMap head_in = head_in_.View(b, h + k);
   head_in.leftCols(h) = net_.features();
   head_in.rightCols(k) = action;
   const ConstMatrixMap logits = net_.return_head().Forward(head_in, rng_);
   MatrixMap targets = targets_.View(b, net_.support().num_bins());
-  for (Index i = 0; i < b; ++i) net_.support().TwoHot(return_to_go[i], &targets(i, 0));
+  const float* g = return_target != nullptr ? return_target : return_to_go;
+  for (Index i = 0; i < b; ++i) net_.support().TwoHot(g[i], &targets(i, 0));
   MatrixMap glogits = grad_logits_.View(b, targets.cols());
   stats.return_loss = nn::SoftmaxCrossEntropy(logits, targets, glogits);
 

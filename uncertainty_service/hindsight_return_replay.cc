@@ -40,6 +40,7 @@ void HindsightReturnReplay::Sample(int batch_size, double future_p, std::mt19937
                gd = static_cast<size_t>(goal_dim()), ad = static_cast<size_t>(action_dim());
   out->size = batch_size;
   out->obs.resize(n * od);
+  out->next_obs.resize(n * od);
   out->goal.resize(n * gd);
   out->action.resize(n * ad);
   out->prev_action.resize(n * ad);
@@ -48,7 +49,9 @@ void HindsightReturnReplay::Sample(int batch_size, double future_p, std::mt19937
   next_achieved_.resize(n * gd);
   for (size_t i = 0; i < n; ++i) {
     const DrawnTransition d = episodes_.Draw(future_p, rng);  // the agent's draws, in its order
-    std::memcpy(&out->obs[i * od], episodes_.obs_row(d.slot, d.t), sizeof(float) * od);
+    const float* obs = episodes_.obs_row(d.slot, d.t);
+    std::memcpy(&out->obs[i * od], obs, sizeof(float) * od);
+    std::memcpy(&out->next_obs[i * od], obs + od, sizeof(float) * od);
     std::memcpy(&out->action[i * ad], episodes_.action_row(d.slot, d.t), sizeof(float) * ad);
     if (d.t == 0) {
       std::fill_n(&out->prev_action[i * ad], ad, 0.0f);

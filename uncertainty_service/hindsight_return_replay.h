@@ -17,6 +17,7 @@ namespace bdrl::uncertainty {
 struct ReturnBatch {
   int size = 0;
   std::vector<float> obs;           // size x obs_dim, o_t
+  std::vector<float> next_obs;      // size x obs_dim, o_{t+1} (the bootstrapped target's s')
   std::vector<float> goal;          // size x goal_dim (relabelled where HER chose to)
   std::vector<float> action;        // size x action_dim, a_t
   std::vector<float> prev_action;   // size x action_dim, a_{t-1} (zeros at t = 0)
@@ -34,8 +35,8 @@ class HindsightReturnReplay {
   void Store(const rl::Episode& episode);
   /// The agent's energy prioritisation (EBP), so the network trains on the agent's distribution.
   void set_energy_priority(const rl::EnergyPriority& p) { episodes_.set_energy_priority(p); }
-  /// Rows (obs, goal, action, reward) equal EpisodeReplayBuffer::Sample's for the same episodes
-  /// and rng state. Allocation-free once `out` has held a batch this large.
+  /// Rows (obs, next_obs, goal, action, reward) equal EpisodeReplayBuffer::Sample's for the same
+  /// episodes and rng state. Allocation-free once `out` has held a batch this large.
   void Sample(int batch_size, double future_p, std::mt19937_64& rng, ReturnBatch* out) const;
   /// As EpisodeReplayBuffer::RelabelledInputs: T relabelled (obs, goal) rows for the normalisers.
   void RelabelledInputs(const rl::Episode& episode, double future_p, std::mt19937_64& rng,
