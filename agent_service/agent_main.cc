@@ -33,6 +33,11 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema->Apply(flat);
   ValidateRunOptions(*options, services);
+  // The variants' targets read the agent's networks; default runs publish no snapshots.
+  options->trainer.policy_snapshot_every =
+      options->trainer.bayes && uncertainty::NeedsPolicySnapshots(services.uncertainty)
+          ? services.uncertainty.snapshot_every
+          : 0;
   return *options;
 }
 

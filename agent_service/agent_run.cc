@@ -58,6 +58,9 @@ class LcmObserver : public TrainerObserver {
     }
   }
   void OnTrainStats(const training_stats_t& s) override { bus_.Publish("AGENT_TRAIN", s); }
+  void OnPolicySnapshot(const policy_snapshot_t& s) override {
+    bus_.Publish("AGENT_POLICY_SNAPSHOT", s);
+  }
   void OnEvaluation(const evaluation_result_t& r) override {
     PublishRecord("AGENT_EVAL", r.record, Encode(r));
     spdlog::info("evaluation after {} episodes: success {:.1f} %, return {:.2f} +- {:.2f}",

@@ -64,6 +64,8 @@ class Learner {
   virtual const uint8_t* random_rows() const { return nullptr; }
   // The action-value critic the critic check consults; null: none.
   virtual QFunction* critic() { return nullptr; }
+  // The networks of the algorithm's own target; an empty actor: none (PPO).
+  virtual TargetNetworks target_networks() { return {}; }
   // Learns from a finished training batch (and updates the normalisers).
   virtual void Learn(const EpisodeBatch& batch, LearnerContext& context) = 0;
   // Trainer::AddDemonstration.

@@ -25,6 +25,7 @@ class OffPolicyLearner final : public Learner {
     return r.empty() ? nullptr : r.data();
   }
   QFunction* critic() override { return algorithm_.get(); }
+  TargetNetworks target_networks() override { return algorithm_->target_networks(); }
   void Learn(const EpisodeBatch& batch, LearnerContext& context) override;
   // Stores the episode and updates the normalisers as for a collected one; no update.
   void AddDemonstration(const rl::Episode& episode, LearnerContext& context) override;

@@ -14,6 +14,12 @@ void ValidateRunOptions(const AgentOptions& agent, const ServiceOptions& service
   uncertainty::ValidateUncertaintyOptions(services.uncertainty,
                                           agent.trainer.bayes && agent.bayes_lockstep);
   sim::ValidateRenderOptions(services.render);
+  const uncertainty::UncertaintyOptions& u = services.uncertainty;
+  if (agent.trainer.algorithm == "ppo" && uncertainty::NeedsPolicySnapshots(u)) {
+    const std::string key = u.return_target != "mc" ? "return_target" : "action_target";
+    throw ConfigError("bad value for key 'uncertainty." + key +
+                      "': needs an off-policy algorithm's target critic and actor (not ppo)");
+  }
 }
 
 uncertainty::RunKeys RunKeysOf(const AgentOptions& a) {

@@ -6,6 +6,7 @@
 
 #include "agent_service/episode_messages.h"
 #include "common/clock.h"
+#include "common/nn/mlp.h"
 #include "common/splitmix64.h"
 
 namespace bdrl::agent {
@@ -303,6 +304,54 @@ void Trainer::PublishStats() {
   observer_->OnTrainStats(s);
 }
 
+bool MakePolicySnapshot(const TargetNetworks& target, const rl::ObservationNormalizer& obs_norm,
+                        const rl::ObservationNormalizer& goal_norm, policy_snapshot_t* s) {
+  if (target.actor == nullptr || target.critics.empty()) return false;
+  s->gamma = target.gamma;
+  s->algorithm = target.algorithm;
+  s->actor_sizes = target.actor->config().layer_sizes;
+  s->critic_sizes = target.critics.front()->config().layer_sizes;
+  s->num_actor_sizes = static_cast<int32_t>(s->actor_sizes.size());
+  s->num_critic_sizes = static_cast<int32_t>(s->critic_sizes.size());
+  s->num_critics = static_cast<int32_t>(target.critics.size());
+  s->params.clear();
+  std::vector<nn::Mlp*> networks = {target.actor};
+  networks.insert(networks.end(), target.critics.begin(), target.critics.end());
+  for (nn::Mlp* net : networks) {
+    // Per layer W then b, in the order PolicyTargets reads them back.
+    for (int l = 0; l < net->num_layers(); ++l) {
+      const nn::Linear& layer = net->layer(l);
+      s->params.insert(s->params.end(), layer.weight().data(),
+                       layer.weight().data() + layer.weight().size());
+      s->params.insert(s->params.end(), layer.bias().data(),
+                       layer.bias().data() + layer.bias().size());
+    }
+  }
+  s->num_params = static_cast<int32_t>(s->params.size());
+  s->obs_dim = obs_norm.dim();
+  s->obs_mean = obs_norm.mean();
+  s->obs_std = obs_norm.std();
+  s->goal_dim = goal_norm.dim();
+  s->goal_mean = goal_norm.mean();
+  s->goal_std = goal_norm.std();
+  return true;
+}
+
+void Trainer::MaybePublishSnapshot() {
+  const int every = config_.policy_snapshot_every;
+  if (every <= 0 || observer_ == nullptr || updates_ <= snapshot_updates_ || updates_ == 0) return;
+  // Once after the first update (of this process), then every `every` training episodes.
+  if (snapshot_updates_ >= 0 && episodes_done_ / every == snapshot_episode_ / every) return;
+  if (!MakePolicySnapshot(learner_->target_networks(), obs_norm_, goal_norm_, &snapshot_)) return;
+  snapshot_.utime = WallMicros();
+  snapshot_.run_id = config_.run_id;
+  snapshot_.episode = episodes_done_;
+  snapshot_.counter = updates_;  // grows across a resume too: the service keeps the newest
+  snapshot_updates_ = updates_;
+  snapshot_episode_ = episodes_done_;
+  observer_->OnPolicySnapshot(snapshot_);
+}
+
 void Trainer::Train(int max_batches) {
   int done = 0;
   while (episodes_done_ < config_.episodes && (max_batches < 0 || done < max_batches)) {
@@ -314,6 +363,7 @@ void Trainer::Train(int max_batches) {
     episodes_done_ += batch_->n;
     ++batches_;
     ++done;
+    MaybePublishSnapshot();
     if (config_.stats_every > 0 && batches_ % config_.stats_every == 0) PublishStats();
     if (config_.eval_every > 0 &&
         (episodes_done_ / batch_->n) % std::max<int64_t>(1, config_.eval_every / batch_->n) == 0) {

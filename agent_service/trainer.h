@@ -20,6 +20,7 @@
 #include "bdrl/episode_data_t.hpp"
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
+#include "bdrl/policy_snapshot_t.hpp"
 #include "bdrl/training_stats_t.hpp"
 #include "rl/action_selector.h"
 #include "rl/normalizer.h"
@@ -66,6 +67,10 @@ struct TrainerConfig {
   int stats_every = 1;       // publish training stats every N episode batches
   bool eval_data = false;    // also hand evaluation episodes' data to the observer
                              // (diagnostics only: the uncertainty service never sees it)
+  // Training episodes between policy_snapshot_t messages (the networks of the algorithm's own
+  // target, for bdrl-uncertainty's return_target critic / action_target policy), and one after
+  // the first update; 0: none.
+  int policy_snapshot_every = 0;
 };
 
 // HER's relabelling probability, 1 - 1/(1 + k); 0 with HER off.
@@ -80,7 +85,13 @@ class TrainerObserver {
   virtual void OnEpisode(const episode_summary_t& summary, const episode_data_t* data) = 0;
   virtual void OnTrainStats(const training_stats_t& stats) = 0;
   virtual void OnEvaluation(const evaluation_result_t& result) = 0;
+  virtual void OnPolicySnapshot(const policy_snapshot_t& /*snapshot*/) {}
 };
+
+// The networks of `target` and the normalisers' statistics as a policy_snapshot_t (counter:
+// the update count). False when the algorithm has no action-value target (PPO).
+bool MakePolicySnapshot(const TargetNetworks& target, const rl::ObservationNormalizer& obs_norm,
+                        const rl::ObservationNormalizer& goal_norm, policy_snapshot_t* out);
 
 class Trainer {
  public:
@@ -156,6 +167,7 @@ class Trainer {
   LearnerContext context();
   void Publish(const EpisodeBatch& batch, bool evaluation);
   void PublishStats();
+  void MaybePublishSnapshot();  // policy_snapshot_every
 
   TrainerConfig config_;
   VectorEnv& env_;
@@ -174,6 +186,8 @@ class Trainer {
   std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
   int64_t records_ = 0, timeline_ = 0, timeline_start_ = 0;
+  int64_t snapshot_updates_ = -1, snapshot_episode_ = 0;  // of the last policy snapshot
+  policy_snapshot_t snapshot_{};
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;
   std::vector<double> returns_;
   std::vector<char> successes_;

@@ -8,7 +8,8 @@ variable dimension against its documented maximum, without allocating.
 
 Every variable dimension `x` needs a constant `MAX_X` (upper case) in the same struct, e.g.
 `const int32_t MAX_NUM_ENVS = 256;` for `float state[num_envs][state_dim]`. Constants are not
-part of LCM's type hash, so adding one keeps the fingerprint.
+part of LCM's type hash, so adding one keeps the fingerprint. A struct's `MAX_ENCODED_BYTES`
+constant, if any, replaces kMaxLcmMessageBytes as its message size cap.
 
 Grammar subset: `package p;`, `struct name { ... }`, members `type name[dim]...;` with
 primitive, string or struct types and integer-literal or member dimensions, and
@@ -359,6 +360,11 @@ def generate(structs, sources):
         out.append("template <>")
         out.append(f"struct LcmLayout<{package}::{s.name}> {{")
         out.append(f"  static constexpr size_t kMinBytes = {min_size(s, by_name, memo)};")
+        cap = s.consts.get("MAX_ENCODED_BYTES")
+        if cap is not None and cap[1] is not None:
+            out.append(f"  static constexpr size_t kMaxBytes = {cap[1]};  // MAX_ENCODED_BYTES")
+        else:
+            out.append("  static constexpr size_t kMaxBytes = kMaxLcmMessageBytes;")
         out.append("  static bool Walk(lcm_wire::Reader& in) {")
         for line in walker(s, by_name, memo):
             out.append("    " + line)

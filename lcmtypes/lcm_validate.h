@@ -5,7 +5,8 @@
 // walkers that lcmtypes/gen_lcm_layouts.py generates from the .lcm files, and DecodeLcm decodes
 // only what passed. Every place that decodes received bytes goes through DecodeLcm.
 //
-// A message passes when: its size is at most kMaxLcmMessageBytes; its fingerprint is the
+// A message passes when: its size is at most its type's cap (kMaxLcmMessageBytes, or the type's
+// MAX_ENCODED_BYTES constant where it declares one); its fingerprint is the
 // type's hash; every string length is in [1, bytes left] and the string ends in its NUL;
 // every variable dimension is in [0, the struct's MAX_<DIM> constant] and its array fits in
 // the bytes left; nested structs pass the same checks; and the walk ends on the last byte
@@ -20,8 +21,8 @@
 
 namespace bdrl {
 
-// No bdrl message comes near this: the largest legitimate ones are about 64 KB
-// (docs/messages.md), and every type's maxima keep it well below.
+// No bdrl message but policy_snapshot_t (its own MAX_ENCODED_BYTES, 4 MiB) comes near this:
+// the largest others are about 64 KB (docs/messages.md), and their maxima keep them well below.
 inline constexpr size_t kMaxLcmMessageBytes = size_t{1} << 20;
 
 // The outcome of a validation: ok(), or the first problem found.
@@ -194,9 +195,9 @@ struct LcmLayout;
 template <typename Msg>
 LcmCheck ValidateLcm(const void* data, size_t size, lcm_wire::FieldTracer* tracer = nullptr) {
   lcm_wire::Reader in(data, size, tracer);
-  if (size > kMaxLcmMessageBytes) {
+  if (size > LcmLayout<Msg>::kMaxBytes) {
     return in.Failure(Msg::getTypeName(), "message larger than the cap, bytes",
-                      static_cast<int64_t>(size), static_cast<int64_t>(kMaxLcmMessageBytes));
+                      static_cast<int64_t>(size), static_cast<int64_t>(LcmLayout<Msg>::kMaxBytes));
   }
   if (in.Fingerprint(Msg::getTypeName(), static_cast<uint64_t>(Msg::getHash())) &&
       LcmLayout<Msg>::Walk(in)) {

@@ -106,6 +106,7 @@ void LogRecorder::OnMessage(const std::string& channel, const void* data, size_t
       counters_.Add(decode_error_);
       return;
   }
+  if (channel == kPolicySnapshotChannel) return;  // validated above; too large to keep
   if (channel == kEpisodeChannel) {
     episode_summary_t e;
     if (Decode(data, size, &e) && IdOf(e).numbered()) {

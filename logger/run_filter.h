@@ -11,6 +11,9 @@ namespace bdrl::logger {
 
 // Channels of the messages the logger and the dashboard decode.
 inline constexpr const char* kEpisodeChannel = "AGENT_EPISODE";
+// The agent's networks (policy_snapshot_t, about 1.7 MB each): not written to the event log,
+// which would grow by that much every uncertainty.snapshot_every episodes.
+inline constexpr const char* kPolicySnapshotChannel = "AGENT_POLICY_SNAPSHOT";
 inline constexpr const char* kAgentTrainChannel = "AGENT_TRAIN";
 inline constexpr const char* kBayesTrainChannel = "BAYES_TRAIN";
 inline constexpr const char* kEvalChannel = "AGENT_EVAL";

@@ -6,6 +6,7 @@
 # (scripts/bayes_study_report.py): <results>/bayes_study.md and one success plot per task.
 # Finished runs are skipped, so it resumes where it stopped.
 #   scripts/bayes_study.sh [--variants "plain default kept upper kept_upper fixed gate"]
+#   (also: critic, critic_policy, policy; not in the default list)
 #     [--algos "sac ddpg"] [--tasks "FetchPush FetchPickAndPlace"] [--seeds "1 2"] [--jobs N]
 #     [--episodes 3000] [--config configs/reproduce_fast.yaml] [--out runs/bayes_study]
 #     [--results results/bayes_study] [--no-build] [--report-only]
@@ -42,6 +43,9 @@ variant_sets() {  # variant -> the --set arguments of its runs
     kept_upper) echo "--set bayes_exploration=kept --set uncertainty.selector=upper" ;;
     fixed) echo "--set uncertainty.fixed_dropout=true" ;;
     gate) echo "--set critic_gate=all" ;;
+    critic) echo "--set uncertainty.return_target=critic" ;;
+    critic_policy) echo "--set uncertainty.return_target=critic --set uncertainty.action_target=policy" ;;
+    policy) echo "--set uncertainty.action_target=policy" ;;
     *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
   esac
 }

@@ -73,6 +73,20 @@ UncertaintyEndpoint::UncertaintyEndpoint(UncertaintyServer& server, const Endpoi
       "AGENT_EPISODE_DATA",
       [this](const std::string&, const episode_data_t& episode) { OnEpisode(episode); },
       decode_error);
+  // Rare (every uncertainty.snapshot_every episodes): adopting one waits for the update in
+  // progress, if any.
+  bus_->Subscribe<policy_snapshot_t>(
+      "AGENT_POLICY_SNAPSHOT",
+      [this](const std::string&, const policy_snapshot_t& snapshot) {
+        std::string error;
+        if (server_.AddPolicySnapshot(snapshot, &error)) {
+          spdlog::info("bdrl-uncertainty: policy snapshot {} ({}, episode {})", snapshot.counter,
+                       snapshot.algorithm, snapshot.episode);
+        } else {
+          spdlog::warn("bdrl-uncertainty: dropped {}", error);
+        }
+      },
+      decode_error, 4);
 }
 
 UncertaintyEndpoint::~UncertaintyEndpoint() { StopTraining(); }

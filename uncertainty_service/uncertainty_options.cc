@@ -28,6 +28,15 @@ void AddUncertaintyKeys(ConfigSchema* s, UncertaintyOptions* o) {
   s->Add("uncertainty.kappa", &o->kappa, "weight of the spread over dropout samples in the score");
   s->Add("uncertainty.margin", &o->margin,
          "m: a Bayesian action must beat the policy's by this advantage (return units)");
+  s->Add("uncertainty.return_target", &o->return_target,
+         "mc (Monte-Carlo return-to-go) or critic (the agent's bootstrapped target) for the "
+         "return head");
+  s->Add("uncertainty.action_target", &o->action_target,
+         "executed (return-weighted executed actions) or policy (the policy's action) for the "
+         "action head");
+  s->Add("uncertainty.snapshot_every", &o->snapshot_every,
+         "training episodes between the agent's policy snapshots (return_target critic, "
+         "action_target policy)");
 }
 
 void AddRunKeys(ConfigSchema* s, RunKeys* k) {
@@ -74,6 +83,12 @@ void ValidateUncertaintyOptions(const UncertaintyOptions& u, bool lockstep) {
   require(u.selector == "lower" || u.selector == "upper", "selector", "must be lower or upper");
   require(u.kappa >= 0.0f && u.kappa <= 100.0f, "kappa", "must be in [0, 100]");
   require(u.margin >= -100.0f && u.margin <= 100.0f, "margin", "must be in [-100, 100]");
+  require(u.return_target == "mc" || u.return_target == "critic", "return_target",
+          "must be mc or critic");
+  require(u.action_target == "executed" || u.action_target == "policy", "action_target",
+          "must be executed or policy");
+  require(u.snapshot_every >= 1 && u.snapshot_every <= 100000, "snapshot_every",
+          "must be in 1..100000");
 }
 
 int TaskStateDim(const std::string& task) {
@@ -101,6 +116,8 @@ UncertaintySettings ResolveUncertainty(const RunKeys& a, const UncertaintyOption
   c.network.hidden = u.hidden;
   c.network.return_hidden = u.return_hidden;
   c.trainer.batch_size = u.batch_size;
+  c.trainer.critic_return_target = u.return_target == "critic";
+  c.trainer.policy_action_target = u.action_target == "policy";
   // B_phi replays as the agent does: HER's k (0 without HER) and, with HER, the EBP draws.
   c.trainer.her_k = a.her ? a.her_k : 0;
   if (a.her && a.energy_priority.fraction > 0.0) {

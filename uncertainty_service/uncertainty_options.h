@@ -37,7 +37,19 @@ struct UncertaintyOptions {
   std::string selector = "lower";
   float kappa = EstimatorConfig{}.kappa;
   float margin = SelectorConfig{}.advantage_margin;  // m of the advantage score, return units
+  // What the return head learns: "mc" (the Monte-Carlo G_t) or "critic" (the agent's
+  // bootstrapped r + gamma Q'(s', pi(s'))); the action head: "executed" (return-weighted
+  // executed actions) or "policy" (the policy's action). The non-defaults read the agent's
+  // networks from a policy_snapshot_t every snapshot_every training episodes.
+  std::string return_target = "mc";
+  std::string action_target = "executed";
+  int snapshot_every = 50;
 };
+
+// The variants need the agent's networks (policy_snapshot_t): the agent publishes them only then.
+inline bool NeedsPolicySnapshots(const UncertaintyOptions& u) {
+  return u.return_target != "mc" || u.action_target != "executed";
+}
 
 // The run keys bdrl-uncertainty follows, under the agent's names; the defaults are the agent's
 // (tests/agent_service/run_schema_test.cc holds them equal).

@@ -93,6 +93,13 @@ UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
   ids_.updates = counters_.Register("updates");
   ids_.bad_episode = counters_.Register("bad_episode");
   ids_.foreign = counters_.Register("foreign");
+  ids_.snapshots = counters_.Register("snapshots");
+  ids_.bad_snapshot = counters_.Register("bad_snapshot");
+  ids_.stale_snapshot = counters_.Register("stale_snapshot");
+  ids_.foreign_snapshot = counters_.Register("foreign_snapshot");
+  // Updates whose configured variant target had no snapshot yet and used the default one.
+  ids_.mc_fallback = counters_.Register("mc_fallback");
+  ids_.executed_fallback = counters_.Register("executed_fallback");
 }
 
 bool UncertaintyServer::warm() const {
@@ -323,6 +330,50 @@ bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) 
   return true;
 }
 
+bool UncertaintyServer::AddPolicySnapshot(const policy_snapshot_t& m, std::string* error) {
+  PolicySnapshot s;
+  s.run_id = m.run_id;
+  s.episode = m.episode;
+  s.counter = m.counter;
+  s.algorithm = m.algorithm;
+  s.gamma = m.gamma;
+  s.actor_sizes.assign(m.actor_sizes.begin(), m.actor_sizes.end());
+  s.critic_sizes.assign(m.critic_sizes.begin(), m.critic_sizes.end());
+  s.num_critics = m.num_critics;
+  s.obs_mean = m.obs_mean;
+  s.obs_std = m.obs_std;
+  s.goal_mean = m.goal_mean;
+  s.goal_std = m.goal_std;
+  s.params = m.params;
+  SnapshotProblem problem;
+  {
+    std::lock_guard<std::mutex> lock(train_mutex_);
+    problem = trainer_.LoadPolicySnapshot(s, config_.run_id, error);
+  }
+  switch (problem) {
+    case SnapshotProblem::kNone:
+      Count(ids_.snapshots);
+      return true;
+    case SnapshotProblem::kForeign:
+      Count(ids_.foreign_snapshot);
+      return false;
+    case SnapshotProblem::kStale:
+      Count(ids_.stale_snapshot);
+      return false;
+    case SnapshotProblem::kBadLayout:
+    case SnapshotProblem::kNotFinite:
+      break;
+  }
+  Count(ids_.bad_snapshot);
+  return false;
+}
+
+int64_t UncertaintyServer::policy_snapshot_counter() const {
+  std::lock_guard<std::mutex> lock(train_mutex_);
+  const PolicyTargets& t = trainer_.policy_targets();
+  return t.ready() ? t.snapshot().counter : -1;
+}
+
 double UncertaintyServer::ReferenceModelUncertainty() {
   std::lock_guard<std::mutex> lock(train_mutex_);
   return reference_.ModelUncertainty(*net_, trainer_);
@@ -343,6 +394,8 @@ TrainStats UncertaintyServer::Train(bool sync_serving) {
   if (sync_serving) SyncServingWeights();  // requests see each update as soon as it is done
   updates_done_ = trainer_.updates();
   Count(ids_.updates);
+  if (last_train_.return_fallback) Count(ids_.mc_fallback);
+  if (last_train_.action_fallback) Count(ids_.executed_fallback);
   return last_train_;
 }
 

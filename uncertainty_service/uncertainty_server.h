@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "bdrl/episode_data_t.hpp"
+#include "bdrl/policy_snapshot_t.hpp"
 #include "bdrl/training_stats_t.hpp"
 #include "bdrl/uncertainty_reply_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
@@ -85,6 +86,13 @@ class UncertaintyServer {
   WeightSnapshot Snapshot(int64_t key);
   /// Stores an episode for training; false (with *error) for a malformed or foreign one.
   bool AddEpisode(const episode_data_t& episode, std::string* error);
+  /// Adopts the agent's networks for the variants' targets (uncertainty.return_target critic,
+  /// uncertainty.action_target policy) after PolicyTargets::Check: sizes this service's
+  /// dimensions imply, finite values, this run's id, a counter newer than the one held. Else
+  /// false with *error, counted as bad_snapshot, stale_snapshot or foreign_snapshot.
+  bool AddPolicySnapshot(const policy_snapshot_t& snapshot, std::string* error);
+  /// The counter of the snapshot held; -1: none.
+  int64_t policy_snapshot_counter() const;
   /// Episodes are in the replay (restored by a checkpoint load, except from an older file).
   bool CanTrain() const { return trainer_.replay().num_episodes() > 0; }
   /// One update (requires CanTrain()). sync_serving: requests see it at once (the asynchronous
@@ -146,7 +154,8 @@ class UncertaintyServer {
   };
   struct CounterIds {
     int requests, replies, duplicates, bad_request, decode_error, episodes_seen, updates,
-        bad_episode, foreign;
+        bad_episode, foreign, snapshots, bad_snapshot, stale_snapshot, foreign_snapshot,
+        mc_fallback, executed_fallback;
   };
 
   void Answer(const uncertainty_request_t& request, bool active, uint64_t mask_stream,

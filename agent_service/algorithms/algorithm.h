@@ -9,7 +9,21 @@
 #include "common/nn/rng.h"
 #include "common/nn/tensor.h"
 
+namespace bdrl::nn {
+class Mlp;
+}  // namespace bdrl::nn
+
 namespace bdrl::agent {
+
+// The networks of an algorithm's own Bellman target, for the Bayesian mechanism's variants
+// that read them (policy_snapshot_t): the actor that gives a' (SAC, TQC: [mu, log_std], whose
+// tanh(mu) is taken; TD3, DDPG: the target actor) and the target critics Q'_j.
+struct TargetNetworks {
+  nn::Mlp* actor = nullptr;  // null: none (PPO)
+  std::vector<nn::Mlp*> critics;
+  float gamma = 0.0f;
+  std::string algorithm;  // name(): sac, tqc, td3, ddpg
+};
 
 // Losses and diagnostics of the newest update (training_stats_t fields).
 struct TrainStats {
@@ -54,6 +68,8 @@ class OffPolicyAlgorithm : public QFunction {
   virtual std::vector<nn::NamedTensor> State() = 0;
   // The exploration and sampling stream, checkpointed so a resumed run continues exactly.
   virtual nn::Rng& rng() = 0;
+  // The networks of the algorithm's own target (read only).
+  virtual TargetNetworks target_networks() = 0;
   // Which rows of the last exploring Act became uniform random actions (random_eps), one
   // flag per row; empty before the first. For the Bayesian mechanism's diagnostics and its
   // kept exploration, which leaves random actions as they are.

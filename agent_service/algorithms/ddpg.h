@@ -53,6 +53,9 @@ class Ddpg : public OffPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   nn::Rng& rng() override { return rng_; }
+  TargetNetworks target_networks() override {
+    return {&actor_target_, {&critic_target_}, config_.gamma, name()};
+  }
   const DdpgConfig& config() const { return config_; }
 
  private:

@@ -72,6 +72,9 @@ class Sac : public OffPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   nn::Rng& rng() override { return rng_; }
+  TargetNetworks target_networks() override {
+    return {&actor_, {&critics_.q1_target(), &critics_.q2_target()}, config_.gamma, name()};
+  }
   const SacConfig& config() const { return config_; }
   float alpha() const;
 

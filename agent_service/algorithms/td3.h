@@ -49,6 +49,9 @@ class Td3 : public OffPolicyAlgorithm {
   TrainStats stats() const override { return stats_; }
   std::vector<nn::NamedTensor> State() override;
   nn::Rng& rng() override { return rng_; }
+  TargetNetworks target_networks() override {
+    return {&actor_target_, {&critics_.q1_target(), &critics_.q2_target()}, config_.gamma, name()};
+  }
   const Td3Config& config() const { return config_; }
 
  private:

@@ -25,6 +25,8 @@ struct Recorder : TrainerObserver {
   }
   void OnTrainStats(const training_stats_t& s) override { stats.push_back(s); }
   void OnEvaluation(const evaluation_result_t& r) override { evals.push_back(r); }
+  void OnPolicySnapshot(const policy_snapshot_t& s) override { snapshots.push_back(s); }
+  std::vector<policy_snapshot_t> snapshots;
   std::vector<episode_summary_t> summaries;
   std::vector<episode_data_t> data;
   std::vector<training_stats_t> stats;
@@ -104,6 +106,40 @@ TEST(TrainerTest, PublishesConsistentEpisodesAndStats) {
     EXPECT_EQ(rec.summaries[e].episode_return, sum);
     EXPECT_EQ(rec.summaries[e].episode, static_cast<int64_t>(e));
   }
+}
+
+TEST(TrainerTest, PolicySnapshotsCarryTheTargetNetworksAndDrawNothing) {
+  TrainerConfig c = SmallConfig();
+  c.policy_snapshot_every = 4;
+  PointMassEnv env_a({}), env_b({});
+  Recorder with, without;
+  auto a = MakeTrainer(env_a, &with, c);
+  auto b = MakeTrainer(env_b, &without);
+  a->Train(6);  // 12 episodes of 2 envs
+  b->Train(6);
+  EXPECT_EQ(a->returns(), b->returns());
+  EXPECT_TRUE(without.snapshots.empty());
+  // After the first update (episode 2), then at episodes 4, 8 and 12.
+  ASSERT_EQ(with.snapshots.size(), 4u);
+  const int in = env_a.spec().obs_dim + env_a.spec().goal_dim, k = env_a.spec().action_dim;
+  int64_t last = 0;
+  for (const policy_snapshot_t& s : with.snapshots) {
+    EXPECT_EQ(s.run_id, "test-run");
+    EXPECT_EQ(s.algorithm, "sac");
+    EXPECT_GT(s.counter, last);
+    last = s.counter;
+    EXPECT_EQ(s.actor_sizes, (std::vector<int>{in, 64, 64, 2 * k}));
+    EXPECT_EQ(s.critic_sizes, (std::vector<int>{in + k, 64, 64, 1}));
+    EXPECT_EQ(s.num_critics, 2);
+    const int64_t actor = in * 64 + 64 + 64 * 64 + 64 + 64 * 2 * k + 2 * k;
+    const int64_t critic = (in + k) * 64 + 64 + 64 * 64 + 64 + 64 + 1;
+    EXPECT_EQ(s.num_params, actor + 2 * critic);
+    EXPECT_EQ(s.params.size(), static_cast<size_t>(s.num_params));
+    EXPECT_EQ(s.obs_mean.size(), static_cast<size_t>(env_a.spec().obs_dim));
+    EXPECT_EQ(s.gamma, SmallSac().gamma);
+  }
+  EXPECT_EQ(with.snapshots[0].episode, 2);
+  EXPECT_EQ(with.snapshots[3].episode, 12);
 }
 
 TEST(TrainerTest, CheckpointRoundTripRestoresPolicyAndCounters) {

@@ -78,7 +78,8 @@ std::vector<Case> AllCases() {
           MakeCase(samples::Reply()),
           MakeCase(samples::Request("request-run", 2, 13, 4)),
           MakeCase(samples::RecordAck()),
-          MakeCase(samples::Video())};
+          MakeCase(samples::Video()),
+          MakeCase(samples::PolicySnapshot(3, 3, 2, 4))};
 }
 
 // Validates a copy of exactly `size` bytes, so that ASan flags any read past them.
@@ -88,7 +89,7 @@ LcmCheck ValidateCopy(const Case& c, const std::vector<uint8_t>& bytes, size_t s
 }
 
 TEST(LcmValidateTest, EveryTypeIsCovered) {
-  EXPECT_EQ(AllCases().size(), 14u);  // one per lcmtypes/*.lcm (lcmtypes_test pins the files)
+  EXPECT_EQ(AllCases().size(), 15u);  // one per lcmtypes/*.lcm (lcmtypes_test pins the files)
 }
 
 TEST(LcmValidateTest, ValidMessagesPassAndDecodeExactly) {
@@ -113,7 +114,8 @@ TEST(LcmValidateTest, DefaultMessagesPass) {
       MakeCase(sim_command_t{}),       MakeCase(sim_observation_t{}),
       MakeCase(sim_state_t{}),         MakeCase(training_stats_t{}),
       MakeCase(uncertainty_reply_t{}), MakeCase(uncertainty_request_t{}),
-      MakeCase(record_ack_t{}),        MakeCase(video_t{})};
+      MakeCase(record_ack_t{}),        MakeCase(video_t{}),
+      MakeCase(policy_snapshot_t{})};
   for (const Case& c : cases) {
     EXPECT_TRUE(c.decode(c.bytes.data(), c.bytes.size()).ok()) << c.name;
   }
@@ -124,7 +126,9 @@ TEST(LcmValidateTest, LargestLegitimateMessagesPass) {
   // 64-command batches, 64 observations of object tasks.
   const std::vector<Case> cases = {
       MakeCase(samples::Request("r", 256, 28, 4)), MakeCase(samples::EpisodeData(50, 25, 4)),
-      MakeCase(samples::BatchCommand(64)), MakeCase(samples::BatchObservation(64))};
+      MakeCase(samples::BatchCommand(64)), MakeCase(samples::BatchObservation(64)),
+      // SAC on an object task with 3 x 256 networks: about 1.7 MB, over the default cap.
+      MakeCase(samples::PolicySnapshot(25, 3, 4, 256))};
   for (const Case& c : cases) {
     const LcmCheck check = c.decode(c.bytes.data(), c.bytes.size());
     EXPECT_TRUE(check.ok()) << c.name << ": " << check.Describe();

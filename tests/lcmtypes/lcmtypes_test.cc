@@ -16,6 +16,7 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/policy_snapshot_t.hpp"
 #include "bdrl/record_ack_t.hpp"
 #include "bdrl/sim_batch_command_t.hpp"
 #include "bdrl/sim_batch_observation_t.hpp"
@@ -88,6 +89,9 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["uncertainty_request_t"] = {0xf7c51bc4288dba53ULL,
                                     static_cast<uint64_t>(bdrl::uncertainty_request_t::getHash()),
                                     EncodedFingerprint<bdrl::uncertainty_request_t>()};
+  types["policy_snapshot_t"] = {0x288ac7eb9387e70eULL,
+                                static_cast<uint64_t>(bdrl::policy_snapshot_t::getHash()),
+                                EncodedFingerprint<bdrl::policy_snapshot_t>()};
   types["video_t"] = {0xb66f258a07cee300ULL, static_cast<uint64_t>(bdrl::video_t::getHash()),
                       EncodedFingerprint<bdrl::video_t>()};
   return types;

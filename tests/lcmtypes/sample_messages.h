@@ -12,6 +12,7 @@
 #include "bdrl/episode_summary_t.hpp"
 #include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
+#include "bdrl/policy_snapshot_t.hpp"
 #include "bdrl/record_ack_t.hpp"
 #include "bdrl/sim_batch_command_t.hpp"
 #include "bdrl/sim_batch_observation_t.hpp"
@@ -204,6 +205,38 @@ inline record_ack_t RecordAck() {
   a.next_record = 42;
   a.records = 42;
   return a;
+}
+
+// SAC-shaped: an actor [in, hidden, 2k] and twin critics [in + k, hidden, 1].
+inline policy_snapshot_t PolicySnapshot(int obs_dim, int goal_dim, int action_dim, int hidden) {
+  policy_snapshot_t s{};
+  s.utime = 7;
+  s.run_id = "snapshot-run";
+  s.episode = 50;
+  s.counter = 2500;
+  s.algorithm = "sac";
+  s.gamma = 0.98f;
+  const int in = obs_dim + goal_dim;
+  s.actor_sizes = {in, hidden, hidden, hidden, 2 * action_dim};
+  s.critic_sizes = {in + action_dim, hidden, hidden, hidden, 1};
+  s.num_actor_sizes = static_cast<int32_t>(s.actor_sizes.size());
+  s.num_critic_sizes = static_cast<int32_t>(s.critic_sizes.size());
+  s.num_critics = 2;
+  s.obs_dim = obs_dim;
+  s.obs_mean.assign(static_cast<size_t>(obs_dim), 0.5);
+  s.obs_std.assign(static_cast<size_t>(obs_dim), 2.0);
+  s.goal_dim = goal_dim;
+  s.goal_mean.assign(static_cast<size_t>(goal_dim), -0.5);
+  s.goal_std.assign(static_cast<size_t>(goal_dim), 1.0);
+  int64_t n = 0;
+  for (const auto* sizes : {&s.actor_sizes, &s.critic_sizes, &s.critic_sizes}) {
+    for (size_t l = 0; l + 1 < sizes->size(); ++l) {
+      n += int64_t{(*sizes)[l]} * (*sizes)[l + 1] + (*sizes)[l + 1];
+    }
+  }
+  s.num_params = static_cast<int32_t>(n);
+  s.params.assign(static_cast<size_t>(n), 0.01f);
+  return s;
 }
 
 inline video_t Video() {

@@ -48,6 +48,17 @@ TEST(UncertaintyOptions, DefaultsAreTheServiceDefaults) {
   EXPECT_EQ(r.updates_per_episode, 50.0);
   EXPECT_EQ(r.lockstep_config.updates_per_episode, 50.0);
   EXPECT_EQ(r.stats_every, 5);
+  // The variants are off: the return head learns G_t, the action head the executed actions.
+  EXPECT_FALSE(r.server.trainer.critic_return_target);
+  EXPECT_FALSE(r.server.trainer.policy_action_target);
+  EXPECT_FALSE(NeedsPolicySnapshots(u));
+  EXPECT_EQ(u.snapshot_every, 50);
+  u.return_target = "critic";
+  u.action_target = "policy";
+  const UncertaintySettings v = ResolveUncertainty(a, u);
+  EXPECT_TRUE(v.server.trainer.critic_return_target);
+  EXPECT_TRUE(v.server.trainer.policy_action_target);
+  EXPECT_TRUE(NeedsPolicySnapshots(u));
 }
 
 TEST(UncertaintyOptions, SharedKeysFollowTheAgent) {
@@ -129,6 +140,9 @@ TEST(UncertaintyOptions, UnknownAndBadKeysAreNamed) {
            {"hidden", "[1, 2, 3, 4, 5, 6, 7, 8, 9]"},
            {"updates_per_episode", "0"},  // with bayes on and the default bayes_lockstep
            {"stats_every", "0"},
+           {"return_target", "td"},
+           {"action_target", "mean"},
+           {"snapshot_every", "0"},
            {"state_dim", "2"}}) {
     EXPECT_NE(message("bayes: true\nuncertainty." + key + ": " + value + "\n")
                   .find("'uncertainty." + key + "'"),

@@ -323,3 +323,76 @@ TEST(UncertaintyServerTest, ModelUncertaintyFallsAsDataGrowsWithConcreteDropout)
 
 }  // namespace
 }  // namespace bdrl::uncertainty
+
+namespace bdrl::uncertainty {
+namespace {
+
+// A TD3-shaped snapshot of this test's sizes: target actor [13, 8, 4], twin critics [17, 8, 1].
+policy_snapshot_t Snapshot(const std::string& run_id, int64_t counter) {
+  policy_snapshot_t s{};
+  s.run_id = run_id;
+  s.counter = counter;
+  s.algorithm = "td3";
+  s.gamma = 0.95f;
+  s.actor_sizes = {kState, 8, kAct};
+  s.critic_sizes = {kState + kAct, 8, 1};
+  s.num_actor_sizes = 3;
+  s.num_critic_sizes = 3;
+  s.num_critics = 2;
+  s.obs_dim = kObs;
+  s.obs_mean.assign(kObs, 0.0);
+  s.obs_std.assign(kObs, 1.0);
+  s.goal_dim = 3;
+  s.goal_mean.assign(3, 0.0);
+  s.goal_std.assign(3, 1.0);
+  s.params.assign(
+      static_cast<size_t>(MlpParameterCount(s.actor_sizes) + 2 * MlpParameterCount(s.critic_sizes)),
+      0.05f);
+  s.num_params = static_cast<int32_t>(s.params.size());
+  return s;
+}
+
+TEST(UncertaintyServerTest, PolicySnapshotsAreCheckedAndTheVariantsFallBackUntilOneIsHeld) {
+  UncertaintyServerConfig config = SmallConfig();
+  config.run_id = "run";
+  config.trainer.critic_return_target = true;
+  config.trainer.policy_action_target = true;
+  UncertaintyServer server(config);
+  Feed(server, 2, 3);
+  EXPECT_EQ(server.counters().Get("mc_fallback"), 3);
+  EXPECT_EQ(server.counters().Get("executed_fallback"), 3);
+  std::string error;
+  policy_snapshot_t bad = Snapshot("run", 10);
+  bad.params.pop_back();
+  EXPECT_FALSE(server.AddPolicySnapshot(bad, &error));
+  EXPECT_NE(error.find("parameters"), std::string::npos) << error;
+  bad = Snapshot("run", 10);
+  bad.critic_sizes[0] = kState;  // without the action
+  EXPECT_FALSE(server.AddPolicySnapshot(bad, &error));
+  bad = Snapshot("run", 10);
+  bad.params[3] = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(server.AddPolicySnapshot(bad, &error));
+  EXPECT_FALSE(server.AddPolicySnapshot(Snapshot("other", 10), &error));
+  EXPECT_EQ(server.policy_snapshot_counter(), -1);
+  EXPECT_TRUE(server.AddPolicySnapshot(Snapshot("run", 10), &error)) << error;
+  EXPECT_FALSE(server.AddPolicySnapshot(Snapshot("run", 10), &error));
+  EXPECT_FALSE(server.AddPolicySnapshot(Snapshot("run", 9), &error));
+  EXPECT_EQ(server.policy_snapshot_counter(), 10);
+  EXPECT_EQ(server.counters().Get("bad_snapshot"), 3);
+  EXPECT_EQ(server.counters().Get("foreign_snapshot"), 1);
+  EXPECT_EQ(server.counters().Get("stale_snapshot"), 2);
+  EXPECT_EQ(server.counters().Get("snapshots"), 1);
+  for (int i = 0; i < 3; ++i) server.Train();
+  EXPECT_EQ(server.counters().Get("mc_fallback"), 3);  // the snapshot's targets ran
+  EXPECT_EQ(server.counters().Get("executed_fallback"), 3);
+}
+
+TEST(UncertaintyServerTest, DefaultTargetsNeverCountAFallback) {
+  UncertaintyServer server(SmallConfig());
+  Feed(server, 2, 3);
+  EXPECT_EQ(server.counters().Get("mc_fallback"), 0);
+  EXPECT_EQ(server.counters().Get("executed_fallback"), 0);
+}
+
+}  // namespace
+}  // namespace bdrl::uncertainty
