@@ -5,7 +5,8 @@
 # policy alone), each variant in its own folder <out>/<variant>; then the study report
 # (scripts/bayes_study_report.py): <results>/bayes_study.md and one success plot per task.
 # Finished runs are skipped, so it resumes where it stopped.
-#   scripts/bayes_study.sh [--variants "plain default kept upper kept_upper fixed gate"]
+#   scripts/bayes_study.sh [--variants "plain default kept upper kept_upper fixed gate thompson
+#     thompson_kept"]
 #     [--algos "sac ddpg"] [--tasks "FetchPush FetchPickAndPlace"] [--seeds "1 2"] [--jobs N]
 #     [--episodes 3000] [--config configs/reproduce_fast.yaml] [--out runs/bayes_study]
 #     [--results results/bayes_study] [--no-build] [--report-only]
@@ -28,7 +29,7 @@ while [ $# -gt 0 ]; do
     --results) results="$2"; shift 2 ;;
     --no-build) pass+=(--no-build); shift ;;
     --report-only) pass+=(--report-only); shift ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "bayes_study.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -42,6 +43,8 @@ variant_sets() {  # variant -> the --set arguments of its runs
     kept_upper) echo "--set bayes_exploration=kept --set uncertainty.selector=upper" ;;
     fixed) echo "--set uncertainty.fixed_dropout=true" ;;
     gate) echo "--set critic_gate=all" ;;
+    thompson) echo "--set uncertainty.selector=thompson" ;;
+    thompson_kept) echo "--set uncertainty.selector=thompson --set bayes_exploration=kept" ;;
     *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
   esac
 }

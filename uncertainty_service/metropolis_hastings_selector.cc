@@ -56,6 +56,11 @@ ActionChoice MetropolisHastingsSelector::Choose(const CandidateScores& s, bool a
     }
     return choice;
   }
+  if (config_.greedy) {
+    // Thompson sampling: proposal 0 is the episode's sampled a_omega; act greedily on it.
+    if (s.num_proposals > 0 && s.proposal_advantages[0] > margin) choice.candidate = 0;
+    return choice;
+  }
   const ChainResult chain =
       advantage ? RunChain(margin, s.proposal_advantages, s.num_proposals, tau, rng)
                 : RunChain(s.policy_score, s.proposal_scores, s.num_proposals, tau, rng);

@@ -32,6 +32,9 @@ struct SelectorConfig {
   // chain and the evaluation use g(a) - m. Default: one bin of the return support (the return
   // head's resolution; on [-50, 0] with 51 bins, one step's reward).
   float advantage_margin = 1.0f;
+  // Thompson sampling (selector "thompson"): no chain; proposal 0, the episode's sampled action
+  // a_omega, runs when its advantage under the same omega beats m, else a_pi. Draws nothing.
+  bool greedy = false;
 };
 
 struct ChainResult {
@@ -77,7 +80,8 @@ class MetropolisHastingsSelector {
                               float tau, nn::Rng& rng);
 
   /// The executed action. Not `active` (warming up): a_pi. Evaluation: a_hat if it scores
-  /// better (g(a_hat) > m, or f(a_hat) > f(a_pi)), else a_pi. Otherwise the chain from a_pi
+  /// better (g(a_hat) > m, or f(a_hat) > f(a_pi)), else a_pi. Greedy (Thompson): proposal 0 if
+  /// its advantage > m, else a_pi. Otherwise the chain from a_pi
   /// over the J proposals, scored by g - m or f. Only the chain draws from `rng`.
   ActionChoice Choose(const CandidateScores& scores, bool active, bool evaluation, float tau,
                       nn::Rng& rng) const;

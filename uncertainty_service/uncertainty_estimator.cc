@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+
+#include "common/nn/layers.h"
 
 namespace bdrl::uncertainty {
 
@@ -96,6 +99,63 @@ void UncertaintyEstimator::EstimateEnv(int env, const float* policy_action, nn::
             proposal_scores_.begin() + static_cast<long>(env * j_count));
   std::copy(advantages_.begin() + 2, advantages_.end(),
             proposal_advantages_.begin() + static_cast<long>(env * j_count));
+}
+
+namespace {
+
+// Row e of each layer's mask for one MLP, drawn as Mlp::Forward draws them (the layer's learned
+// rate under concrete dropout, else its fixed rate), so one seed always gives the same omega.
+void SampleMaskRows(const nn::Mlp& mlp, int rows, int row, nn::Rng& rng,
+                    std::vector<nn::Matrix>* masks) {
+  masks->resize(static_cast<size_t>(mlp.num_layers()));
+  for (int l = 0; l < mlp.num_layers(); ++l) {
+    nn::Matrix& m = (*masks)[static_cast<size_t>(l)];
+    if (m.rows() != rows || m.cols() != mlp.layer(l).in_features()) {
+      m.resize(rows, mlp.layer(l).in_features());
+    }
+    auto r = m.middleRows(row, 1);
+    if (mlp.config().concrete_dropout) {
+      nn::SampleConcreteMask(mlp.dropout_rate(l), mlp.config().concrete_temperature, rng, r);
+    } else if (mlp.config().dropout > 0.0f) {
+      nn::SampleDropoutMask(mlp.config().dropout, rng, r);
+    } else {
+      r.setOnes();
+    }
+  }
+}
+
+}  // namespace
+
+void UncertaintyEstimator::ThompsonSample(const float* state, const float* prev_action,
+                                          const float* policy_action, int n,
+                                          const uint64_t* seeds) {
+  const int sd = net_.config().state_dim, k = net_.action_dim(), j_count = config_.proposals;
+  thompson_x_.resize(n, sd + k);
+  for (int e = 0; e < n; ++e) {
+    std::copy(state + e * sd, state + (e + 1) * sd, &thompson_x_(e, 0));
+    std::copy(prev_action + e * k, prev_action + (e + 1) * k, &thompson_x_(e, sd));
+    nn::Rng omega(seeds[e]);  // the same draws, in the same order, at every step
+    SampleMaskRows(net_.trunk(), n, e, omega, &trunk_masks_);
+    SampleMaskRows(net_.action_head(), n, e, omega, &head_masks_);
+    SampleMaskRows(net_.return_head(), n, e, omega, &return_masks_);
+  }
+  net_.ForwardPolicyWithMasks(thompson_x_, trunk_masks_, head_masks_);
+  thompson_action_ = net_.action();  // a_omega, n x k
+  thompson_policy_ = ConstMatrixMap(policy_action, n, k);
+  // Row e of the evaluator is env e's own omega: the paired pass scores candidate e under it.
+  thompson_evaluator_.SetSamplesWithMasks(net_, net_.features(), return_masks_);
+  thompson_q_.resize(static_cast<size_t>(2 * n));
+  const ConstMatrixMap own = thompson_evaluator_.EvaluatePaired(net_, thompson_action_);
+  for (int e = 0; e < n; ++e)
+    thompson_q_[static_cast<size_t>(e)] = net_.support().Expectation(own.row(e).data());
+  const ConstMatrixMap pi = thompson_evaluator_.EvaluatePaired(net_, thompson_policy_);
+  for (int e = 0; e < n; ++e) {
+    const float q_pi = net_.support().Expectation(pi.row(e).data());
+    proposals_.row(e * j_count) = thompson_action_.row(e);
+    float* adv = &proposal_advantages_[static_cast<size_t>(e * j_count)];
+    adv[0] = thompson_q_[static_cast<size_t>(e)] - q_pi;
+    std::fill(adv + 1, adv + j_count, -std::numeric_limits<float>::infinity());
+  }
 }
 
 void UncertaintyEstimator::Scores(const ConstMatrixRef& probs, int count, float* f, float* g) {

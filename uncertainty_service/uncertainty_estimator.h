@@ -36,6 +36,9 @@ struct EstimatorConfig {
   // mean + kappa * std, so where the network is unsure it is tried (optimism in the face of
   // uncertainty, the exploration reading of the paper).
   bool upper_bound = false;
+  // Thompson sampling: ThompsonSample() replaces proposal 0 of each env by the action of one
+  // dropout sample omega held for the whole episode, scored by the same omega.
+  bool thompson = false;
 };
 
 struct EnvEstimate {
@@ -58,6 +61,16 @@ class UncertaintyEstimator {
 
   const EnvEstimate& estimate(int env) const { return estimates_[static_cast<size_t>(env)]; }
   /// Eq. 7 mean action of env (k values).
+  /// Thompson sampling (selector "thompson"; Russo et al. 2018, "A Tutorial on Thompson
+  /// Sampling", applied to MC-dropout weights as one posterior sample): one weight sample omega
+  /// per env and episode, its masks drawn from seeds[e], so every step of an episode acts on
+  /// the same omega. Writes proposal 0 of env e as a_omega (the action head under omega, Eq. 6)
+  /// and its advantage Q_omega(a_omega) - Q_omega(a_pi) by the return head under the same
+  /// omega; the other proposals get advantage -inf, so a greedy selector executes a_omega or
+  /// a_pi. Call after Estimate with the same inputs; draws nothing from Estimate's rng.
+  void ThompsonSample(const float* state, const float* prev_action, const float* policy_action,
+                      int n, const uint64_t* seeds);
+
   const float* mean_action(int env) const { return &mean_action_(env, 0); }
   const float* proposal(int env, int j) const {
     return &proposals_(env * config_.proposals + j, 0);
@@ -84,6 +97,11 @@ class UncertaintyEstimator {
   std::vector<float> policy_returns_;
   std::vector<float> proposal_scores_, proposal_advantages_, scores_, advantages_;
   ReturnHeadEvaluator evaluator_;
+  // ThompsonSample's masks (n rows per layer), its candidates and their evaluator.
+  std::vector<nn::Matrix> trunk_masks_, head_masks_, return_masks_;
+  nn::Matrix thompson_x_, thompson_action_, thompson_policy_;
+  std::vector<float> thompson_q_;
+  ReturnHeadEvaluator thompson_evaluator_;
 };
 
 }  // namespace bdrl::uncertainty

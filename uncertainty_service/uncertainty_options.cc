@@ -24,7 +24,8 @@ void AddUncertaintyKeys(ConfigSchema* s, UncertaintyOptions* o) {
          "seconds a request waits for its snapshot (bayes_lockstep)");
   s->Add("uncertainty.stats_every", &o->stats_every, "episodes between BAYES_TRAIN messages");
   s->Add("uncertainty.selector", &o->selector,
-         "lower (confidence bound, pessimistic) or upper (optimistic) use of the MC spread");
+         "lower (confidence bound, pessimistic), upper (optimistic) or thompson (one dropout "
+         "sample per episode, acted on greedily)");
   s->Add("uncertainty.kappa", &o->kappa, "weight of the spread over dropout samples in the score");
   s->Add("uncertainty.margin", &o->margin,
          "m: a Bayesian action must beat the policy's by this advantage (return units)");
@@ -71,7 +72,8 @@ void ValidateUncertaintyOptions(const UncertaintyOptions& u, bool lockstep) {
   require(u.lockstep_gap >= 0 && u.lockstep_gap <= 60, "lockstep_gap", "must be in [0, 60]");
   require(u.lockstep_wait >= 0 && u.lockstep_wait <= 60, "lockstep_wait", "must be in [0, 60]");
   require(u.stats_every >= 1, "stats_every", "must be >= 1");
-  require(u.selector == "lower" || u.selector == "upper", "selector", "must be lower or upper");
+  require(u.selector == "lower" || u.selector == "upper" || u.selector == "thompson", "selector",
+          "must be lower, upper or thompson");
   require(u.kappa >= 0.0f && u.kappa <= 100.0f, "kappa", "must be in [0, 100]");
   require(u.margin >= -100.0f && u.margin <= 100.0f, "margin", "must be in [-100, 100]");
 }
@@ -91,6 +93,8 @@ UncertaintySettings ResolveUncertainty(const RunKeys& a, const UncertaintyOption
   }
   c.estimator.mc_samples = u.mc_samples;
   c.estimator.upper_bound = u.selector == "upper";
+  c.estimator.thompson = u.selector == "thompson";
+  c.selector.greedy = u.selector == "thompson";
   c.estimator.kappa = u.kappa;
   c.selector.kappa = u.kappa;
   c.selector.advantage_margin = u.margin;

@@ -33,7 +33,8 @@ struct UncertaintyOptions {
   double lockstep_wait = LockstepConfig{}.wait_s;
   int stats_every = 5;  // episodes between BAYES_TRAIN messages
   // The selector's use of the spread over dropout samples: "lower" (pessimistic, kappa > 0
-  // penalises it) or "upper" (optimistic: it is a bonus).
+  // penalises it), "upper" (optimistic: it is a bonus) or "thompson" (one dropout sample omega
+  // per env and episode, acted on greedily: UncertaintyEstimator::ThompsonSample).
   std::string selector = "lower";
   float kappa = EstimatorConfig{}.kappa;
   float margin = SelectorConfig{}.advantage_margin;  // m of the advantage score, return units

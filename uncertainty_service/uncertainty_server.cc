@@ -235,6 +235,18 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   // The request's dropout masks and chain draws: one stream per (seed, mask_stream).
   nn::Rng rng(SplitMix64(config_.seed ^ SplitMix64(mask_stream)));
   s.estimator.Estimate(s.state.data(), s.prev_action.data(), s.policy_action.data(), n, rng);
+  if (config_.estimator.thompson && active && !request.evaluation) {
+    // One omega per (env, episode): the same seed at every step of the episode.
+    s.thompson_seeds.resize(static_cast<size_t>(n));
+    const uint64_t episode_stream = SplitMix64(
+        config_.seed ^ SplitMix64(~uint64_t{0} ^ static_cast<uint64_t>(request.episode)));
+    for (int e = 0; e < n; ++e) {
+      s.thompson_seeds[static_cast<size_t>(e)] =
+          SplitMix64(episode_stream + static_cast<uint64_t>(e));
+    }
+    s.estimator.ThompsonSample(s.state.data(), s.prev_action.data(), s.policy_action.data(), n,
+                               s.thompson_seeds.data());
+  }
 
   reply->status = active ? uncertainty_reply_t::STATUS_OK : uncertainty_reply_t::STATUS_WARMING_UP;
   reply->error.clear();

@@ -139,6 +139,7 @@ class UncertaintyServer {
     UncertaintyEstimator estimator;  // on net
     ReplyCache cache;
     std::vector<float> state, prev_action, policy_action;  // the request's rows, flattened
+    std::vector<uint64_t> thompson_seeds;                  // selector thompson: omega per env
     // net holds WeightSnapshot `key` if `snapshot`, else the latest update's weights.
     int64_t key = 0;
     bool snapshot = false;

@@ -152,6 +152,67 @@ TEST(UncertaintyEstimatorTest, UpperBoundAddsTheSpreadTheLowerBoundSubtracts) {
   }
 }
 
+// uncertainty.selector: thompson. One dropout sample omega per (env, episode): the seed fixes
+// the masks, so the same env asked at any step of its episode acts on the same omega (whatever
+// Estimate drew in between), a_omega is the action head under exactly those masks, and its
+// advantage is Q_omega(a_omega) - Q_omega(a_pi) by the return head under the same omega.
+TEST(UncertaintyEstimatorTest, ThompsonKeepsOneDropoutSamplePerEpisode) {
+  BayesianNetworkConfig config = SmallConfig();
+  config.concrete_dropout = false;  // fixed p: the reference masks below use SampleDropoutMask
+  BayesianNetwork net(config, 11), reference(config, 11);
+  EstimatorConfig ec;
+  ec.mc_samples = 8;
+  ec.thompson = true;
+  UncertaintyEstimator estimator(net, ec);
+  const Matrix state = Matrix::Random(2, 5), prev = Matrix::Random(2, 4) * 0.5f,
+               policy = Matrix::Random(2, 4) * 0.5f;
+  const uint64_t seeds[2] = {101, 202};
+  nn::Rng rng(3);
+  estimator.Estimate(state.data(), prev.data(), policy.data(), 2, rng);
+  estimator.ThompsonSample(state.data(), prev.data(), policy.data(), 2, seeds);
+  Matrix first(2, 4);
+  std::vector<float> first_adv(2);
+  for (int e = 0; e < 2; ++e) {
+    first.row(e) = Eigen::Map<const Eigen::RowVector4f>(estimator.proposal(e, 0));
+    first_adv[static_cast<size_t>(e)] = estimator.proposal_advantages(e)[0];
+    for (int j = 1; j < ec.proposals; ++j) {
+      EXPECT_TRUE(std::isinf(estimator.proposal_advantages(e)[j]));
+      EXPECT_LT(estimator.proposal_advantages(e)[j], 0.0f);
+    }
+  }
+  // A later step of the same episodes, after other draws: the same omega, the same actions.
+  estimator.Estimate(state.data(), prev.data(), policy.data(), 2, rng);
+  estimator.ThompsonSample(state.data(), prev.data(), policy.data(), 2, seeds);
+  for (int e = 0; e < 2; ++e) {
+    for (int d = 0; d < 4; ++d) EXPECT_EQ(estimator.proposal(e, 0)[d], first(e, d));
+    EXPECT_EQ(estimator.proposal_advantages(e)[0], first_adv[static_cast<size_t>(e)]);
+  }
+  // By hand for env 1: its masks drawn from Rng(seed) in the order trunk, action head, return
+  // head, one row each.
+  nn::Rng omega(seeds[1]);
+  const std::vector<Matrix> trunk = Masks(reference.trunk(), 1, config.dropout, omega);
+  const std::vector<Matrix> head = Masks(reference.action_head(), 1, config.dropout, omega);
+  const std::vector<Matrix> ret = Masks(reference.return_head(), 1, config.dropout, omega);
+  Matrix x(1, 9);
+  x << state.row(1), prev.row(1);
+  reference.ForwardPolicyWithMasks(x, trunk, head);
+  const Matrix a_omega = reference.action();
+  for (int d = 0; d < 4; ++d) EXPECT_NEAR(first(1, d), a_omega(0, d), 1e-6f);
+  ReturnHeadEvaluator evaluator;
+  evaluator.SetSamplesWithMasks(reference, reference.features(), ret);
+  const float q_omega =
+      reference.support().Expectation(evaluator.EvaluatePaired(reference, a_omega).data());
+  const Matrix a_pi = policy.row(1);
+  const float q_pi =
+      reference.support().Expectation(evaluator.EvaluatePaired(reference, a_pi).data());
+  EXPECT_NEAR(first_adv[1], q_omega - q_pi, 1e-5f);
+  // Another episode (another seed) samples another omega.
+  const uint64_t next[2] = {303, 404};
+  estimator.ThompsonSample(state.data(), prev.data(), policy.data(), 2, next);
+  EXPECT_GT((Eigen::Map<const Eigen::RowVector4f>(estimator.proposal(1, 0)) - first.row(1)).norm(),
+            1e-4f);
+}
+
 // A 1-D toy regression through the action head: x = [s, 0, a_prev = 0] (a constant goal input),
 // target y in action space.
 struct Toy {

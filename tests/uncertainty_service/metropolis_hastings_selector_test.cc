@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace bdrl::uncertainty {
 namespace {
@@ -123,6 +124,28 @@ TEST(MetropolisHastingsSelectorTest, ChooseInTrainingRunsTheChainOnTheConfigured
     EXPECT_FLOAT_EQ(c.acceptance, static_cast<float>(chain.acceptance_rate()));
     EXPECT_EQ(rng, expected_rng);  // the same draws as the chain alone
   }
+}
+
+// Thompson (greedy): proposal 0 runs when its advantage beats m, else a_pi; nothing is drawn.
+TEST(MetropolisHastingsSelectorTest, GreedyChoiceTakesTheSampledActionWhenItBeatsTheMargin) {
+  SelectorConfig config;
+  config.greedy = true;
+  config.advantage_margin = 0.5f;
+  const MetropolisHastingsSelector selector(config);
+  const float inf = std::numeric_limits<float>::infinity();
+  float advantages[3] = {0.6f, -inf, -inf};
+  const float scores[3] = {0.0f, 0.0f, 0.0f};
+  CandidateScores s;
+  s.proposal_advantages = advantages;
+  s.proposal_scores = scores;
+  s.num_proposals = 3;
+  nn::Rng rng(1), untouched(1);
+  EXPECT_EQ(selector.Choose(s, true, false, 0.1f, rng).candidate, 0);
+  advantages[0] = 0.4f;
+  EXPECT_EQ(selector.Choose(s, true, false, 0.1f, rng).candidate, ActionChoice::kPolicy);
+  advantages[0] = 5.0f;
+  EXPECT_EQ(selector.Choose(s, false, false, 0.1f, rng).candidate, ActionChoice::kPolicy);
+  EXPECT_EQ(nn::UniformFloat(rng), nn::UniformFloat(untouched));
 }
 
 }  // namespace

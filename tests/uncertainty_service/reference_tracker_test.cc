@@ -138,7 +138,6 @@ TEST(ReferenceTrackerTest, CheckpointTensorsRestoreStatesAndStream) {
   EXPECT_EQ(loaded.prev_action(), saved.prev_action());
   EXPECT_EQ(loaded.ModelUncertainty(*m.net, *m.trainer),
             saved.ModelUncertainty(*m.net, *m.trainer));
-
 }
 
 }  // namespace

@@ -114,6 +114,41 @@ TEST(UncertaintyServerTest, WarmUpReturnsThePolicyActionThenTheSelectorActs) {
   EXPECT_GT(bayes, 0);
 }
 
+// selector: thompson. Within an episode every step acts on the same omega: the same state
+// asked again (a new seq, so a new mask stream for everything else) gets the same action; a
+// Bayesian action is a_omega, never a chain's proposal; another episode samples another omega.
+TEST(UncertaintyServerTest, ThompsonActsOnOneDropoutSamplePerEpisode) {
+  UncertaintyServerConfig config = SmallConfig();
+  config.estimator.thompson = true;
+  config.selector.greedy = true;
+  config.selector.advantage_margin = -1e9f;  // always take a_omega, to see it
+  UncertaintyServer server(config);
+  Feed(server, 2, 5);
+  ASSERT_TRUE(server.warm());
+  uncertainty_request_t request = synthetic::MakeRequest("run", 1, 3, kState);
+  request.episode = 7;
+  const uncertainty_reply_t first = Ask(server, request);
+  ASSERT_EQ(first.status, uncertainty_reply_t::STATUS_OK);
+  for (int e = 0; e < 3; ++e) {
+    EXPECT_EQ(first.source[static_cast<size_t>(e)], uncertainty_reply_t::SOURCE_BAYES);
+    EXPECT_EQ(first.acceptance_rate[static_cast<size_t>(e)], 0.0f);  // no chain
+  }
+  request.seq = 2;
+  const uncertainty_reply_t again = Ask(server, request);
+  for (int e = 0; e < 3; ++e) {
+    EXPECT_EQ(again.action[static_cast<size_t>(e)], first.action[static_cast<size_t>(e)]);
+  }
+  EXPECT_NE(first.action[0], first.action[1]);  // each env its own omega
+  request.seq = 3;
+  request.episode = 8;
+  const uncertainty_reply_t next = Ask(server, request);
+  int changed = 0;
+  for (int e = 0; e < 3; ++e) {
+    changed += next.action[static_cast<size_t>(e)] != first.action[static_cast<size_t>(e)] ? 1 : 0;
+  }
+  EXPECT_EQ(changed, 3);
+}
+
 TEST(UncertaintyServerTest, EvaluationIsGreedyBetweenPolicyAndMeanAction) {
   UncertaintyServer server(SmallConfig());
   Feed(server, 2, 5);
