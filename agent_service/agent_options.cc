@@ -26,6 +26,8 @@ bool IsPickAndPlace(const std::string& task) {
 ConfigSchema MakeAgentSchema(AgentOptions* o) {
   ConfigSchema s;
   s.Add("task", &o->task, "FetchReach, FetchPush, FetchPickAndPlace or FetchSlide");
+  s.Add("reward_type", &o->reward_type,
+        "sparse (-1 until within 5 cm, the paper's tasks) or dense (-distance; not with Bayes)");
   s.Add("envs", &o->envs, "envs stepped in lockstep");
   s.Add("env_id_offset", &o->env_id_offset, "first env id on the sim network");
   s.Add("runs_dir", &o->runs_dir, "parent folder of run folders");
@@ -133,6 +135,10 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(a == "ddpg" || a == "td3" || a == "sac" || a == "ppo", "algorithm",
           "'" + a + "' is not ddpg, td3, sac or ppo");
   require(o.envs >= 1 && o.envs <= 256, "envs", "must be in 1..256");
+  require(o.reward_type == "sparse" || o.reward_type == "dense", "reward_type",
+          "must be sparse or dense");
+  // bdrl-uncertainty relabels and bins returns for the sparse reward only.
+  require(o.reward_type == "sparse" || !o.trainer.bayes, "reward_type", "dense needs bayes off");
   require(o.env_id_offset >= 0, "env_id_offset", "must be >= 0");
   require(o.trainer.episodes >= 0, "episodes", "must be >= 0");
   require(o.trainer.batch_size >= 1, "batch_size", "must be >= 1");

@@ -17,15 +17,16 @@
 namespace bdrl::agent {
 
 struct AgentOptions {
-  std::string task = "FetchReach";  // FetchReach, FetchPush, FetchPickAndPlace, FetchSlide
-  int envs = 2;                     // envs driven in lockstep (ids env_id_offset..+envs-1)
-  int env_id_offset = 0;            // first env id used on the sim network
-  std::string runs_dir = "runs";    // runs/<run_name>/ holds config, checkpoints, logs
-  std::string run_name;             // "": MakeRunName(..., RunStamp(start)), run_identity.h
-  int checkpoint_every = 100;       // training episodes between checkpoints (and at exit)
-  int sim_timeout_ms = 100;         // wait per attempt for a bdrl-sim reply
-  int sim_attempts = 30;            // attempts before the run stops naming the env id
-  int bayes_timeout_ms = 20;        // wait for bdrl-uncertainty before a degraded step
+  std::string task = "FetchReach";     // FetchReach, FetchPush, FetchPickAndPlace, FetchSlide
+  std::string reward_type = "sparse";  // sparse (the paper's tasks) or dense (DenseRewardEnv)
+  int envs = 2;                        // envs driven in lockstep (ids env_id_offset..+envs-1)
+  int env_id_offset = 0;               // first env id used on the sim network
+  std::string runs_dir = "runs";       // runs/<run_name>/ holds config, checkpoints, logs
+  std::string run_name;                // "": MakeRunName(..., RunStamp(start)), run_identity.h
+  int checkpoint_every = 100;          // training episodes between checkpoints (and at exit)
+  int sim_timeout_ms = 100;            // wait per attempt for a bdrl-sim reply
+  int sim_attempts = 30;               // attempts before the run stops naming the env id
+  int bayes_timeout_ms = 20;           // wait for bdrl-uncertainty before a degraded step
   // Deterministic Bayes runs (bdrl-uncertainty --lockstep; bdrl-launch reads this key too). A
   // reply may then wait for the service's training, so the agent waits up to
   // bayes_lockstep_timeout_ms (bayes_timeout_ms again after a miss, until a reply comes back).

@@ -349,7 +349,9 @@ int RunAgent(AgentOptions& o, const ConfigSchema& schema, const AgentRunOptions&
   }
   std::vector<int> ids(static_cast<size_t>(o.envs));
   std::iota(ids.begin(), ids.end(), o.env_id_offset);
-  LcmVectorEnv env(bus, o.run_name, task, ids, {o.sim_timeout_ms, o.sim_attempts});
+  LcmVectorEnv lcm_env(bus, o.run_name, task, ids, {o.sim_timeout_ms, o.sim_attempts});
+  DenseRewardEnv dense(lcm_env);
+  VectorEnv& env = o.reward_type == "dense" ? static_cast<VectorEnv&>(dense) : lcm_env;
   const VectorEnvSpec& spec = env.spec();
   AlgorithmPair algo = MakeAlgorithm(o, spec.obs_dim + spec.goal_dim, spec.action_dim);
   LcmObserver observer(bus);
@@ -373,7 +375,7 @@ int RunAgent(AgentOptions& o, const ConfigSchema& schema, const AgentRunOptions&
   // Larger than every earlier timeline of the run even if the clock went back.
   trainer.BeginTimeline(std::max(WallMicros(), trainer.timeline() + 1));
   observer.outbox = std::make_unique<RecordOutbox>(trainer.timeline());
-  HeartbeatThread beat(run.url, o, observer, bayes.get(), env.client());
+  HeartbeatThread beat(run.url, o, observer, bayes.get(), lcm_env.client());
   const int rc = Work(o, run, run_dir, config_yaml, trainer, beat);
   if (!StopRequested()) {
     DrainRecords(observer, run.record_drain_s);

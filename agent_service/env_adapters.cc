@@ -1,7 +1,9 @@
 #include "agent_service/env_adapters.h"
 
+#include <algorithm>
 #include <stdexcept>
 
+#include "rl/goal_reward.h"
 #include "rl/task_dims.h"
 
 namespace bdrl::agent {
@@ -51,6 +53,24 @@ void FetchVectorEnv::Reset(const std::vector<int64_t>& seeds, bool, int64_t,
 void FetchVectorEnv::Step(const double* actions) {
   for (size_t i = 0; i < envs_.size(); ++i) {
     rewards_[i] = envs_[i]->Step(actions + i * sim::kActionDim).reward;
+  }
+}
+
+DenseRewardEnv::DenseRewardEnv(VectorEnv& env)
+    : env_(env), rewards_(static_cast<size_t>(env.spec().num_envs), 0.0) {}
+
+void DenseRewardEnv::Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+                           const std::vector<uint8_t>& grasped) {
+  env_.Reset(seeds, record, episode, grasped);
+  std::fill(rewards_.begin(), rewards_.end(), 0.0);
+}
+
+void DenseRewardEnv::Step(const double* actions) {
+  env_.Step(actions);
+  const int goal_dim = env_.spec().goal_dim;
+  for (size_t i = 0; i < rewards_.size(); ++i) {
+    const int e = static_cast<int>(i);
+    rewards_[i] = -rl::GoalDistance(env_.achieved_goal(e), env_.desired_goal(e), goal_dim);
   }
 }
 

@@ -36,6 +36,31 @@ class FetchVectorEnv : public VectorEnv {
   std::vector<double> rewards_;
 };
 
+// reward_type dense: the wrapped env with r = -||ag_{t+1} - g|| instead of the sparse -1/0, for
+// the step's reward and for relabelling; success stays ||ag - g|| < 0.05. Proves an algorithm on
+// an easy signal (PPO on Reach) before the sparse tasks; the grid never uses it.
+class DenseRewardEnv : public VectorEnv {
+ public:
+  explicit DenseRewardEnv(VectorEnv& env);
+  const VectorEnvSpec& spec() const override { return env_.spec(); }
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+             const std::vector<uint8_t>& grasped) override;
+  void Step(const double* actions) override;
+  void SetStepUncertainty(const float* uncertainty) override {
+    env_.SetStepUncertainty(uncertainty);
+  }
+  const double* observation(int i) const override { return env_.observation(i); }
+  const double* achieved_goal(int i) const override { return env_.achieved_goal(i); }
+  const double* desired_goal(int i) const override { return env_.desired_goal(i); }
+  double reward(int i) const override { return rewards_[static_cast<size_t>(i)]; }
+  bool success(int i) const override { return env_.success(i); }
+  rl::RewardFunction reward_function() const override { return rl::FetchDenseReward; }
+
+ private:
+  VectorEnv& env_;
+  std::vector<double> rewards_;
+};
+
 class LcmVectorEnv : public VectorEnv {
  public:
   LcmVectorEnv(LcmBus& bus, const std::string& run_id, sim::TaskId task,

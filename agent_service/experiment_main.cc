@@ -33,7 +33,9 @@ int Run(const Cli& cli) {
   schema.Apply(flat);
   ValidateRunOptions(o, services);
   const sim::TaskId task = RequireTask(o.task);
-  FetchVectorEnv env(task, o.envs);
+  FetchVectorEnv fetch(task, o.envs);
+  DenseRewardEnv dense(fetch);
+  VectorEnv& env = o.reward_type == "dense" ? static_cast<VectorEnv&>(dense) : fetch;
   AlgorithmPair algo =
       MakeAlgorithm(o, env.spec().obs_dim + env.spec().goal_dim, env.spec().action_dim);
   ExperimentDiagnostics diag(sim::GetTaskParams(task).has_object, cli.report, MonotonicSeconds());

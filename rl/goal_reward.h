@@ -42,4 +42,14 @@ void SparseGoalRewards(const T* achieved, const T* goal, int n, int goal_dim, R*
   }
 }
 
+// The dense variant of the same tasks (gymnasium-robotics' reward_type "dense"): r = -||ag - g||,
+// for n row-major pairs. Success is unchanged (GoalReached).
+template <typename T, typename R>
+void DenseGoalRewards(const T* achieved, const T* goal, int n, int goal_dim, R* reward) {
+  for (int i = 0; i < n; ++i) {
+    reward[i] =
+        static_cast<R>(-GoalDistance(achieved + i * goal_dim, goal + i * goal_dim, goal_dim));
+  }
+}
+
 }  // namespace bdrl::rl

@@ -13,6 +13,11 @@ void FetchSparseReward(const float* achieved, const float* goal, int n, int goal
   SparseGoalRewards(achieved, goal, n, goal_dim, reward);
 }
 
+void FetchDenseReward(const float* achieved, const float* goal, int n, int goal_dim,
+                      float* reward) {
+  DenseGoalRewards(achieved, goal, n, goal_dim, reward);
+}
+
 namespace {
 
 // Whole episodes that fit in the capacity, after checking the dimensions (before dividing).

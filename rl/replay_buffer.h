@@ -39,6 +39,8 @@ struct TransitionBatch {
 // reward(ag, g) for n rows; the Fetch sparse reward (goal_reward.h) by default.
 using RewardFunction = std::function<void(const float* achieved, const float* goal, int n,
                                           int goal_dim, float* reward)>;
+void FetchDenseReward(const float* achieved, const float* goal, int n, int goal_dim,
+                      float* reward);  // reward_type dense: -||ag - g||
 void FetchSparseReward(const float* achieved, const float* goal, int n, int goal_dim,
                        float* reward);
 
