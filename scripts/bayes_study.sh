@@ -6,7 +6,7 @@
 # (scripts/bayes_study_report.py): <results>/bayes_study.md and one success plot per task.
 # Finished runs are skipped, so it resumes where it stopped.
 #   scripts/bayes_study.sh [--variants "plain default kept upper kept_upper fixed gate"]
-#   (also: critic, critic_policy, policy; not in the default list)
+#   (also: critic, critic_policy, policy, thompson, thompson_kept; not in the default list)
 #     [--algos "sac ddpg"] [--tasks "FetchPush FetchPickAndPlace"] [--seeds "1 2"] [--jobs N]
 #     [--episodes 3000] [--config configs/reproduce_fast.yaml] [--out runs/bayes_study]
 #     [--results results/bayes_study] [--no-build] [--report-only]
@@ -29,7 +29,7 @@ while [ $# -gt 0 ]; do
     --results) results="$2"; shift 2 ;;
     --no-build) pass+=(--no-build); shift ;;
     --report-only) pass+=(--report-only); shift ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "bayes_study.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -46,6 +46,8 @@ variant_sets() {  # variant -> the --set arguments of its runs
     critic) echo "--set uncertainty.return_target=critic" ;;
     critic_policy) echo "--set uncertainty.return_target=critic --set uncertainty.action_target=policy" ;;
     policy) echo "--set uncertainty.action_target=policy" ;;
+    thompson) echo "--set uncertainty.selector=thompson" ;;
+    thompson_kept) echo "--set uncertainty.selector=thompson --set bayes_exploration=kept" ;;
     *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
   esac
 }
