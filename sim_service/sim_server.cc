@@ -26,6 +26,7 @@ SimServer::SimServer(const SimServerOptions& options) : options_(options), actio
   batches_ = counters_.Register("batches");
   bad_batch_ = counters_.Register("bad_batch");
   foreign_run_ = counters_.Register("foreign_run");
+  seq_jump_ = counters_.Register("seq_jump");
 }
 
 bool SimServer::Accepts(const std::string& run_id) {
@@ -74,6 +75,15 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
              " for env " + std::to_string(command.env_id),
          stale_seq_);
     return true;  // not cached: the newest reply stays the one to repeat
+  }
+  const bool in_window = same_run && slot.last_seq >= 0 && command.seq > slot.last_seq &&
+                         command.seq - slot.last_seq <= kSeqWindow;
+  if (!in_window && command.seq > WallMicros() + kSeqClockSkewUs) {
+    Fail(reply, sim_observation_t::STATUS_BAD_COMMAND,
+         "seq " + std::to_string(command.seq) + " jumps too far ahead for env " +
+             std::to_string(command.env_id),
+         seq_jump_);
+    return true;  // not cached and not the slot's newest seq: the run's client goes on
   }
 
   if (command.command == sim_command_t::COMMAND_RESET && command.grasped &&

@@ -29,6 +29,14 @@ struct SimServerOptions {
   std::string run_id;
 };
 
+// How far a command's seq may run ahead: within kSeqWindow of the newest seq answered for its
+// run and env, or (a restarted client, whose seqs start at its wall clock in microseconds) not
+// beyond this host's wall clock plus kSeqClockSkewUs. A seq beyond both (a forged
+// INT64_MAX, which would make every later command stale) is answered STATUS_BAD_COMMAND,
+// counted as seq_jump and changes nothing.
+inline constexpr int64_t kSeqWindow = int64_t{1} << 20;
+inline constexpr int64_t kSeqClockSkewUs = int64_t{1} << 26;  // about 67 s between hosts
+
 class SimServer {
  public:
   explicit SimServer(const SimServerOptions& options);
@@ -85,7 +93,7 @@ class SimServer {
   std::vector<double> action_;
   CounterSet counters_;
   int commands_, resets_, steps_, duplicates_, bad_action_, bad_command_, not_reset_, stale_seq_,
-      foreign_, batches_, bad_batch_, foreign_run_;
+      foreign_, batches_, bad_batch_, foreign_run_, seq_jump_;
 };
 
 }  // namespace bdrl::sim

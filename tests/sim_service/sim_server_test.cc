@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/clock.h"
 #include "support/sim_commands.h"
 
 namespace bdrl::sim {
@@ -332,6 +333,43 @@ TEST(SimServerOptionsTest, BadOptionsThrowNamingTheFlag) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("--envs"), std::string::npos);
   }
+}
+
+// A forged RESET of the run with seq INT64_MAX: before, it was accepted and every later command
+// of the run's client was "older" (STATUS_STALE_SEQ) for good. Now it is answered with an
+// error, counted as seq_jump, changes nothing, and the episode goes on.
+TEST_F(SimServerTest, ForgedResetWithSeqFarAheadIsDroppedAndTheEpisodeGoesOn) {
+  Send(ResetCommand(10, 5, 5));
+  Send(StepCommand(10, 6, {1, 0, 0, 0}));
+  const auto forged = Send(ResetCommand(10, std::numeric_limits<int64_t>::max(), 9));
+  EXPECT_EQ(forged.status, sim_observation_t::STATUS_BAD_COMMAND);
+  EXPECT_EQ(server_.counters().Get("seq_jump"), 1);
+  EXPECT_EQ(server_.counters().Get("resets"), 1);
+  const auto next = Send(StepCommand(10, 7, {1, 0, 0, 0}));
+  EXPECT_EQ(next.status, sim_observation_t::STATUS_OK) << next.error;
+  EXPECT_EQ(next.step, 2);  // the episode was not reset
+  EXPECT_EQ(server_.counters().Get("stale_seq"), 0);
+  // As the first command of an env, too.
+  const auto first = Send(ResetCommand(11, std::numeric_limits<int64_t>::max(), 9));
+  EXPECT_EQ(first.status, sim_observation_t::STATUS_BAD_COMMAND);
+  EXPECT_EQ(Send(ResetCommand(11, 0, 5)).status, sim_observation_t::STATUS_OK);
+  EXPECT_EQ(server_.counters().Get("seq_jump"), 2);
+}
+
+// Ahead by up to kSeqWindow of the newest seq is accepted, beyond it only when not ahead of the
+// wall clock (a restarted client's seqs start at its wall clock in microseconds).
+TEST_F(SimServerTest, SeqWindowIsBoundedAheadOfTheLastAcceptedAndOfTheClock) {
+  const int64_t far = WallMicros() + kSeqClockSkewUs;  // the most the clock allows now
+  EXPECT_EQ(Send(ResetCommand(10, far, 5)).status, sim_observation_t::STATUS_OK);
+  EXPECT_EQ(Send(StepCommand(10, far + kSeqWindow, {0, 0, 0, 0})).status,
+            sim_observation_t::STATUS_OK);
+  const auto beyond = Send(StepCommand(10, far + 2 * kSeqWindow + 1, {0, 0, 0, 0}));
+  EXPECT_EQ(beyond.status, sim_observation_t::STATUS_BAD_COMMAND);
+  EXPECT_EQ(server_.counters().Get("seq_jump"), 1);
+  EXPECT_EQ(server_.total_steps(), 1);
+  // A restarted client of the same run on another env: seqs jump from 0 to the clock.
+  EXPECT_EQ(Send(ResetCommand(11, 0, 5)).status, sim_observation_t::STATUS_OK);
+  EXPECT_EQ(Send(ResetCommand(11, WallMicros(), 5)).status, sim_observation_t::STATUS_OK);
 }
 
 }  // namespace
