@@ -49,6 +49,7 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL 3 REQUIRED)  # libcrypto's HMAC-SHA256 for the message tags
 find_package(Java COMPONENTS Development REQUIRED)
 find_program(LCM_GEN lcm-gen REQUIRED)
 

@@ -1,5 +1,5 @@
 # bdrl_common: plain helpers with no LCM (clock, counters, heartbeat model, signals, logging).
-# bdrl_transport: the one LCM wrapper; the only code that includes lcm.h.
+# bdrl_transport: the one LCM wrapper (the only code that includes lcm.h) and its message tags.
 add_library(bdrl_common clock.cc counters.cc cpu_list.cc heartbeat.cc run_identity.cc signals.cc)
 target_include_directories(bdrl_common PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_common PUBLIC bdrl_lcmtypes spdlog::spdlog bdrl_git_revision
@@ -21,8 +21,10 @@ add_library(bdrl_config config_schema.cc)
 target_include_directories(bdrl_config PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_config PRIVATE yaml-cpp bdrl_warnings)
 
-add_library(bdrl_transport lcm_bus.cc lcm_log.cc)
-target_link_libraries(bdrl_transport PUBLIC bdrl_common bdrl_lcmtypes PRIVATE bdrl::lcm bdrl_warnings)
+# message_tag: HMAC-SHA256 message tags with OpenSSL's libcrypto (libssl-dev).
+add_library(bdrl_transport lcm_bus.cc lcm_log.cc message_tag.cc)
+target_link_libraries(bdrl_transport PUBLIC bdrl_common bdrl_lcmtypes
+                      PRIVATE bdrl::lcm OpenSSL::Crypto bdrl_warnings)
 
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/nn/CMakeLists.txt")
   add_subdirectory(nn)

@@ -13,6 +13,20 @@ namespace bdrl {
 
 inline constexpr const char* kHeartbeatChannel = "HEARTBEAT";
 
+namespace heartbeat_detail {
+// A keyed bus's drops (LcmBus::bad_tag) as the counter bad_tag; nothing for other buses.
+template <typename Bus>
+auto AddBusCounters(const Bus& bus, heartbeat_t* msg, int)
+    -> decltype(bus.bad_tag(), bus.tagged(), void()) {
+  if (!bus.tagged()) return;
+  msg->counter_names.push_back("bad_tag");
+  msg->counter_values.push_back(bus.bad_tag());
+  msg->num_counters = static_cast<int32_t>(msg->counter_names.size());
+}
+template <typename Bus>
+void AddBusCounters(const Bus&, heartbeat_t*, long) {}
+}  // namespace heartbeat_detail
+
 class Heartbeat {
  public:
   Heartbeat(std::string service, std::string instance, std::string run_id, double period_s = 1.0);
@@ -28,7 +42,9 @@ class Heartbeat {
   template <typename Bus>
   bool Tick(Bus& bus, double now_s, const CounterSet& counters, double rate_hz) {
     if (!Due(now_s)) return false;
-    bus.Publish(kHeartbeatChannel, Build(now_s, counters, rate_hz));
+    heartbeat_t msg = Build(now_s, counters, rate_hz);
+    heartbeat_detail::AddBusCounters(bus, &msg, 0);
+    bus.Publish(kHeartbeatChannel, msg);
     return true;
   }
 

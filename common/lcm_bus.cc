@@ -2,11 +2,15 @@
 
 #include <lcm/lcm.h>
 #include <poll.h>
+#include <spdlog/spdlog.h>
 
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <list>
+
+#include "common/clock.h"
+#include "common/message_tag.h"
 
 namespace bdrl {
 
@@ -23,12 +27,43 @@ struct LcmBus::Impl {
   int fd = -1;
   std::list<Subscription> subscriptions;  // stable addresses for the C callbacks
   int next_id = 0;
+  double bad_tag_logged_s = -1e300;
+  int64_t bad_tag_at_log = 0;
+  // One lcm_handle dispatches one message to every matching subscription: verify it once.
+  const void* verified = nullptr;
+  bool verified_ok = false;
+
+  // False (counted, and logged at most every 10 s) when a keyed bus gets a message without a
+  // valid tag.
+  static bool Authentic(Subscription* sub, const lcm_recv_buf_t* rbuf) {
+    LcmBus* bus = sub->bus;
+    if (bus->tagger_ == nullptr) return true;
+    Impl& impl = *bus->impl_;
+    if (impl.verified == rbuf) return impl.verified_ok;
+    impl.verified = rbuf;
+    impl.verified_ok = false;
+    const MessageTagger::Verdict verdict =
+        bus->tagger_->Verify(sub->channel, rbuf->data, rbuf->data_size);
+    if (verdict == MessageTagger::Verdict::kOk) return impl.verified_ok = true;
+    ++bus->bad_tag_;
+    const double now = MonotonicSeconds();
+    if (now - impl.bad_tag_logged_s >= 10.0) {
+      spdlog::warn(
+          "dropped {} message(s) without a valid tag since the last report (now: {} on {})",
+          bus->bad_tag_ - impl.bad_tag_at_log,
+          verdict == MessageTagger::Verdict::kUntagged ? "untagged" : "wrong tag", sub->channel);
+      impl.bad_tag_logged_s = now;
+      impl.bad_tag_at_log = bus->bad_tag_;
+    }
+    return false;
+  }
 
   static void Dispatch(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
     auto* sub = static_cast<Subscription*>(user);
     // Handlers are called through LCM's C frames: never let an exception escape.
     try {
       sub->channel.assign(channel);
+      if (!Authentic(sub, rbuf)) return;
       sub->handler(sub->channel, rbuf->data, static_cast<int>(rbuf->data_size));
     } catch (const std::exception& e) {
       sub->bus->handler_errors_++;
@@ -66,6 +101,14 @@ LcmBus::LcmBus(const std::string& url) : impl_(std::make_unique<Impl>()) {
                              "': multicast packets do not come back. Check the route to "
                              "224.0.0.0/4 and firewall rules.");
   }
+  const char* key_file = std::getenv(kKeyFileEnv);
+  if (key_file != nullptr && key_file[0] != '\0') UseKeyFile(key_file);
+}
+
+void LcmBus::UseKeyFile(const std::string& path) { UseKey(ReadKeyFile(path)); }
+
+void LcmBus::UseKey(const std::vector<uint8_t>& key) {
+  tagger_ = std::make_unique<MessageTagger>(key);
 }
 
 LcmBus::~LcmBus() {
@@ -78,10 +121,29 @@ const std::string& LcmBus::url() const { return impl_->url; }
 int LcmBus::fileno() const { return impl_->fd; }
 
 void LcmBus::PublishRaw(const std::string& channel, const void* data, int size) {
+  if (tagger_ == nullptr) {
+    Send(channel, data, static_cast<unsigned int>(size));
+    return;
+  }
+  raw_buffer_.resize(static_cast<size_t>(size) + lcm_wire::kTagTrailerBytes);
+  std::memcpy(raw_buffer_.data(), data, static_cast<size_t>(size));
+  PublishInPlace(channel, raw_buffer_.data(), size);
+}
+
+void LcmBus::PublishInPlace(const std::string& channel, uint8_t* data, int size) {
+  unsigned int length = static_cast<unsigned int>(size);
+  if (tagger_ != nullptr) {
+    tagger_->AppendTrailer(channel, data, static_cast<size_t>(size));
+    length += static_cast<unsigned int>(lcm_wire::kTagTrailerBytes);
+  }
+  Send(channel, data, length);
+}
+
+void LcmBus::Send(const std::string& channel, const void* data, unsigned int size) {
   if (channel.empty() || channel.size() > 63) {
     throw std::runtime_error("LcmBus: invalid channel name '" + channel + "'");
   }
-  if (lcm_publish(impl_->lcm, channel.c_str(), data, static_cast<unsigned int>(size)) != 0) {
+  if (lcm_publish(impl_->lcm, channel.c_str(), data, size) != 0) {
     throw std::runtime_error("LcmBus: publish on " + channel + " failed: " + std::strerror(errno));
   }
 }
@@ -121,6 +183,7 @@ int LcmBus::Handle(int timeout_ms) {
   // poll(0) asks whether another is queued. One syscall per check instead of
   // lcm_handle_timeout(0)'s select plus its own, which the lockstep pays on every step.
   while (true) {
+    impl_->verified = nullptr;
     if (lcm_handle(impl_->lcm) != 0) break;
     ++handled;
     pfd.revents = 0;

@@ -2,6 +2,10 @@
 // includes lcm.h. Typed Publish/Subscribe encode and decode the generated types; received bytes
 // are validated against the type's layout first (lcmtypes/lcm_validate.h), and a message that
 // fails goes to an error callback and is counted, never thrown through LCM's C frames.
+// With a key (UseKeyFile, or the file $BDRL_KEY_FILE names when the bus is made) every sent
+// message carries a tag trailer (common/message_tag.h) and every received one must carry a valid
+// tag: a message that fails is dropped before any handler sees it and counted in bad_tag().
+// Without a key nothing is tagged or checked, and tagged messages pass validation as well.
 #pragma once
 
 #include <cstdint>
@@ -20,12 +24,15 @@ namespace bdrl {
 inline constexpr const char* kDefaultLcmUrl =
     "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
 
+class MessageTagger;
+
 class LcmBus {
  public:
   using RawHandler = std::function<void(const std::string& channel, const void* data, int size)>;
 
   // url "" means LCM_DEFAULT_URL, then kDefaultLcmUrl. Throws std::runtime_error with the fix
-  // when the multicast route is missing or the self-test fails (fileno < 0).
+  // when the multicast route is missing or the self-test fails (fileno < 0), or when
+  // $BDRL_KEY_FILE is set and names no usable key file.
   explicit LcmBus(const std::string& url = "");
   ~LcmBus();
   LcmBus(const LcmBus&) = delete;
@@ -34,6 +41,14 @@ class LcmBus {
   const std::string& url() const;
   int fileno() const;
 
+  // Tags what this bus sends and requires valid tags on what it receives from now on. Throws
+  // std::runtime_error as ReadKeyFile.
+  void UseKeyFile(const std::string& path);
+  void UseKey(const std::vector<uint8_t>& key);
+  bool tagged() const { return tagger_ != nullptr; }
+  // Received messages dropped for a missing or wrong tag (only with a key).
+  int64_t bad_tag() const { return bad_tag_; }
+
   // Throws std::runtime_error if the channel is invalid or the send fails.
   void PublishRaw(const std::string& channel, const void* data, int size);
 
@@ -41,12 +56,13 @@ class LcmBus {
   void Publish(const std::string& channel, const Msg& msg) {
     const int size = msg.getEncodedSize();
     std::vector<uint8_t>& buffer = publish_buffer_;
-    buffer.resize(static_cast<size_t>(size));
+    // Room for the tag trailer, so a tagged message is never copied.
+    buffer.resize(static_cast<size_t>(size) + lcm_wire::kTagTrailerBytes);
     if (msg.encode(buffer.data(), 0, size) != size) {
       throw std::runtime_error(std::string("LcmBus: cannot encode ") + Msg::getTypeName() +
                                " for " + channel);
     }
-    PublishRaw(channel, buffer.data(), size);
+    PublishInPlace(channel, buffer.data(), size);
   }
 
   // `channel` is an LCM regex (anchored). queue_capacity 1 keeps only the newest message.
@@ -80,6 +96,8 @@ class LcmBus {
         queue_capacity);
   }
 
+  // With a key, raw handlers get the whole message, tag trailer included (verified), so a
+  // recorder keeps the wire's bytes; DecodeLcm accepts the trailer.
   // Never call from inside a handler: LCM 1.3.1 can overrun buffers or crash.
   void Unsubscribe(int id);
 
@@ -94,9 +112,15 @@ class LcmBus {
   const std::string& last_handler_error() const { return last_handler_error_; }
 
  private:
+  // Sends data[0, size), tagging it first when keyed: data must have room for the trailer.
+  void PublishInPlace(const std::string& channel, uint8_t* data, int size);
+  void Send(const std::string& channel, const void* data, unsigned int size);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  std::vector<uint8_t> publish_buffer_;
+  std::unique_ptr<MessageTagger> tagger_;
+  std::vector<uint8_t> publish_buffer_, raw_buffer_;
+  int64_t bad_tag_ = 0;
   int64_t handler_errors_ = 0;
   int64_t rejected_ = 0;
   std::string last_handler_error_;

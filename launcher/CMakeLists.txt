@@ -1,7 +1,7 @@
 # bdrl_launcher: process supervision and the run plan (no LCM). bdrl_launch_run: a whole run over
 # LCM (heartbeats, supervision, the render drain, the records check). bdrl-launch: the options
 # around it.
-add_library(bdrl_launcher supervisor.cc run_plan.cc cpu_placement.cc)
+add_library(bdrl_launcher supervisor.cc run_plan.cc cpu_placement.cc heartbeat_gate.cc)
 target_include_directories(bdrl_launcher PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_launcher PUBLIC bdrl_common bdrl_config bdrl_render_options
                       PRIVATE bdrl_warnings)

@@ -45,6 +45,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-dashboard", no_dashboard, "never start bdrl-dashboard");
   app.add_flag("--dashboard", force_dashboard, "start bdrl-dashboard even without a tty");
   app.add_flag("--no-render", no_render, "no bdrl-render (no videos)");
+  bool no_auth = false;
+  app.add_flag("--no-auth", no_auth,
+               "no message tags: the run's messages are not authenticated (docs/reliability.md)");
   app.add_option("--cpus", o.cpus,
                  "CPUs of the agent and its sims: auto (one sim: the last allowed CPU, the other "
                  "services on the rest), off, or a list such as 1 or 2-3")
@@ -54,6 +57,7 @@ int main(int argc, char** argv) {
   cli.run_tag_set = app.count("--run-tag") > 0;
   o.agent_args = app.remaining();
   o.render = !no_render;
+  o.auth = !no_auth;
   o.allowed_cpus = bdrl::launcher::AllowedCpus();
   o.dashboard = !no_dashboard && (force_dashboard || isatty(STDOUT_FILENO));
   bdrl::InstallStopHandlers();

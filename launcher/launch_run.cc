@@ -5,7 +5,9 @@
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +18,7 @@
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "common/message_tag.h"
 #include "common/run_identity.h"
 #include "common/signals.h"
 #include "logger/record_ledger.h"
@@ -89,9 +92,17 @@ int RunController::Run() {
   plan_ = MakeRunPlan(options_.launch, settings_);
   std::filesystem::create_directories(plan_.logs_dir);
   if (!options_.run_dir_file.empty()) std::ofstream(options_.run_dir_file) << plan_.run_dir << "\n";
+  // A new key for every launch, before any child could need it.
+  if (!plan_.key_file.empty()) CreateKeyFile(plan_.key_file);
+  if (plan_.key_file.empty()) unsetenv(kKeyFileEnv);  // so the launcher's own bus takes none
   if (!WriteRunConfig(&rc)) return rc;
   SetUpLogging();
   bus_ = std::make_unique<LcmBus>(options_.launch.lcm_url);
+  if (!plan_.key_file.empty()) bus_->UseKeyFile(plan_.key_file);
+  spdlog::info("message tags {}",
+               plan_.key_file.empty()
+                   ? std::string("off (--no-auth): messages are not authenticated")
+                   : "on: HMAC-SHA256 with the key in " + plan_.key_file);
   book_.run_id = plan_.run_name;
   Subscribe();
   AddServices();
@@ -112,6 +123,10 @@ int RunController::Run() {
                  summary ? "complete (summary.json written" : "no summary.json (run not finished",
                  records.empty() ? ")" : "; " + records + ")");
   }
+  spdlog::info(
+      "dropped {} message(s) without a valid tag; rejected {} heartbeat(s) claiming a "
+      "child's pid",
+      bus_->bad_tag(), gate_.rejected());
   std::printf("run_dir=%s\n", plan_.run_dir.c_str());
   return rc;
 }
@@ -160,11 +175,7 @@ void RunController::SetUpLogging() {
 
 void RunController::Subscribe() {
   bus_->Subscribe<heartbeat_t>(
-      kHeartbeatChannel,
-      [this](const std::string&, const heartbeat_t& b) {
-        book_.Add(b);
-        sup_.MarkAlive(static_cast<pid_t>(b.pid), MonotonicSeconds());  // our children only
-      },
+      kHeartbeatChannel, [this](const std::string&, const heartbeat_t& b) { OnHeartbeat(b); },
       nullptr, 200);
   bus_->Subscribe<sim_state_t>(
       sim::kSimStateChannel,
@@ -172,6 +183,24 @@ void RunController::Subscribe() {
         if (st.last && st.run_id == plan_.run_name) ++recorded_;
       },
       nullptr, 200);
+}
+
+void RunController::OnHeartbeat(const heartbeat_t& b) {
+  const size_t child = sup_.IndexOf(static_cast<pid_t>(b.pid));
+  if (child == SIZE_MAX) return;  // not ours: another run's, or a test's listener
+  const HeartbeatGate::Verdict verdict =
+      gate_.Check(b, plan_.run_name, sup_.spec(child).heartbeat_service);
+  if (verdict != HeartbeatGate::Verdict::kAccepted) {
+    const double now = MonotonicSeconds();
+    if (now - gate_logged_s_ >= 10.0) {
+      spdlog::warn("rejected a heartbeat with the pid of {} ({}); {} so far", sup_.spec(child).name,
+                   HeartbeatGate::Describe(verdict), gate_.rejected());
+      gate_logged_s_ = now;
+    }
+    return;
+  }
+  book_.Add(b);
+  sup_.MarkAlive(static_cast<pid_t>(b.pid), MonotonicSeconds());
 }
 
 void RunController::AddServices() {

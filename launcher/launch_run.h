@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "bdrl/heartbeat_t.hpp"
+#include "launcher/heartbeat_gate.h"
 #include "launcher/run_plan.h"
 #include "launcher/supervisor.h"
 
@@ -77,6 +78,9 @@ class RunController {
   // log) when the folder's records do not match the agent's records.json.
   bool CheckRecords(std::string* verdict);
   void Pump();
+  // A heartbeat that claims a child's pid: into the book and a sign of life when the gate
+  // passes it.
+  void OnHeartbeat(const heartbeat_t& b);
 
   RunControlOptions options_;
   RunSettings settings_;
@@ -85,6 +89,8 @@ class RunController {
   std::unique_ptr<LcmBus> bus_;
   Supervisor sup_;
   HeartbeatBook book_;
+  HeartbeatGate gate_;
+  double gate_logged_s_ = -1e300;
   int64_t recorded_ = 0;  // recorded episodes finished by the sims, for the render drain
   size_t agent_ = 0, dash_ = SIZE_MAX, render_ = SIZE_MAX;
   int gave_up_ = -1;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/config_schema.h"
+#include "common/message_tag.h"
 
 namespace bdrl::launcher {
 namespace {
@@ -62,6 +63,8 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
   plan.logs_dir = plan.run_dir + "/logs";
   std::vector<std::pair<std::string, std::string>> env;
   if (!o.lcm_url.empty()) env.emplace_back("LCM_DEFAULT_URL", o.lcm_url);
+  if (o.auth) plan.key_file = plan.run_dir + "/run.key";
+  env.emplace_back(kKeyFileEnv, plan.key_file);
   const std::string& id = s.run_name;
   const int sims = std::max(1, std::min(o.sims, s.envs));
   const CpuPlacement cpus = PlaceCpus(o.cpus, sims, o.allowed_cpus);

@@ -39,6 +39,7 @@ struct LaunchOptions {
   double hang_timeout_s = 30.0;   // a service without a heartbeat this long is killed, restarted
   std::string cpus = "auto";      // PlaceCpus mode: auto, off or a CPU list for agent and sims
   std::vector<int> allowed_cpus;  // the launcher's own affinity (AllowedCpus())
+  bool auth = true;               // tag every message with a per-run key (message_tag.h)
 };
 
 struct RunPlan {
@@ -47,13 +48,15 @@ struct RunPlan {
   ServiceSpec agent;
   ServiceSpec dashboard;      // argv empty when off
   std::string cpu_placement;  // what PlaceCpus decided, for the launch log
+  std::string key_file;       // <run_dir>/run.key, named to every child; "" with auth off
 };
 
 // The services of the run (logger, sims, uncertainty when Bayes is on, render), the agent and
 // the dashboard, placed on CPUs by PlaceCpus(options.cpus, ...). bdrl-uncertainty reads its
 // settings from <run_dir>/config.yaml (--config); with the agent's --resume DIR it also gets
 // --init-from DIR/bayes.bnn. `settings.run_name` must be set; throws std::invalid_argument for
-// a bad CPU list.
+// a bad CPU list. With options.auth every child gets $BDRL_KEY_FILE = plan.key_file (which the
+// launcher creates); without, $BDRL_KEY_FILE is set empty, so none inherits a key.
 RunPlan MakeRunPlan(const LaunchOptions& options, const RunSettings& settings);
 
 }  // namespace bdrl::launcher

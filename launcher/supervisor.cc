@@ -9,6 +9,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
@@ -98,6 +99,13 @@ void Supervisor::Start(size_t index) {
   s.alive_at = -1.0;  // the clock starts at the first Poll (the caller's clock)
   s.hung = false;
   ++s.starts;
+}
+
+size_t Supervisor::IndexOf(pid_t pid) const {
+  for (size_t i = 0; i < services_.size(); ++i) {
+    if (services_[i].pid == pid && pid > 0) return i;
+  }
+  return SIZE_MAX;
 }
 
 bool Supervisor::MarkAlive(pid_t pid, double now_s) {

@@ -66,6 +66,8 @@ class Supervisor {
   std::vector<std::string> StopAll();
 
   size_t size() const { return services_.size(); }
+  // The running service with this pid, SIZE_MAX when none.
+  size_t IndexOf(pid_t pid) const;
   const ServiceSpec& spec(size_t index) const { return services_[index].spec; }
   pid_t pid(size_t index) const { return services_[index].pid; }  // -1 when not running
   bool running(size_t index) const { return services_[index].pid > 0; }

@@ -8,8 +8,9 @@
 // A message passes when: its size is at most kMaxLcmMessageBytes; its fingerprint is the
 // type's hash; every string length is in [1, bytes left] and the string ends in its NUL;
 // every variable dimension is in [0, the struct's MAX_<DIM> constant] and its array fits in
-// the bytes left; nested structs pass the same checks; and the walk ends on the last byte
-// (trailing bytes are rejected: every bdrl publisher sends exactly getEncodedSize() bytes).
+// the bytes left; nested structs pass the same checks; and the walk ends on the last byte, or
+// is followed by exactly one message-tag trailer (common/message_tag.h; any other trailing bytes
+// are rejected: every bdrl publisher sends getEncodedSize() bytes and at most that trailer).
 #pragma once
 
 #include <cstddef>
@@ -31,6 +32,7 @@ struct LcmCheck {
   int64_t value = 0;              // the offending length or count
   int64_t limit = 0;              // what it was checked against
   size_t offset = 0;              // byte offset of the failing read
+  size_t payload = 0;             // passed: the bytes before a tag trailer (all without one)
 
   bool ok() const { return problem == nullptr; }
   // "uncertainty_request_t.run_id: string length -2147483648 outside [1, 60] (byte 16)".
@@ -43,6 +45,21 @@ struct LcmCheck {
 };
 
 namespace lcm_wire {
+
+// The trailer a tagged message ends in: the magic, then the HMAC-SHA256 tag. The magic lets a
+// reader without the key tell a tagged message from a payload with stray trailing bytes.
+inline constexpr uint8_t kTagMagic[4] = {'B', 'D', 'T', '1'};
+inline constexpr size_t kTagBytes = 32;
+inline constexpr size_t kTagTrailerBytes = sizeof(kTagMagic) + kTagBytes;
+
+// True when the `left` bytes at `bytes` are exactly one tag trailer (the tag itself unchecked).
+inline bool IsTagTrailer(const uint8_t* bytes, size_t left) {
+  if (left != kTagTrailerBytes) return false;
+  for (size_t i = 0; i < sizeof(kTagMagic); ++i) {
+    if (bytes[i] != kTagMagic[i]) return false;
+  }
+  return true;
+}
 
 // The big-endian fingerprint in the first 8 bytes, or 0 when there are fewer.
 inline uint64_t PeekFingerprint(const void* data, size_t size) {
@@ -72,7 +89,7 @@ class Reader {
   const LcmCheck& check() const { return check_; }
 
   bool Fail(const char* field, const char* problem, int64_t value, int64_t limit) {
-    if (check_.ok()) check_ = LcmCheck{field, problem, value, limit, pos_};
+    if (check_.ok()) check_ = LcmCheck{field, problem, value, limit, pos_, 0};
     return false;
   }
   LcmCheck Failure(const char* field, const char* problem, int64_t value, int64_t limit) {
@@ -168,10 +185,13 @@ class Reader {
     return true;
   }
 
+  // The payload ends here: nothing or exactly one tag trailer may follow.
   bool End(const char* type) {
-    if (left() != 0) return Fail(type, "trailing bytes", Left(), 0);
-    return true;
+    payload_ = pos_;
+    if (left() == 0 || IsTagTrailer(bytes_ + pos_, left())) return true;
+    return Fail(type, "trailing bytes", Left(), 0);
   }
+  size_t payload() const { return payload_; }
 
  private:
   static int64_t Signed(size_t value) { return static_cast<int64_t>(value); }
@@ -180,6 +200,7 @@ class Reader {
   const uint8_t* bytes_;
   size_t size_;
   size_t pos_ = 0;
+  size_t payload_ = 0;
   FieldTracer* tracer_;
   LcmCheck check_;
 };
@@ -202,7 +223,9 @@ LcmCheck ValidateLcm(const void* data, size_t size, lcm_wire::FieldTracer* trace
       LcmLayout<Msg>::Walk(in)) {
     in.End(Msg::getTypeName());
   }
-  return in.check();
+  LcmCheck check = in.check();
+  if (check.ok()) check.payload = in.payload();
+  return check;
 }
 
 // Validates, then decodes into *msg. On failure *msg is untouched by the bytes.
@@ -210,11 +233,15 @@ template <typename Msg>
 LcmCheck DecodeLcm(const void* data, size_t size, Msg* msg) {
   LcmCheck check = ValidateLcm<Msg>(data, size);
   if (!check.ok()) return check;
-  const int used = msg->decode(data, 0, static_cast<int>(size));
-  if (used != static_cast<int>(size)) {
+  const int used = msg->decode(data, 0, static_cast<int>(check.payload));
+  if (used != static_cast<int>(check.payload)) {
     // The walker and lcm-gen disagree: a generator bug, never hostile input alone.
-    check = LcmCheck{Msg::getTypeName(), "decoder disagrees with the layout, used", used,
-                     static_cast<int64_t>(size), 0};
+    check = LcmCheck{Msg::getTypeName(),
+                     "decoder disagrees with the layout, used",
+                     used,
+                     static_cast<int64_t>(check.payload),
+                     0,
+                     0};
   }
   return check;
 }

@@ -5,6 +5,7 @@
 #include "bdrl/sim_batch_command_t.hpp"
 #include "bdrl/sim_batch_observation_t.hpp"
 #include "bdrl/sim_command_t.hpp"
+#include "lcmtypes/lcm_validate.h"
 
 namespace bdrl::sim {
 namespace {
@@ -16,6 +17,11 @@ class WireReader {
 
   bool ok() const { return ok_; }
   int left() const { return size_ - pos_; }
+  // Nothing left, or exactly a message-tag trailer.
+  bool AtEnd() const {
+    return ok_ &&
+           (left() == 0 || lcm_wire::IsTagTrailer(bytes_ + pos_, static_cast<size_t>(left())));
+  }
 
   void Skip(int64_t count) {
     if (!ok_ || count < 0 || count > left()) {
@@ -80,7 +86,7 @@ WireStatus CheckBatchCommandWire(const void* data, int size) {
   const int64_t count = in.Read(4);
   if (!in.ok() || count < 1 || count > kMaxBatchCommands) return WireStatus::kMalformed;
   for (int64_t i = 0; i < count; ++i) SkipCommand(in);
-  return in.ok() && in.left() == 0 ? WireStatus::kOk : WireStatus::kMalformed;
+  return in.AtEnd() ? WireStatus::kOk : WireStatus::kMalformed;
 }
 
 int PeekBatchObservationCount(const void* data, int size) {

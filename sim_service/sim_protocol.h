@@ -29,7 +29,7 @@ enum class WireStatus {
 WireStatus CheckCommandWire(const void* data, int size);
 
 // A sim_batch_command_t (SIM_COMMAND_BATCH) of 1 to kMaxBatchCommands commands whose lengths
-// account for exactly its bytes.
+// account for exactly its bytes (and, tagged, the message-tag trailer after them).
 WireStatus CheckBatchCommandWire(const void* data, int size);
 
 // num_observations of an encoded sim_batch_observation_t, or -1 when the bytes are not one.

@@ -152,8 +152,8 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
 }
 
 // Two whole runs at once on one LCM URL (seeds 1 and 2, Bayes on): each sim and each renderer
-// serves only its own run (--run-id) and counts the other's traffic; both runs complete with
-// exactly their own episodes.
+// serves only its own run and counts the other's traffic (bad_tag: the runs have different
+// keys); both runs complete with exactly their own episodes.
 TEST_F(LauncherNetnsTest, TwoRunsOnOneUrlDoNotMix) {
   auto a = Launch("mix_a", 12, 1);
   auto b = Launch("mix_b", 12, 2);
@@ -173,8 +173,10 @@ TEST_F(LauncherNetnsTest, TwoRunsOnOneUrlDoNotMix) {
     while (std::getline(lines, line)) EXPECT_NE(line.find("," + run + ","), std::string::npos);
     const nlohmann::json summary = nlohmann::json::parse(Read(runs_ + "/" + run + "/summary.json"));
     EXPECT_EQ(summary.at("episodes"), 12) << run;
-    // Each sim saw the other run's batches and answered none of them.
-    EXPECT_GT(counters_[run + " bdrl-sim"]["foreign_run"], 0) << run;
+    // Each sim saw the other run's batches and answered none of them: each run has its own key,
+    // so they fail the tag before the run-id check could count them as foreign_run.
+    EXPECT_GT(counters_[run + " bdrl-sim"]["bad_tag"], 0) << run;
+    EXPECT_EQ(counters_[run + " bdrl-sim"]["foreign_run"], 0) << run;
   }
 }
 

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/message_tag.h"
 #include "launcher/cpu_placement.h"
 #include "launcher/run_plan.h"
 #include "launcher/supervisor.h"
@@ -247,8 +248,10 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   for (const auto& spec : plan.services) {
     names.push_back(spec.name);
     EXPECT_EQ(spec.log_path, plan.run_dir + "/logs/" + spec.name + ".log");
-    ASSERT_EQ(spec.env.size(), 1u);
+    ASSERT_EQ(spec.env.size(), 2u);
     EXPECT_EQ(spec.env[0].second, o.lcm_url);
+    // Every child is named the run's key file.
+    EXPECT_EQ(spec.env[1], std::make_pair(std::string(kKeyFileEnv), plan.run_dir + "/run.key"));
     bool has_id = false;
     for (size_t k = 0; k + 1 < spec.argv.size(); ++k) {
       has_id |= spec.argv[k] == "--run-id" && spec.argv[k + 1] == s.run_name;
@@ -257,6 +260,15 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   }
   EXPECT_EQ(names, (std::vector<std::string>{"bdrl-logger", "bdrl-sim#0", "bdrl-sim#1",
                                              "bdrl-uncertainty", "bdrl-render"}));
+  EXPECT_EQ(plan.key_file, plan.run_dir + "/run.key");
+  EXPECT_EQ(plan.agent.env, plan.services[0].env);
+  // --no-auth: no key file, and an empty $BDRL_KEY_FILE so no child inherits one.
+  o.auth = false;
+  const RunPlan untagged = MakeRunPlan(o, s);
+  EXPECT_TRUE(untagged.key_file.empty());
+  for (const auto& spec : untagged.services) {
+    EXPECT_EQ(spec.env.back(), std::make_pair(std::string(kKeyFileEnv), std::string()));
+  }
   EXPECT_EQ(plan.services[2].argv,
             (std::vector<std::string>{"/b/sim_service/bdrl-sim", "--task", "FetchPush", "--envs",
                                       "2", "--id-offset", "4", "--run-id", s.run_name}));
