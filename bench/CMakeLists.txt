@@ -26,3 +26,8 @@ if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench_uncertainty.cc" AND TARGET bdrl-unc
   add_dependencies(bdrl-bench-uncertainty bdrl-uncertainty)
   target_compile_definitions(bdrl-bench-uncertainty PRIVATE BDRL_BINARY_DIR="${CMAKE_BINARY_DIR}")
 endif()
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench_transport.cc")
+  add_executable(bdrl-bench-transport bench_transport.cc)
+  target_link_libraries(bdrl-bench-transport PRIVATE bdrl_transport benchmark::benchmark
+                        bdrl_warnings)
+endif()
