@@ -32,7 +32,7 @@ foreach(area common lcmtypes rl sim_service render_service agent_service uncerta
                           GTest::gtest GTest::gtest_main bdrl_warnings Threads::Threads)
     if(area STREQUAL "integration")
       add_dependencies(${target} bdrl-sim bdrl-demo-reach bdrl-agent bdrl-uncertainty bdrl-launch
-                       bdrl-logger bdrl-render)
+                       bdrl-logger bdrl-render bdrl-dashboard)
     endif()
     if(area STREQUAL "uncertainty_service")
       add_dependencies(${target} bdrl-uncertainty)

@@ -3,9 +3,9 @@
 // heartbeats with a child's pid. With message tags on (the default) every forged message is
 // dropped for its tag and counted (the sim's bad_tag, the launcher's count), a SIGSTOPped
 // bdrl-render is still found hung although forged beats carry its pid, and every message in the
-// run's LCM log verifies with the run's key and decodes. With --no-auth the sim's seq window
-// drops the RESET (seq_jump) and the launcher's checks reject a forged beat with a guessed seq.
-// Both runs complete.
+// run's LCM log verifies with the run's key, decodes, and replays in bdrl-dashboard. With --no-auth
+// the sim's seq window drops the RESET (seq_jump) and the launcher's checks reject a forged beat
+// with a guessed seq. Both runs complete.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -28,6 +28,7 @@
 #include "common/lcm_bus.h"
 #include "common/lcm_log.h"
 #include "common/message_tag.h"
+#include "launcher/supervisor.h"
 #include "sim_service/sim_protocol.h"
 #include "support/child_process.h"
 
@@ -36,6 +37,7 @@ namespace {
 
 const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
 const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
+const std::string kDashboard = BDRL_BINARY_DIR "/logger/bdrl-dashboard";
 
 std::string Read(const std::string& path) {
   std::ifstream in(path);
@@ -211,6 +213,15 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
     const LcmCheck check = ValidateAnyLcm(e.data.data(), e.data.size(), &known);
     EXPECT_TRUE(check.ok() || !known) << e.channel << ": " << check.Describe();
   }
+  // bdrl-dashboard's replay of the tagged log (no key needed to read it) shows the whole run
+  // and the services' bad_tag counts.
+  std::string screen;
+  const int dump = launcher::RunCapture({kDashboard, "--dump", "--log", dir + "/log.lcmlog.00",
+                                         "--run-id", "auth_on", "--width", "120"},
+                                        &screen);
+  EXPECT_TRUE(WIFEXITED(dump) && WEXITSTATUS(dump) == 0) << screen;
+  EXPECT_NE(screen.find("episode 40"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("bad_tag="), std::string::npos) << screen;
 }
 
 TEST_F(AuthNetnsTest, UntaggedRunDropsTheForgedResetBySeqAndRejectsAGuessedBeat) {
