@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <set>
@@ -26,6 +27,7 @@
 #include "bdrl/uncertainty_reply_t.hpp"
 #include "bdrl/uncertainty_request_t.hpp"
 #include "bdrl/video_t.hpp"
+#include "lcmtypes/lcm_validate.h"
 
 namespace {
 
@@ -130,6 +132,57 @@ TEST(LcmTypesTest, SpyJarHoldsEveryType) {
   for (const auto& [name, info] : AllTypes()) {
     EXPECT_TRUE(entries.count("bdrl/" + name + ".class")) << name << " missing from the jar";
   }
+}
+
+// lcm-spy decodes with the Java classes of bdrl_lcmtypes.jar; they read a message's fields and
+// ignore what follows, so a message with a tag trailer (common/message_tag.h) decodes as before.
+TEST(LcmTypesTest, JavaDecodersIgnoreTheTagTrailer) {
+  bdrl::heartbeat_t beat;
+  beat.run_id = "run";
+  beat.service = "bdrl-sim";
+  beat.instance = "envs 0-1";
+  beat.message = "ok";
+  beat.num_counters = 1;
+  beat.counter_names = {"bad_tag"};
+  beat.counter_values = {17};
+  std::vector<uint8_t> bytes(static_cast<size_t>(beat.getEncodedSize()));
+  ASSERT_EQ(beat.encode(bytes.data(), 0, static_cast<int>(bytes.size())),
+            static_cast<int>(bytes.size()));
+  bytes.insert(bytes.end(), std::begin(bdrl::lcm_wire::kTagMagic),
+               std::end(bdrl::lcm_wire::kTagMagic));
+  bytes.insert(bytes.end(), bdrl::lcm_wire::kTagBytes, 0xab);
+  const std::string dir = ::testing::TempDir() + "/lcmtypes_java";
+  std::filesystem::create_directories(dir);
+  {
+    FILE* out = std::fopen((dir + "/beat.bin").c_str(), "wb");
+    ASSERT_NE(out, nullptr);
+    std::fwrite(bytes.data(), 1, bytes.size(), out);
+    std::fclose(out);
+    FILE* java = std::fopen((dir + "/Decode.java").c_str(), "w");
+    ASSERT_NE(java, nullptr);
+    std::fputs(
+        "public class Decode {\n"
+        "  public static void main(String[] a) throws Exception {\n"
+        "    byte[] b = java.nio.file.Files.readAllBytes(java.nio.file.Paths.get(a[0]));\n"
+        "    bdrl.heartbeat_t h = new bdrl.heartbeat_t(b);\n"
+        "    System.out.println(h.service + \" \" + h.counter_names[0] + \"=\" + "
+        "h.counter_values[0]);\n"
+        "  }\n"
+        "}\n",
+        java);
+    std::fclose(java);
+  }
+  const std::string command = "java -cp /usr/share/java/lcm.jar:" BDRL_BINARY_DIR
+                              "/bdrl_lcmtypes.jar " +
+                              dir + "/Decode.java " + dir + "/beat.bin 2>&1";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  std::array<char, 512> line{};
+  while (fgets(line.data(), static_cast<int>(line.size()), pipe.get()) != nullptr) {
+    output += line.data();
+  }
+  EXPECT_EQ(output, "bdrl-sim bad_tag=17\n");
 }
 
 TEST(LcmTypesTest, ObservationRoundTripIsExact) {
