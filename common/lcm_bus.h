@@ -66,7 +66,8 @@ class LcmBus {
   }
 
   // `channel` is an LCM regex (anchored). queue_capacity 1 keeps only the newest message.
-  // Returns an id for Unsubscribe.
+  // Returns an id for Unsubscribe. With a key the handler gets the whole verified message, tag
+  // trailer included, so a recorder keeps the wire's bytes (DecodeLcm accepts the trailer).
   int SubscribeRaw(const std::string& channel, RawHandler handler, int queue_capacity = 30);
 
   // on_error(channel, reason) is called for a message that fails validation as Msg (reason
@@ -96,8 +97,6 @@ class LcmBus {
         queue_capacity);
   }
 
-  // With a key, raw handlers get the whole message, tag trailer included (verified), so a
-  // recorder keeps the wire's bytes; DecodeLcm accepts the trailer.
   // Never call from inside a handler: LCM 1.3.1 can overrun buffers or crash.
   void Unsubscribe(int id);
 

@@ -93,8 +93,11 @@ int RunController::Run() {
   std::filesystem::create_directories(plan_.logs_dir);
   if (!options_.run_dir_file.empty()) std::ofstream(options_.run_dir_file) << plan_.run_dir << "\n";
   // A new key for every launch, before any child could need it.
-  if (!plan_.key_file.empty()) CreateKeyFile(plan_.key_file);
-  if (plan_.key_file.empty()) unsetenv(kKeyFileEnv);  // so the launcher's own bus takes none
+  if (!plan_.key_file.empty()) {
+    CreateKeyFile(plan_.key_file);
+  } else {
+    unsetenv(kKeyFileEnv);  // so the launcher's own bus takes none either
+  }
   if (!WriteRunConfig(&rc)) return rc;
   SetUpLogging();
   bus_ = std::make_unique<LcmBus>(options_.launch.lcm_url);
