@@ -102,8 +102,10 @@ void LcmVectorEnv::Reset(const std::vector<int64_t>& seeds, bool record, int64_t
 }
 
 void LcmVectorEnv::Step(const double* actions) {
-  client_.Step(actions, uncertainty_.empty() ? nullptr : uncertainty_.data());
+  client_.Step(actions, uncertainty_.empty() ? nullptr : uncertainty_.data(),
+               source_.empty() ? nullptr : source_.data());
   uncertainty_.clear();
+  source_.clear();
   Check();
 }
 

@@ -49,6 +49,11 @@ class DenseRewardEnv : public VectorEnv {
   void SetStepUncertainty(const float* uncertainty) override {
     env_.SetStepUncertainty(uncertainty);
   }
+  void SetStepSource(const int8_t* source) override { env_.SetStepSource(source); }
+  void SetRecordLabel(int32_t evaluation, int32_t eval_episode, const std::string& algorithm,
+                      bool bayes) override {
+    env_.SetRecordLabel(evaluation, eval_episode, algorithm, bayes);
+  }
   const double* observation(int i) const override { return env_.observation(i); }
   const double* achieved_goal(int i) const override { return env_.achieved_goal(i); }
   const double* desired_goal(int i) const override { return env_.desired_goal(i); }
@@ -80,9 +85,17 @@ class LcmVectorEnv : public VectorEnv {
   void SetStepUncertainty(const float* uncertainty) override {
     uncertainty_.assign(uncertainty, uncertainty + 3 * spec_.num_envs);
   }
+  void SetStepSource(const int8_t* source) override {
+    source_.assign(source, source + spec_.num_envs);
+  }
+  void SetRecordLabel(int32_t evaluation, int32_t eval_episode, const std::string& algorithm,
+                      bool bayes) override {
+    client_.SetRecordLabel(evaluation, eval_episode, algorithm, bayes);
+  }
 
  private:
   std::vector<float> uncertainty_;
+  std::vector<int8_t> source_;
   void Check() const;  // an error reply or a wrong task stops the run with the server's reason
   VectorEnvSpec spec_;
   sim::SimClient client_;

@@ -119,6 +119,10 @@ void Trainer::ResetEnvs(bool evaluation, EpisodeBatch* b) {
                  : config_.record_every > 0 && (episodes_done_ / n) % config_.record_every == 0;
   const bool any_grasped =
       std::any_of(b->grasped.begin(), b->grasped.end(), [](uint8_t g) { return g != 0; });
+  if (record) {
+    env_.SetRecordLabel(evaluation ? static_cast<int32_t>(evaluations_) : 0,
+                        evaluation ? eval_episode_ : 0, config_.algorithm, config_.bayes);
+  }
   env_.Reset(seeds, record, episodes_done_, any_grasped ? b->grasped : std::vector<uint8_t>{});
 }
 
@@ -178,11 +182,12 @@ void Trainer::Route(bool evaluation, int t, EpisodeBatch* b) {
     router_.SetExecuted(actions_);
   }
   Diagnose(kept ? mean_ : policy_, t, b);
+  step_source_.resize(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    step_source_[static_cast<size_t>(i)] = b->source[static_cast<size_t>(i * b->steps + t)];
+  }
+  env_.SetStepSource(step_source_.data());
   if (replaced) {
-    step_source_.resize(static_cast<size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      step_source_[static_cast<size_t>(i)] = b->source[static_cast<size_t>(i * b->steps + t)];
-    }
     learner_->ActionsReplaced(inputs_.data(), actions_.data(), step_source_.data(), n, t,
                               evaluation);
   }
@@ -376,8 +381,11 @@ evaluation_result_t Trainer::Evaluate(int n) {
   std::vector<double> returns;
   int successes = 0;
   EpisodeBatch eval;
+  ++evaluations_;
+  eval_episode_ = 0;
   while (static_cast<int>(returns.size()) < n) {
     RunEpisodes(true, &eval);
+    eval_episode_ += eval.n;
     Publish(eval, true);
     ++batches_;  // distinct evaluation seeds per batch
     for (int i = 0; i < eval.n && static_cast<int>(returns.size()) < n; ++i) {

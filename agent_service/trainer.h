@@ -186,6 +186,10 @@ class Trainer {
   std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
   int64_t records_ = 0, timeline_ = 0, timeline_start_ = 0;
+  // Evaluations run so far in the run (checkpointed: video names number them from 1) and the
+  // first episode within the current one of the batch being run.
+  int64_t evaluations_ = 0;
+  int32_t eval_episode_ = 0;
   int64_t snapshot_updates_ = -1, snapshot_episode_ = 0;  // of the last policy snapshot
   policy_snapshot_t snapshot_{};
   double start_s_ = 0.0, update_seconds_ = 0.0, env_seconds_ = 0.0;

@@ -37,6 +37,7 @@ struct TrainerState {
 // were numbered still resume.
 constexpr const char* kRecordsEntry = "trainer.records";
 constexpr const char* kTimelineEntry = "trainer.timeline";
+constexpr const char* kEvaluationsEntry = "trainer.evaluations";
 
 }  // namespace
 
@@ -60,6 +61,8 @@ void Trainer::SaveCheckpoint(const std::string& path) {
   int64_t records = records_, timeline = timeline_;
   tensors.push_back(nn::NamedTensor::Int64(kRecordsEntry, &records));
   tensors.push_back(nn::NamedTensor::Int64(kTimelineEntry, &timeline));
+  int64_t evaluations = evaluations_;
+  tensors.push_back(nn::NamedTensor::Int64(kEvaluationsEntry, &evaluations));
   nn::SaveTensors(path, tensors);
 }
 
@@ -87,6 +90,10 @@ void Trainer::LoadCheckpoint(const std::string& path) {
     tensors.push_back(nn::NamedTensor::Int64(kRecordsEntry, &records));
     tensors.push_back(nn::NamedTensor::Int64(kTimelineEntry, &timeline));
   }
+  int64_t evaluations = 0;  // absent from older checkpoints
+  if (nn::FindTensor(info, kEvaluationsEntry) != nullptr) {
+    tensors.push_back(nn::NamedTensor::Int64(kEvaluationsEntry, &evaluations));
+  }
   nn::LoadTensors(path, tensors);  // names, dtypes and shapes checked against ours
   // Decode everything before applying any of it.
   nn::Rng rng, alg_rng;
@@ -108,6 +115,7 @@ void Trainer::LoadCheckpoint(const std::string& path) {
   for (size_t i = 0; i < successes_.size(); ++i) successes_[i] = t.successes[i] != 0 ? 1 : 0;
   replay.StoreInto(&learner_->replay());
   records_ = records;
+  evaluations_ = evaluations;
   timeline_ = timeline;
   timeline_start_ = records;
 }

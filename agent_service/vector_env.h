@@ -34,6 +34,12 @@ class VectorEnv {
   // Uncertainties of the actions of the next Step (num_envs rows of U_model, U_aleatoric,
   // U_reward), for the video strip; envs that cannot carry them ignore them.
   virtual void SetStepUncertainty(const float* /*uncertainty*/) {}
+  // Origin of each env's action of the next Step (num_envs rl::kSource* values), for the video.
+  virtual void SetStepSource(const int8_t* /*source*/) {}
+  // Labels of the episodes of the following Resets, for the videos: evaluation 0 is training,
+  // k >= 1 the run's k-th evaluation, whose env i runs its episode eval_episode + i.
+  virtual void SetRecordLabel(int32_t /*evaluation*/, int32_t /*eval_episode*/,
+                              const std::string& /*algorithm*/, bool /*bayes*/) {}
   // State after the last Reset or Step.
   virtual const double* observation(int env) const = 0;    // obs_dim values
   virtual const double* achieved_goal(int env) const = 0;  // goal_dim values

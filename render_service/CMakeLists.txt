@@ -4,7 +4,8 @@
 # OSMesaGetProcAddress is a global symbol for MuJoCo's GL loader (episode_renderer.h).
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
-add_library(bdrl_render episode_renderer.cc video_writer.cc episode_collector.cc render_worker.cc)
+add_library(bdrl_render episode_renderer.cc video_writer.cc episode_collector.cc render_worker.cc
+            video_index.cc)
 target_include_directories(bdrl_render PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_render PUBLIC bdrl_sim_env bdrl_lcmtypes bdrl_common Threads::Threads
                       PRIVATE PkgConfig::OSMESA PkgConfig::FFMPEG ${CMAKE_DL_LIBS} bdrl_warnings)

@@ -16,6 +16,7 @@ EpisodeFrame FrameOf(const sim_state_t& state) {
   frame.step = state.step;
   frame.reward = state.reward;
   frame.success = state.success;
+  frame.source = state.source;
   return frame;
 }
 
@@ -60,6 +61,10 @@ std::optional<RecordedEpisode> EpisodeCollector::Add(const sim_state_t& state) {
     fresh.episode.episode = state.episode;
     fresh.episode.seed = state.seed;
     fresh.episode.task = *ParseTask(state.task);
+    fresh.episode.evaluation = state.evaluation;
+    fresh.episode.eval_episode = state.eval_episode;
+    fresh.episode.algorithm = state.algorithm;
+    fresh.episode.bayes = state.bayes;
     it = partial_.emplace(key, std::move(fresh)).first;
     if (state.step != 0) MarkBroken(it->second);  // joined after the reset
   }

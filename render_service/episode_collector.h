@@ -28,6 +28,10 @@ struct RecordedEpisode {
   int64_t episode = 0;
   int64_t seed = 0;
   TaskId task = TaskId::kReach;
+  int32_t evaluation = 0;    // 0: training; k >= 1: the run's k-th evaluation
+  int32_t eval_episode = 0;  // episode within the evaluation
+  std::string algorithm;
+  bool bayes = false;
   std::vector<EpisodeFrame> frames;  // steps 0..N
 };
 

@@ -147,16 +147,25 @@ int EpisodeRenderer::height() const { return impl_->options.height; }
 namespace {
 
 void DrawOverlay(const OverlayText& text, const mjrRect& viewport, const mjrContext* context) {
-  char values[256];
-  std::snprintf(values, sizeof(values), "%lld\n%d / %d\n%.1f\n%s",
-                static_cast<long long>(text.episode), text.step, kMaxEpisodeSteps,
-                text.return_so_far, text.success ? "yes" : "no");
-  mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport, "episode\nstep\nreturn\nsuccess", values,
-              context);
-  std::snprintf(values, sizeof(values), "%.4f\n%.4f\n%.4f", text.uncertainty[0],
-                text.uncertainty[1], text.uncertainty[2]);
-  mjr_overlay(mjFONT_NORMAL, mjGRID_TOPRIGHT, viewport, "U_model\nU_aleatoric\nU_reward", values,
-              context);
+  const EpisodeLabel& l = text.label;
+  char kind[64];
+  if (l.evaluation == 0) {
+    std::snprintf(kind, sizeof(kind), "training");
+  } else {
+    std::snprintf(kind, sizeof(kind), "EVALUATION %d, ep %d", l.evaluation, l.eval_episode);
+  }
+  const char* source = text.step == 0 ? "-" : text.source == 1 ? "Bayesian" : "policy";
+  char values[384];
+  std::snprintf(values, sizeof(values), "%s\n%lld\n%d / %d\n%.1f\n%s\n%s", kind,
+                static_cast<long long>(l.episode), text.step, kMaxEpisodeSteps, text.return_so_far,
+                text.success ? "yes" : "no", source);
+  mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, viewport,
+              "run\nepisode\nstep\nreturn\nsuccess\naction", values, context);
+  std::snprintf(values, sizeof(values), "%s\n%s\n%.4f\n%.4f\n%.4f",
+                l.algorithm.empty() ? "-" : l.algorithm.c_str(), l.bayes ? "on" : "off",
+                text.uncertainty[0], text.uncertainty[1], text.uncertainty[2]);
+  mjr_overlay(mjFONT_NORMAL, mjGRID_TOPRIGHT, viewport,
+              "algorithm\nBayes\nU_model\nU_aleatoric\nU_reward", values, context);
 }
 
 }  // namespace
@@ -189,6 +198,14 @@ void EpisodeRenderer::RenderFrame(const double* qpos, const double* desired_goal
 EpisodeVideo EpisodeRenderer::RenderEpisode(int64_t episode,
                                             const std::vector<EpisodeFrame>& frames,
                                             const std::string& path, const VideoOptions& video) {
+  EpisodeLabel label;
+  label.episode = episode;
+  return RenderEpisode(label, frames, path, video);
+}
+
+EpisodeVideo EpisodeRenderer::RenderEpisode(const EpisodeLabel& label,
+                                            const std::vector<EpisodeFrame>& frames,
+                                            const std::string& path, const VideoOptions& video) {
   if (frames.empty()) throw std::invalid_argument("EpisodeRenderer: episode has no frames");
   for (const EpisodeFrame& f : frames) {
     if (static_cast<int>(f.qpos.size()) != nq()) {
@@ -205,7 +222,8 @@ EpisodeVideo EpisodeRenderer::RenderEpisode(int64_t episode,
   EpisodeVideo result;
   for (const EpisodeFrame& f : frames) {
     result.episode_return += f.reward;
-    const OverlayText text{episode, f.step, result.episode_return, f.success, f.uncertainty};
+    const OverlayText text{label,     f.step,        result.episode_return,
+                           f.success, f.uncertainty, f.source};
     RenderFrame(f.qpos.data(), f.desired_goal.data(), impl_->options.overlay ? &text : nullptr,
                 rgb.data());
     writer.WriteFrame(rgb.data());

@@ -4,8 +4,9 @@
 // Camera: the Gymnasium Fetch viewer's free camera (distance 2.5, azimuth 132, elevation -14,
 // lookat (1.3, 0.75, 0.55)); Slide looks 0.3 m further along its long table (DefaultCamera).
 // The goal marker is the model's target0 site, moved onto the goal (FetchEnv::SetRenderState).
-// Overlay (two boxes at the top): episode, step, return so far, success on the left;
-// U_model, U_aleatoric, U_reward on the right (zeros until a source provides them).
+// Overlay (two boxes at the top): run (training, or which evaluation and its episode),
+// episode, step, return so far, success and the executed action's source (policy or Bayesian)
+// on the left; algorithm, Bayes on/off, U_model, U_aleatoric, U_reward on the right.
 //
 // GL set-up: Debian's libmujoco.so does not link libGL; its glad loader looks up
 // eglGetProcAddress, then OSMesaGetProcAddress, then glXGetProcAddressARB in the process's
@@ -53,15 +54,26 @@ struct EpisodeFrame {
   double reward = 0.0;                   // reward of the step that led here
   bool success = false;                  // success after this step
   std::array<double, 3> uncertainty{};   // U_model, U_aleatoric, U_reward; 0 when unknown
+  int8_t source = 0;                     // of the action that led here: 0 policy, 1 Bayesian
+};
+
+// What an episode's overlay says about the whole episode.
+struct EpisodeLabel {
+  int64_t episode = 0;
+  int32_t evaluation = 0;    // 0: training; k >= 1: the run's k-th evaluation
+  int32_t eval_episode = 0;  // episode within the evaluation
+  std::string algorithm;     // empty: not shown
+  bool bayes = false;
 };
 
 // What the overlay shows on one frame.
 struct OverlayText {
-  int64_t episode = 0;
+  EpisodeLabel label;
   int step = 0;
   double return_so_far = 0.0;
   bool success = false;
   std::array<double, 3> uncertainty{};  // U_model, U_aleatoric, U_reward
+  int8_t source = 0;                    // 0 policy, 1 Bayesian (not shown at step 0)
 };
 
 // Summary of a written episode video.
@@ -90,6 +102,9 @@ class EpisodeRenderer {
   // Renders every frame, in order, into an MP4 at `path` (written as <path>.part, then renamed).
   // @throws std::invalid_argument when a frame's qpos does not have nq values or there are no
   // frames; std::runtime_error from the encoder.
+  EpisodeVideo RenderEpisode(const EpisodeLabel& label, const std::vector<EpisodeFrame>& frames,
+                             const std::string& path, const VideoOptions& video = {});
+  // A training episode without algorithm label.
   EpisodeVideo RenderEpisode(int64_t episode, const std::vector<EpisodeFrame>& frames,
                              const std::string& path, const VideoOptions& video = {});
 

@@ -1,6 +1,7 @@
 // bdrl-render: turns recorded episodes (SIM_STATE) into MP4 files under
-// <out-dir>/<run_id>/videos/<run_id>__ep<episode>__env<id>.mp4 and announces each on
-// RENDER_VIDEO (video_t). A thin shell around RenderWorker and its RenderEndpoint.
+// <out-dir>/<run_id>/videos/ (one per episode, named by its kind: video_index.h), indexes each in
+// videos/index.csv and announces it on RENDER_VIDEO (video_t). A thin shell around RenderWorker and
+// its RenderEndpoint.
 //
 // Threads: the main thread owns LCM (states in, videos and heartbeats out); the worker thread
 // renders, at nice 10 (--nice) and with llvmpipe's one raster thread (LP_NUM_THREADS=1 unless

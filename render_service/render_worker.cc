@@ -31,9 +31,7 @@ std::string SafeName(const std::string& name) {
 
 fs::path VideoPath(const fs::path& out_dir, const RecordedEpisode& e) {
   const std::string run = SafeName(e.run_id);
-  return fs::absolute(
-      out_dir / run / "videos" /
-      (run + "__ep" + std::to_string(e.episode) + "__env" + std::to_string(e.env_id) + ".mp4"));
+  return fs::absolute(out_dir / run / "videos" / VideoFileName(IdentityOf(e)));
 }
 
 RenderWorker::RenderWorker(const RenderWorkerOptions& options)
@@ -75,11 +73,22 @@ std::deque<video_t> RenderWorker::TakeVideos(CounterSet* counters) {
   return std::exchange(videos_, {});
 }
 
-video_t RenderWorker::RenderOne(EpisodeRenderer& renderer, const RecordedEpisode& e) const {
-  const fs::path path = VideoPath(options_.out_dir, e);
-  fs::create_directories(path.parent_path());
+video_t RenderWorker::RenderOne(EpisodeRenderer& renderer, const RecordedEpisode& e) {
+  const fs::path wanted = VideoPath(options_.out_dir, e);
+  fs::create_directories(wanted.parent_path());
+  std::unique_ptr<VideoIndex>& index = indexes_[wanted.parent_path()];
+  if (!index) index = std::make_unique<VideoIndex>(wanted.parent_path() / "index.csv");
+  const fs::path path = FreeVideoPath(wanted, index->files());
+  EpisodeLabel label;
+  label.episode = e.episode;
+  label.evaluation = e.evaluation;
+  label.eval_episode = e.eval_episode;
+  label.algorithm = e.algorithm;
+  label.bayes = e.bayes;
   const EpisodeVideo result =
-      renderer.RenderEpisode(e.episode, e.frames, path.string(), options_.video);
+      renderer.RenderEpisode(label, e.frames, path.string(), options_.video);
+  index->Append(MakeIndexRow(path.filename().string(), e, result.num_frames, result.success,
+                             result.episode_return));
   video_t video;
   video.utime = WallMicros();
   video.run_id = e.run_id;

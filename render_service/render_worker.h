@@ -3,13 +3,16 @@
 // Finished episodes wait in a WorkQueue of at most max_queue episodes: when it is full, a new
 // episode is dropped whole (counter episodes_dropped), so training is never slowed. The thread
 // runs at nice `nice` and keeps one EpisodeRenderer per task, created on first use. Each video
-// goes to <out_dir>/<run_id>/videos/<run_id>__ep<episode>__env<id>.mp4 and is handed back as a
-// video_t by TakeVideos. Stop() drops what is still queued (counted) and joins the thread.
+// goes to <out_dir>/<run_id>/videos/<VideoFileName> (never over an existing file:
+// FreeVideoPath), gets its row in videos/index.csv, and is handed back as a video_t by
+// TakeVideos. Stop() drops what is still queued (counted) and joins the thread.
 #pragma once
 
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -19,6 +22,7 @@
 #include "common/work_queue.h"
 #include "render_service/episode_collector.h"
 #include "render_service/episode_renderer.h"
+#include "render_service/video_index.h"
 #include "render_service/video_writer.h"
 #include "sim_service/fetch_env.h"
 
@@ -36,7 +40,7 @@ struct RenderWorkerOptions {
 // A run id as a path component: [A-Za-z0-9._-] kept, anything else '_'.
 std::string SafeName(const std::string& name);
 
-// Where the video of episode `e` goes (absolute).
+// Where the video of episode `e` goes (absolute), before FreeVideoPath.
 std::filesystem::path VideoPath(const std::filesystem::path& out_dir, const RecordedEpisode& e);
 
 class RenderWorker {
@@ -62,7 +66,7 @@ class RenderWorker {
 
  private:
   void Loop();
-  video_t RenderOne(EpisodeRenderer& renderer, const RecordedEpisode& e) const;
+  video_t RenderOne(EpisodeRenderer& renderer, const RecordedEpisode& e);
 
   const RenderWorkerOptions options_;
   WorkQueue<RecordedEpisode> queue_;
@@ -70,6 +74,8 @@ class RenderWorker {
   std::deque<video_t> videos_;
   CounterSet counters_;
   std::thread thread_;
+  // Render thread only: one index per videos folder, loaded on first use.
+  std::map<std::filesystem::path, std::unique_ptr<VideoIndex>> indexes_;
 };
 
 }  // namespace bdrl::sim

@@ -141,15 +141,28 @@ void SimClient::Reset(const std::vector<int64_t>& seeds, bool record, int64_t ep
     commands_[i].grasped = !grasped.empty() && grasped[i] != 0;
     commands_[i].record = record;
     commands_[i].episode = episode;
+    commands_[i].evaluation = label_evaluation_;
+    commands_[i].eval_episode = label_eval_episode_ + static_cast<int32_t>(i);
+    commands_[i].algorithm = label_algorithm_;
+    commands_[i].bayes = label_bayes_;
     commands_[i].action_dim = 0;
     commands_[i].action.clear();
   }
   SendAndWait(options_.batch);
 }
 
-void SimClient::Step(const double* actions, const float* uncertainty) {
+void SimClient::SetRecordLabel(int32_t evaluation, int32_t eval_episode,
+                               const std::string& algorithm, bool bayes) {
+  label_evaluation_ = evaluation;
+  label_eval_episode_ = eval_episode;
+  label_algorithm_ = algorithm;
+  label_bayes_ = bayes;
+}
+
+void SimClient::Step(const double* actions, const float* uncertainty, const int8_t* source) {
   for (size_t i = 0; i < commands_.size(); ++i) {
     commands_[i].command = sim_command_t::COMMAND_STEP;
+    commands_[i].source = source ? source[i] : sim_command_t::SOURCE_POLICY;
     commands_[i].u_model = uncertainty ? uncertainty[3 * i] : 0.0f;
     commands_[i].u_aleatoric = uncertainty ? uncertainty[3 * i + 1] : 0.0f;
     commands_[i].u_reward = uncertainty ? uncertainty[3 * i + 2] : 0.0f;

@@ -51,9 +51,15 @@ class SimClient {
   // grasped: empty, or one flag per env asking for the grasped start (PickAndPlace only).
   void Reset(const std::vector<int64_t>& seeds, bool record = false, int64_t episode = 0,
              const std::vector<uint8_t>& grasped = {});
+  // Labels that the following Resets send (sim_command_t's RESET labels): env i's episode is
+  // episode eval_episode + i of the evaluation.
+  void SetRecordLabel(int32_t evaluation, int32_t eval_episode, const std::string& algorithm,
+                      bool bayes);
   // Steps every env; `actions` holds num_envs rows of 4 values. `uncertainty` (optional,
-  // num_envs rows of U_model, U_aleatoric, U_reward) travels with the command to SIM_STATE.
-  void Step(const double* actions, const float* uncertainty = nullptr);
+  // num_envs rows of U_model, U_aleatoric, U_reward) and `source` (optional, num_envs
+  // SOURCE_* values) travel with the command to SIM_STATE.
+  void Step(const double* actions, const float* uncertainty = nullptr,
+            const int8_t* source = nullptr);
   // Sends one raw command per env, each as a lone SIM_COMMAND (tests use this to send bad
   // input), and waits for the replies.
   void Exchange(std::vector<sim_command_t>& commands);
@@ -80,6 +86,9 @@ class SimClient {
   std::string run_id_;
   std::vector<int> env_ids_;
   SimClientOptions options_;
+  int32_t label_evaluation_ = 0, label_eval_episode_ = 0;  // SetRecordLabel
+  std::string label_algorithm_;
+  bool label_bayes_ = false;
   // Built once: Publish takes a std::string, and the batch name is too long for the
   // short-string buffer, so a per-message conversion would allocate.
   const std::string command_channel_ = kSimCommandChannel;

@@ -99,6 +99,11 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
     slot.episode = command.episode;
     slot.seed = command.seed;
     slot.u_model = slot.u_aleatoric = slot.u_reward = 0.0f;
+    slot.source = sim_command_t::SOURCE_POLICY;
+    slot.evaluation = command.evaluation;
+    slot.eval_episode = command.eval_episode;
+    slot.algorithm = command.algorithm;
+    slot.bayes = command.bayes;
     counters_.Add(resets_);
     FillObservation(slot, reply);
   } else if (command.command == sim_command_t::COMMAND_STEP) {
@@ -125,6 +130,8 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
       slot.u_model = label(command.u_model);
       slot.u_aleatoric = label(command.u_aleatoric);
       slot.u_reward = label(command.u_reward);
+      slot.source = command.source == sim_command_t::SOURCE_BAYES ? sim_command_t::SOURCE_BAYES
+                                                                  : sim_command_t::SOURCE_POLICY;
       counters_.Add(steps_);
       FillObservation(slot, reply);
       reply->reward = result.reward;
@@ -222,6 +229,11 @@ void SimServer::FillState(const EnvSlot& slot, sim_state_t* state) const {
   state->u_model = slot.u_model;
   state->u_aleatoric = slot.u_aleatoric;
   state->u_reward = slot.u_reward;
+  state->source = slot.source;
+  state->evaluation = slot.evaluation;
+  state->eval_episode = slot.eval_episode;
+  state->algorithm = slot.algorithm;
+  state->bayes = slot.bayes;
 }
 
 }  // namespace bdrl::sim

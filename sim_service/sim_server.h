@@ -82,6 +82,10 @@ class SimServer {
     int64_t episode = 0;
     int64_t seed = 0;
     float u_model = 0, u_aleatoric = 0, u_reward = 0;  // of the last step's action
+    int8_t source = 0;                                 // of the last step's action
+    int32_t evaluation = 0, eval_episode = 0;          // RESET labels, echoed on SIM_STATE
+    std::string algorithm;
+    bool bayes = false;
   };
 
   void FillObservation(const EnvSlot& slot, sim_observation_t* reply) const;

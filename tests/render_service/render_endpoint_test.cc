@@ -88,7 +88,7 @@ TEST_F(RenderEndpointTest, RecordedEpisodeBecomesAnnouncedVideo) {
   EXPECT_EQ(videos_[0].episode, 3);
   EXPECT_EQ(videos_[0].env_id, 1);
   EXPECT_EQ(videos_[0].num_frames, 5);
-  EXPECT_EQ(videos_[0].path, (dir_ / "ep_run" / "videos" / "ep_run__ep3__env1.mp4").string());
+  EXPECT_EQ(videos_[0].path, (dir_ / "ep_run" / "videos" / "train_ep000003_env1.mp4").string());
   EXPECT_TRUE(fs::is_regular_file(videos_[0].path));
   EXPECT_EQ(counters_.Get("episodes_rendered"), 1);
   EXPECT_EQ(counters_.Get("frames"), 5);

@@ -247,7 +247,10 @@ TEST_F(RenderTest, EpisodeVideoHas51FramesOf480x480InH264) {
   // Below the overlay strip, so the change is the scene's (about 4 here, 0 for a still arm).
   EXPECT_GT(MeanAbsDiff(Crop(first, 0, 120, kSize, 360), Crop(last, 0, 120, kSize, 360)), 1.0);
   // The video is the rendered frame up to compression error.
-  const OverlayText text{12, 0, 0.0, frames_->front().success, frames_->front().uncertainty};
+  OverlayText text;
+  text.label.episode = 12;
+  text.success = frames_->front().success;
+  text.uncertainty = frames_->front().uncertainty;
   EXPECT_LT(MeanAbsDiff(first, Render(frames_->front(), &text)), 3.0);
   fs::remove_all(path.parent_path());
 }
@@ -265,7 +268,11 @@ TEST_F(RenderTest, FirstFrameMatchesGolden) {
 TEST_F(RenderTest, OverlayChangesOnlyItsStripAndFollowsTheValues) {
   const EpisodeFrame& f = (*frames_)[10];
   const Image plain = Render(f, nullptr);
-  const OverlayText a{3, 10, -10.0, false, {0.1, 0.2, 0.3}};
+  OverlayText a;
+  a.label.episode = 3;
+  a.step = 10;
+  a.return_so_far = -10.0;
+  a.uncertainty = {0.1, 0.2, 0.3};
   OverlayText b = a;
   b.step = 47;
   b.uncertainty = {0.9, 0.8, 0.7};
@@ -276,6 +283,27 @@ TEST_F(RenderTest, OverlayChangesOnlyItsStripAndFollowsTheValues) {
   EXPECT_EQ(MeanAbsDiff(Crop(with_a, 0, 240, 480, 240), Crop(plain, 0, 240, 480, 240)), 0.0);
   // Different step and uncertainties print different text (about 110 pixels change).
   EXPECT_GT(ChangedPixels(Crop(with_a, 0, 0, 480, 120), Crop(with_b, 0, 0, 480, 120)), 40);
+}
+
+TEST_F(RenderTest, OverlayShowsKindAlgorithmBayesAndActionSource) {
+  const EpisodeFrame& f = (*frames_)[10];
+  OverlayText train;
+  train.label.episode = 100;
+  train.label.algorithm = "sac";
+  train.step = 10;
+  OverlayText eval = train;
+  eval.label.evaluation = 3;
+  eval.label.eval_episode = 4;
+  OverlayText bayes = train;
+  bayes.label.bayes = true;
+  OverlayText bayesian_step = bayes;
+  bayesian_step.source = 1;
+  const Image t = Render(f, &train), e = Render(f, &eval), b = Render(f, &bayes),
+              s = Render(f, &bayesian_step);
+  const auto strip = [](const Image& image) { return Crop(image, 0, 0, 480, 120); };
+  EXPECT_GT(ChangedPixels(strip(t), strip(e)), 40);  // "training" -> "EVALUATION 3, ep 4"
+  EXPECT_GT(ChangedPixels(strip(t), strip(b)), 10);  // Bayes off -> on
+  EXPECT_GT(ChangedPixels(strip(b), strip(s)), 40);  // action policy -> Bayesian
 }
 
 TEST_F(RenderTest, GoalMarkerFollowsTheGoal) {

@@ -79,7 +79,7 @@ TEST(VideoPathTest, RunIdBecomesASafePathComponent) {
   e.run_id = "r/1";
   e.episode = 40;
   e.env_id = 3;
-  EXPECT_EQ(VideoPath("/runs", e), fs::path("/runs/r_1/videos/r_1__ep40__env3.mp4"));
+  EXPECT_EQ(VideoPath("/runs", e), fs::path("/runs/r_1/videos/train_ep000040_env3.mp4"));
   EXPECT_TRUE(VideoPath("rel", e).is_absolute());
 }
 
@@ -124,7 +124,7 @@ TEST_F(RenderWorkerTest, RendersAnEpisodeToAnMp4) {
   const std::vector<video_t> videos = WaitForVideos(worker, 1, &counters);
   ASSERT_EQ(videos.size(), 1u);
   const video_t& v = videos[0];
-  const fs::path expected = dir_ / "reach_run" / "videos" / "reach_run__ep7__env2.mp4";
+  const fs::path expected = dir_ / "reach_run" / "videos" / "train_ep000007_env2.mp4";
   EXPECT_EQ(v.path, expected.string());
   EXPECT_TRUE(fs::is_regular_file(expected));
   EXPECT_GT(fs::file_size(expected), 0u);
@@ -163,7 +163,7 @@ TEST_F(RenderWorkerTest, BadEpisodeIsARenderErrorAndTheWorkerGoesOn) {
   EXPECT_EQ(videos[0].episode, 2);
   EXPECT_EQ(counters.Get("render_error"), 1);
   EXPECT_EQ(counters.Get("episodes_rendered"), 1);
-  EXPECT_FALSE(fs::exists(dir_ / "run" / "videos" / "run__ep1__env2.mp4"));
+  EXPECT_FALSE(fs::exists(dir_ / "run" / "videos" / "train_ep000001_env2.mp4"));
   worker.Stop();
 }
 
