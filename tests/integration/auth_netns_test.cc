@@ -113,7 +113,7 @@ class AuthNetnsTest : public ::testing::Test {
 
   // The forged RESET of env 0 with seq INT64_MAX, alone and in a batch, from both buses.
   int ForgeResets() {
-    sim_command_t reset;
+    sim_command_t reset{};
     reset.utime = WallMicros();
     reset.run_id = run_;
     reset.seq = std::numeric_limits<int64_t>::max();

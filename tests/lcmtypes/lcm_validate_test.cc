@@ -275,8 +275,10 @@ TEST(LcmValidateTest, NestedStructsAreValidatedToo) {
   EXPECT_EQ(check.offset, second + 8);
   // And an action_dim of 2^28 in the first.
   bytes = Encode(batch);
-  // utime, run_id, then seq, env_id, command, seed, record, episode, grasped (31 bytes).
-  PutInt32(bytes, first + 8 + 4 + batch.run_id.size() + 1 + 31, 1 << 28);
+  // utime, run_id, then seq, env_id, command, seed, record, episode, grasped (31 bytes),
+  // evaluation, eval_episode, algorithm, bayes.
+  const size_t labels = 4 + 4 + 4 + batch.commands[0].algorithm.size() + 1 + 1;
+  PutInt32(bytes, first + 8 + 4 + batch.run_id.size() + 1 + 31 + labels, 1 << 28);
   check = ValidateLcm<sim_batch_command_t>(bytes.data(), bytes.size());
   EXPECT_FALSE(check.ok());
   EXPECT_STREQ(check.field, "sim_command_t.action_dim");

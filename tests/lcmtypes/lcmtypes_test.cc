@@ -67,19 +67,19 @@ std::map<std::string, TypeInfo> AllTypes() {
   types["record_ack_t"] = {0x66f6a5d28e8ce87fULL,
                            static_cast<uint64_t>(bdrl::record_ack_t::getHash()),
                            EncodedFingerprint<bdrl::record_ack_t>()};
-  types["sim_batch_command_t"] = {0x2fb692afb6a12bdbULL,
+  types["sim_batch_command_t"] = {0x231921c8acd0f817ULL,
                                   static_cast<uint64_t>(bdrl::sim_batch_command_t::getHash()),
                                   EncodedFingerprint<bdrl::sim_batch_command_t>()};
   types["sim_batch_observation_t"] = {
       0x0219f802b8049ccbULL, static_cast<uint64_t>(bdrl::sim_batch_observation_t::getHash()),
       EncodedFingerprint<bdrl::sim_batch_observation_t>()};
-  types["sim_command_t"] = {0x619b5ed376233114ULL,
+  types["sim_command_t"] = {0x5b4ca65ff13b1732ULL,
                             static_cast<uint64_t>(bdrl::sim_command_t::getHash()),
                             EncodedFingerprint<bdrl::sim_command_t>()};
   types["sim_observation_t"] = {0xaffac630a863a586ULL,
                                 static_cast<uint64_t>(bdrl::sim_observation_t::getHash()),
                                 EncodedFingerprint<bdrl::sim_observation_t>()};
-  types["sim_state_t"] = {0xa143eb42d571a80aULL,
+  types["sim_state_t"] = {0xf66e924d1deddac3ULL,
                           static_cast<uint64_t>(bdrl::sim_state_t::getHash()),
                           EncodedFingerprint<bdrl::sim_state_t>()};
   types["training_stats_t"] = {0x2564228a3b236f29ULL,

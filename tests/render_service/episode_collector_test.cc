@@ -15,7 +15,7 @@ namespace {
 constexpr int kNq = 22;
 
 sim_state_t State(const std::string& run, int env, int64_t episode, int step) {
-  sim_state_t s;
+  sim_state_t s{};
   s.utime = 0;
   s.run_id = run;
   s.env_id = env;

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,7 +42,7 @@ class RenderEndpointTest : public ::testing::Test {
     env.Reset(5);
     std::vector<sim_state_t> states;
     for (int t = 0; t <= last_step; ++t) {
-      sim_state_t s;
+      sim_state_t s{};
       s.run_id = "ep run";
       s.env_id = 1;
       s.episode = episode;
@@ -92,6 +93,12 @@ TEST_F(RenderEndpointTest, RecordedEpisodeBecomesAnnouncedVideo) {
   EXPECT_TRUE(fs::is_regular_file(videos_[0].path));
   EXPECT_EQ(counters_.Get("episodes_rendered"), 1);
   EXPECT_EQ(counters_.Get("frames"), 5);
+  // One index row, for that episode.
+  std::ifstream index(dir_ / "ep_run" / "videos" / "index.csv");
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(index, line);) lines.push_back(line);
+  EXPECT_EQ(lines, (std::vector<std::string>{
+                       kVideoIndexHeader, "train_ep000003_env1.mp4,train,3,0,0,1,0,-4,5,0,0,0,0"}));
 }
 
 TEST_F(RenderEndpointTest, AnotherRunsEpisodesAreCountedNotRendered) {
