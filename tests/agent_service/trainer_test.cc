@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "agent_service/agent_options.h"
@@ -315,6 +317,60 @@ class GraspRecordingEnv : public PointMassEnv {
   }
   std::vector<std::vector<uint8_t>> resets;
 };
+
+// Records the labels of the recorded episodes as the videos name them: (evaluation, episode
+// within it, training episode count, env index).
+class LabelRecordingEnv : public PointMassEnv {
+ public:
+  LabelRecordingEnv() : PointMassEnv({}) {}
+  void SetRecordLabel(int32_t evaluation, int32_t eval_episode, const std::string& algorithm,
+                      bool bayes) override {
+    evaluation_ = evaluation;
+    eval_episode_ = eval_episode;
+    algorithm_ = algorithm;
+    bayes_ = bayes;
+  }
+  void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
+             const std::vector<uint8_t>& grasped) override {
+    for (int i = 0; record && i < static_cast<int>(seeds.size()); ++i) {
+      recorded.push_back({evaluation_, eval_episode_ + i, episode, i});
+    }
+    PointMassEnv::Reset(seeds, record, episode, grasped);
+  }
+  std::vector<std::array<int64_t, 4>> recorded;
+  std::string algorithm_;
+  bool bayes_ = true;
+
+ private:
+  int32_t evaluation_ = -1, eval_episode_ = -1;
+};
+
+TEST(TrainerTest, RecordedEpisodesCarryDistinctVideoLabels) {
+  TrainerConfig config = SmallConfig();
+  config.episodes = 40;
+  config.record_every = 3;
+  config.record_eval = true;
+  config.eval_every = 20;
+  config.eval_episodes = 5;
+  LabelRecordingEnv env;
+  auto trainer = MakeTrainer(env, nullptr, config);
+  trainer->Train();
+  trainer->Evaluate(config.eval_episodes);  // the final one, after the last periodic one
+  const int n = env.spec().num_envs;
+  const int per_eval = (config.eval_episodes + n - 1) / n * n;
+  const int training = static_cast<int>((config.episodes / n + 2) / 3) * n;
+  ASSERT_EQ(static_cast<int>(env.recorded.size()), training + 3 * per_eval);
+  std::set<std::array<int64_t, 4>> distinct(env.recorded.begin(), env.recorded.end());
+  EXPECT_EQ(distinct.size(), env.recorded.size());
+  // The last two evaluations follow the same training count and differ by their number.
+  const auto& last = env.recorded.back();
+  EXPECT_EQ(last[0], 3);
+  EXPECT_EQ(last[1], per_eval - 1);
+  EXPECT_EQ(last[2], config.episodes);
+  EXPECT_EQ(env.recorded[env.recorded.size() - static_cast<size_t>(per_eval) - 1][0], 2);
+  EXPECT_EQ(env.algorithm_, config.algorithm);
+  EXPECT_EQ(env.bayes_, config.bayes);
+}
 
 TEST(TrainerTest, GraspStartFlagsTrainingEpisodesOnlyAndKeepsTheirReturnsApart) {
   TrainerConfig config = SmallConfig();
