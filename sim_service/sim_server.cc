@@ -26,6 +26,7 @@ SimServer::SimServer(const SimServerOptions& options) : options_(options), actio
   batches_ = counters_.Register("batches");
   bad_batch_ = counters_.Register("bad_batch");
   foreign_run_ = counters_.Register("foreign_run");
+  seq_jump_ = counters_.Register("seq_jump");
 }
 
 bool SimServer::Accepts(const std::string& run_id) {
@@ -75,6 +76,15 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
          stale_seq_);
     return true;  // not cached: the newest reply stays the one to repeat
   }
+  const bool in_window = same_run && slot.last_seq >= 0 && command.seq > slot.last_seq &&
+                         command.seq - slot.last_seq <= kSeqWindow;
+  if (!in_window && command.seq > WallMicros() + kSeqClockSkewUs) {
+    Fail(reply, sim_observation_t::STATUS_BAD_COMMAND,
+         "seq " + std::to_string(command.seq) + " jumps too far ahead for env " +
+             std::to_string(command.env_id),
+         seq_jump_);
+    return true;  // not cached and not the slot's newest seq: the run's client goes on
+  }
 
   if (command.command == sim_command_t::COMMAND_RESET && command.grasped &&
       !slot.env->can_start_grasped()) {
@@ -89,6 +99,11 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
     slot.episode = command.episode;
     slot.seed = command.seed;
     slot.u_model = slot.u_aleatoric = slot.u_reward = 0.0f;
+    slot.source = sim_command_t::SOURCE_POLICY;
+    slot.evaluation = command.evaluation;
+    slot.eval_episode = command.eval_episode;
+    slot.algorithm = command.algorithm;
+    slot.bayes = command.bayes;
     counters_.Add(resets_);
     FillObservation(slot, reply);
   } else if (command.command == sim_command_t::COMMAND_STEP) {
@@ -115,6 +130,8 @@ bool SimServer::Handle(const sim_command_t& command, sim_observation_t* reply, s
       slot.u_model = label(command.u_model);
       slot.u_aleatoric = label(command.u_aleatoric);
       slot.u_reward = label(command.u_reward);
+      slot.source = command.source == sim_command_t::SOURCE_BAYES ? sim_command_t::SOURCE_BAYES
+                                                                  : sim_command_t::SOURCE_POLICY;
       counters_.Add(steps_);
       FillObservation(slot, reply);
       reply->reward = result.reward;
@@ -212,6 +229,11 @@ void SimServer::FillState(const EnvSlot& slot, sim_state_t* state) const {
   state->u_model = slot.u_model;
   state->u_aleatoric = slot.u_aleatoric;
   state->u_reward = slot.u_reward;
+  state->source = slot.source;
+  state->evaluation = slot.evaluation;
+  state->eval_episode = slot.eval_episode;
+  state->algorithm = slot.algorithm;
+  state->bayes = slot.bayes;
 }
 
 }  // namespace bdrl::sim

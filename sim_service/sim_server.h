@@ -29,6 +29,14 @@ struct SimServerOptions {
   std::string run_id;
 };
 
+// How far a command's seq may run ahead: within kSeqWindow of the newest seq answered for its
+// run and env, or (a restarted client, whose seqs start at its wall clock in microseconds) not
+// beyond this host's wall clock plus kSeqClockSkewUs. A seq beyond both (a forged
+// INT64_MAX, which would make every later command stale) is answered STATUS_BAD_COMMAND,
+// counted as seq_jump and changes nothing.
+inline constexpr int64_t kSeqWindow = int64_t{1} << 20;
+inline constexpr int64_t kSeqClockSkewUs = int64_t{1} << 26;  // about 67 s between hosts
+
 class SimServer {
  public:
   explicit SimServer(const SimServerOptions& options);
@@ -74,6 +82,10 @@ class SimServer {
     int64_t episode = 0;
     int64_t seed = 0;
     float u_model = 0, u_aleatoric = 0, u_reward = 0;  // of the last step's action
+    int8_t source = 0;                                 // of the last step's action
+    int32_t evaluation = 0, eval_episode = 0;          // RESET labels, echoed on SIM_STATE
+    std::string algorithm;
+    bool bayes = false;
   };
 
   void FillObservation(const EnvSlot& slot, sim_observation_t* reply) const;
@@ -85,7 +97,7 @@ class SimServer {
   std::vector<double> action_;
   CounterSet counters_;
   int commands_, resets_, steps_, duplicates_, bad_action_, bad_command_, not_reset_, stale_seq_,
-      foreign_, batches_, bad_batch_, foreign_run_;
+      foreign_, batches_, bad_batch_, foreign_run_, seq_jump_;
 };
 
 }  // namespace bdrl::sim
