@@ -63,8 +63,11 @@ void SkipCommand(WireReader& in) {
   in.Skip(8);                          // utime
   in.SkipString();                     // run_id
   in.Skip(8 + 4 + 1 + 8 + 1 + 8 + 1);  // seq, env_id, command, seed, record, episode, grasped
+  in.Skip(4 + 4);                      // evaluation, eval_episode
+  in.SkipString();                     // algorithm
+  in.Skip(1);                          // bayes
   in.Skip(8 * in.Read(4));             // action[action_dim]; a negative action_dim fails here
-  in.Skip(3 * 4);                      // u_model, u_aleatoric, u_reward
+  in.Skip(3 * 4 + 1);                  // u_model, u_aleatoric, u_reward, source
 }
 
 }  // namespace

@@ -86,10 +86,12 @@ TEST(SimProtocolTest, CountsOutOfRangeOrInconsistentAreMalformed) {
 
 TEST(SimProtocolTest, ActionDimAndStringLengthsAreChecked) {
   const std::string run = "run";
-  // One STEP command: its action_dim follows utime, run_id and 30 bytes of fixed fields.
+  // One STEP command: its action_dim follows utime, run_id, 30 bytes of fixed fields and the
+  // RESET labels: evaluation and eval_episode (8), the empty algorithm string (5), bayes (1).
   const auto bytes = Encode(BatchCommand({StepCommand(0, 1, {1, 2, 3, 4}, run)}, run));
   const size_t command = CountOffset(run) + 4;
-  const size_t action_dim = command + 8 + 4 + run.size() + 1 + 30;
+  constexpr size_t kLabels = 8 + 5 + 1;
+  const size_t action_dim = command + 8 + 4 + run.size() + 1 + 30 + kLabels;
   for (int32_t dim : {0x7FFFFFFF, -1, 5, 3}) {
     auto patched = bytes;
     PutInt32(patched, action_dim, dim);
@@ -109,7 +111,7 @@ TEST(SimProtocolTest, ActionDimAndStringLengthsAreChecked) {
               WireStatus::kMalformed);
   }
   auto lone = Encode(StepCommand(0, 1, {1, 2, 3, 4}, run));
-  PutInt32(lone, 8 + 8 + 4 + run.size() + 1 + 30, 0x7FFFFFFF);
+  PutInt32(lone, 8 + 8 + 4 + run.size() + 1 + 30 + kLabels, 0x7FFFFFFF);
   EXPECT_EQ(CheckCommandWire(lone.data(), static_cast<int>(lone.size())), WireStatus::kMalformed);
 }
 
