@@ -144,7 +144,7 @@ void UncertaintyEstimator::ThompsonSample(const float* state, const float* prev_
   thompson_policy_ = ConstMatrixMap(policy_action, n, k);
   // Row e of the evaluator is env e's own omega: the paired pass scores candidate e under it.
   thompson_evaluator_.SetSamplesWithMasks(net_, net_.features(), return_masks_);
-  thompson_q_.resize(static_cast<size_t>(2 * n));
+  thompson_q_.resize(static_cast<size_t>(n));
   const ConstMatrixMap own = thompson_evaluator_.EvaluatePaired(net_, thompson_action_);
   for (int e = 0; e < n; ++e)
     thompson_q_[static_cast<size_t>(e)] = net_.support().Expectation(own.row(e).data());

@@ -100,7 +100,7 @@ class UncertaintyEstimator {
   // ThompsonSample's masks (n rows per layer), its candidates and their evaluator.
   std::vector<nn::Matrix> trunk_masks_, head_masks_, return_masks_;
   nn::Matrix thompson_x_, thompson_action_, thompson_policy_;
-  std::vector<float> thompson_q_;
+  std::vector<float> thompson_q_;  // Q_omega(a_omega) per env
   ReturnHeadEvaluator thompson_evaluator_;
 };
 
