@@ -121,7 +121,8 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("ppo.log_std_init", &o->ppo.log_std_init, "");
   s.Add("ppo.normalize_advantage", &o->ppo.normalize_advantage, "");
   s.Add("ppo.foreign_actions", &o->ppo.foreign_actions,
-        "actions the Bayesian selector chose: exclude (from the surrogate) or surrogate");
+        "actions the Bayesian selector chose: exclude (from the surrogate), surrogate, or "
+        "trace_cut (V-trace weight 0: out of surrogate and value loss, GAE trace cut)");
   s.Add("ppo.rollout_batches", &o->ppo.rollout_batches,
         "episode batches (of all envs) per rollout: T x envs x this many steps per update");
   return s;
@@ -153,8 +154,9 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(gate == "off" || gate == "eval" || gate == "all", "critic_gate",
           "'" + gate + "' is not off, eval or all");
   require(gate == "off" || a != "ppo", "critic_gate", "PPO has no action-value critic");
-  require(o.ppo.foreign_actions == "exclude" || o.ppo.foreign_actions == "surrogate",
-          "ppo.foreign_actions", "must be exclude or surrogate");
+  require(o.ppo.foreign_actions == "exclude" || o.ppo.foreign_actions == "surrogate" ||
+              o.ppo.foreign_actions == "trace_cut",
+          "ppo.foreign_actions", "must be exclude, surrogate or trace_cut");
   require(o.ppo.rollout_batches >= 1 && o.ppo.rollout_batches <= 4096, "ppo.rollout_batches",
           "must be in 1..4096");
   const std::string& explore = o.trainer.bayes_exploration;

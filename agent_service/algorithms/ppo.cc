@@ -20,11 +20,19 @@ nn::MlpConfig TanhMlp(int in, const std::vector<int>& hidden, int out) {
 }  // namespace
 
 void ComputeGae(const float* rewards, const float* values, const float* last_values, int T, int N,
-                float gamma, float lambda, float* advantages, float* returns) {
+                float gamma, float lambda, float* advantages, float* returns, const uint8_t* cut) {
   for (int i = 0; i < N; ++i) {
     float gae = 0.0f;
     for (int t = T - 1; t >= 0; --t) {
       const int row = t * N + i;
+      if (cut != nullptr && cut[row] != 0) {
+        // V-trace with rho_t = c_t = 0: v_t = V(s_t), so A_t = 0, the value target is V itself
+        // and the trace of the steps before stops here (Espeholt et al. 2018, Eq. 1).
+        gae = 0.0f;
+        advantages[row] = 0.0f;
+        returns[row] = values[row];
+        continue;
+      }
       // No terminals: the last step bootstraps from V(s_T) (truncation).
       const float next_value = t == T - 1 ? last_values[i] : values[row + N];
       const float delta = rewards[row] + gamma * next_value - values[row];  // GAE Eq. 12
@@ -48,10 +56,12 @@ Ppo::Ppo(int input_dim, int action_dim, PpoConfig config, uint64_t seed)
   if (config_.minibatch_size < 1 || config_.num_epochs < 1 || config_.rollout_batches < 1) {
     throw std::invalid_argument("Ppo: minibatch_size, num_epochs and rollout_batches must be >= 1");
   }
-  if (config_.foreign_actions != "exclude" && config_.foreign_actions != "surrogate") {
-    throw std::invalid_argument("Ppo: foreign_actions must be exclude or surrogate");
+  if (config_.foreign_actions != "exclude" && config_.foreign_actions != "surrogate" &&
+      config_.foreign_actions != "trace_cut") {
+    throw std::invalid_argument("Ppo: foreign_actions must be exclude, surrogate or trace_cut");
   }
-  exclude_foreign_ = config_.foreign_actions == "exclude";
+  exclude_foreign_ = config_.foreign_actions != "surrogate";
+  cut_traces_ = config_.foreign_actions == "trace_cut";
   // Orthogonal init, gain sqrt(2) for hidden layers, 0.01 policy head, 1.0 value head (14).
   nn::InitOrthogonal(actor_, std::sqrt(2.0f), 0.01f, rng_);
   nn::InitOrthogonal(critic_, std::sqrt(2.0f), 1.0f, rng_);
@@ -113,7 +123,8 @@ void Ppo::Update(const Rollout& r) {
   advantages_.resize(static_cast<size_t>(n));
   returns_.resize(static_cast<size_t>(n));
   ComputeGae(r.rewards.data(), r.values.data(), r.last_values.data(), r.num_steps, r.num_envs,
-             config_.gamma, config_.gae_lambda, advantages_.data(), returns_.data());
+             config_.gamma, config_.gae_lambda, advantages_.data(), returns_.data(),
+             cut_traces_ && !r.foreign.empty() ? r.foreign.data() : nullptr);
   order_.resize(static_cast<size_t>(n));
   // Reported: means over all minibatches of all epochs (as SB3 logs them).
   TrainStats sum;
@@ -223,9 +234,19 @@ double Ppo::ValueLossAndGrads(const Rollout& r, const int* rows, const nn::Const
   const nn::ConstMatrixMap v = critic_.Forward(inputs);
   nn::MatrixMap grad_v = grad_v_ws_.View(m, 1);
   const float c = config_.clip_range_vf;
+  // trace_cut: foreign rows have no value target of their own (V-trace, rho = 0).
+  const bool skip_foreign = cut_traces_ && !r.foreign.empty();
+  int used = 0;
+  for (int j = 0; j < m && skip_foreign; ++j) used += r.foreign[static_cast<size_t>(rows[j])] == 0;
+  if (!skip_foreign) used = m;
+  const int denom = std::max(used, 1);
   double loss = 0.0;
   for (int j = 0; j < m; ++j) {
     const auto row = static_cast<size_t>(rows[j]);
+    if (skip_foreign && r.foreign[row] != 0) {
+      grad_v(j, 0) = 0.0f;
+      continue;
+    }
     const float err = v(j, 0) - returns_[row];
     float sq = err * err, grad = err;
     if (c > 0.0f) {
@@ -237,11 +258,11 @@ double Ppo::ValueLossAndGrads(const Rollout& r, const int* rows, const nn::Const
       }
     }
     loss += sq;
-    grad_v(j, 0) = config_.vf_coef * 2.0f * grad / static_cast<float>(m);
+    grad_v(j, 0) = config_.vf_coef * 2.0f * grad / static_cast<float>(denom);
   }
   stats_.mean_q = v.mean();
   critic_.Backward(grad_v);
-  return loss / m;
+  return loss / denom;
 }
 
 std::vector<nn::NamedTensor> Ppo::State() {

@@ -55,14 +55,19 @@ struct PpoConfig {
   // Rows whose action the Bayesian selector chose (Rollout::foreign): "exclude" leaves them out
   // of the clipped surrogate (their behaviour density is unknown, so no importance weight can
   // correct them; they still train V through the returns), "surrogate" treats them as sampled
-  // by pi_old, as if pi_old(a) were their behaviour probability.
+  // by pi_old, as if pi_old(a) were their behaviour probability. "trace_cut" is V-trace with
+  // weight 0 on them (rho = c = 0): out of the surrogate, no value target of their own, and
+  // the GAE trace of the steps before them stops there, so no advantage carries the return
+  // that followed a foreign action.
   std::string foreign_actions = "exclude";
 };
 
 // GAE over a rollout of T steps x N envs (row t * N + i) without terminals: step T-1 is
 // bootstrapped with last_values[i] = V(s_T). Writes advantages and returns = A + V (T*N each).
+// Rows with cut[row] != 0 (may be null) get A = 0 and return V, and end the trace before them.
 void ComputeGae(const float* rewards, const float* values, const float* last_values, int T, int N,
-                float gamma, float lambda, float* advantages, float* returns);
+                float gamma, float lambda, float* advantages, float* returns,
+                const uint8_t* cut = nullptr);
 
 class Ppo : public OnPolicyAlgorithm {
  public:
@@ -105,7 +110,8 @@ class Ppo : public OnPolicyAlgorithm {
   std::vector<float> advantages_, returns_;
   std::vector<int> order_;
   nn::Workspace inputs_ws_, actions_ws_, adv_ws_, log_prob_ws_, grad_mu_ws_, grad_v_ws_, use_ws_;
-  bool exclude_foreign_ = true;  // foreign_actions == "exclude"
+  bool exclude_foreign_ = true;  // foreign_actions != "surrogate"
+  bool cut_traces_ = false;      // foreign_actions == "trace_cut"
 };
 
 }  // namespace bdrl::agent

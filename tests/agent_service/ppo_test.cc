@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <utility>
 #include <vector>
@@ -33,6 +34,29 @@ TEST(PpoTest, GaeMatchesHandComputedValues) {
     EXPECT_NEAR(adv[j], expected[j], 1e-5) << j;
     EXPECT_NEAR(ret[j], expected[j] + kValues[j], 1e-5) << j;
   }
+}
+
+// ppo.foreign_actions: trace_cut is V-trace with rho = c = 0 on a foreign row: A = 0 and the
+// return is V there, and the step before it keeps only its one-step TD error, bootstrapped on
+// V of the foreign row's state (the return after the foreign action reaches no advantage).
+TEST(PpoTest, GaeCutsTheTraceAtForeignRows) {
+  const std::vector<uint8_t> cut = {0, 0, 1, 0, 0, 0};  // env 0, step 1
+  std::vector<float> adv(6), ret(6);
+  ComputeGae(kRewards.data(), kValues.data(), kLastValues.data(), 3, 2, 0.9f, 0.8f, adv.data(),
+             ret.data(), cut.data());
+  // env 0: A_2 = 0.32 as without the cut; A_1 = 0; A_0 = delta_0 = -1 + 0.9 (-1.5) + 2 = -0.35.
+  const std::vector<float> expected = {-0.35f, 3.4568f, 0.0f, 4.94f, 0.32f, 7.0f};
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_NEAR(adv[j], expected[j], 1e-5) << j;
+    EXPECT_NEAR(ret[j], expected[j] + kValues[j], 1e-5) << j;
+  }
+  // Rewards after the cut do not move the advantage before it.
+  std::vector<float> rewards = kRewards, adv2(6), ret2(6);
+  rewards[4] += 5.0f;
+  ComputeGae(rewards.data(), kValues.data(), kLastValues.data(), 3, 2, 0.9f, 0.8f, adv2.data(),
+             ret2.data(), cut.data());
+  EXPECT_EQ(adv2[0], adv[0]);
+  EXPECT_NE(adv2[4], adv[4]);
 }
 
 TEST(PpoTest, GaeLimitsAreMonteCarloAndTd) {
@@ -154,7 +178,7 @@ TEST(PpoTest, CheckpointRestoresTheAgent) {
 
 // ppo.foreign_actions: a rollout whose every action the Bayesian selector chose gives the
 // policy no gradient when excluded (only V learns; log_std moves only by the entropy term,
-// here 0), and moves the policy when used in the surrogate.
+// here 0), moves the policy when used in the surrogate, and moves neither with trace_cut.
 TEST(PpoTest, ForeignActionsAreLeftOutOfTheSurrogate) {
   const std::vector<float> inputs = {0.1f, -0.3f, 0.7f, 1.0f, -0.5f, 0.2f, 0.0f, 0.9f};
   const auto policy_output = [&](Ppo& ppo) {
@@ -163,7 +187,7 @@ TEST(PpoTest, ForeignActionsAreLeftOutOfTheSurrogate) {
     return std::make_pair(a, v);
   };
   std::vector<std::pair<std::vector<float>, std::vector<float>>> before, after;
-  for (const char* mode : {"exclude", "surrogate"}) {
+  for (const char* mode : {"exclude", "surrogate", "trace_cut"}) {
     PpoConfig c;
     c.hidden = {8};
     c.foreign_actions = mode;
@@ -188,6 +212,8 @@ TEST(PpoTest, ForeignActionsAreLeftOutOfTheSurrogate) {
   EXPECT_EQ(after[0].first, before[0].first);    // exclude: mu unchanged
   EXPECT_NE(after[0].second, before[0].second);  // ... V trained
   EXPECT_NE(after[1].first, before[1].first);    // surrogate: mu moved
+  EXPECT_EQ(after[2].first, before[2].first);    // trace_cut: mu unchanged
+  EXPECT_EQ(after[2].second, before[2].second);  // ... and V too
 }
 
 TEST(PpoTest, RejectsMismatchedRollout) {
