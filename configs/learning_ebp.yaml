@@ -20,3 +20,7 @@ td3:
   gamma: 0.95
   exploration_noise: 0.2
   random_eps: 0.3
+# PPO: 8 episode batches of the 2 envs per rollout, 800 steps per update (on 100 steps, 10
+# epochs of minibatch 64 fit noise; docs/results.md, "PPO").
+ppo:
+  rollout_batches: 8
