@@ -7,7 +7,7 @@
 //
 // A message passes when: its size is at most its type's cap (kMaxLcmMessageBytes, or the type's
 // MAX_ENCODED_BYTES constant where it declares one); its fingerprint is the
-// type's hash; every string length is in [1, bytes left] and the string ends in its NUL;
+// type's hash; every string length is in [1, bytes left] and the string ends in its only NUL;
 // every variable dimension is in [0, the struct's MAX_<DIM> constant] and its array fits in
 // the bytes left; nested structs pass the same checks; and the walk ends on the last byte, or
 // is followed by exactly one message-tag trailer (common/message_tag.h; any other trailing bytes
@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <string>
 
 #define BDRL_LCM_WIRE_READER 1
@@ -143,6 +144,14 @@ class Reader {
     if (bytes_[pos_ + static_cast<size_t>(length) - 1] != 0) {
       pos_ = at;
       return Fail(field, "string does not end in NUL, length", length, length);
+    }
+    // An embedded NUL would decode into a std::string that lcm-gen's encoder cuts at it
+    // (strlen) while getEncodedSize counts it: such a string could not be sent on.
+    const void* nul = std::memchr(bytes_ + pos_, 0, static_cast<size_t>(length));
+    if (nul != bytes_ + pos_ + static_cast<size_t>(length) - 1) {
+      const int64_t first = static_cast<const uint8_t*>(nul) - (bytes_ + pos_);
+      pos_ = at;
+      return Fail(field, "string has a NUL before its end, at", first, length - 1);
     }
     pos_ += static_cast<size_t>(length);
     return true;

@@ -239,6 +239,10 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   Flatten(request.state, &s.state);
   Flatten(request.prev_action, &s.prev_action);
   Flatten(request.policy_action, &s.policy_action);
+  // The action space is [-1, 1]; a request's actions outside it (only a broken or hostile
+  // client sends them) are clamped, so that no reply leaves it.
+  for (float& a : s.prev_action) a = std::clamp(a, -1.0f, 1.0f);
+  for (float& a : s.policy_action) a = std::clamp(a, -1.0f, 1.0f);
   // The request's dropout masks and chain draws: one stream per (seed, mask_stream).
   nn::Rng rng(SplitMix64(config_.seed ^ SplitMix64(mask_stream)));
   s.estimator.Estimate(s.state.data(), s.prev_action.data(), s.policy_action.data(), n, rng);

@@ -5,7 +5,9 @@
 #include "lcmtypes/lcm_validate.h"
 
 #include <gtest/gtest.h>
+
 #include <sys/resource.h>
+#include <algorithm>
 
 #include <climits>
 #include <cstring>
@@ -159,6 +161,23 @@ TEST(LcmValidateTest, TheHostileRequestsAreRejected) {
   check = ValidateLcm<episode_data_t>(states.data(), states.size());
   EXPECT_FALSE(check.ok());
   EXPECT_STREQ(check.field, "episode_data_t.num_states");
+}
+
+// A string with a NUL inside (found by tests/fuzz/lcm_messages_fuzz.cc): it would decode, and
+// the decoded message would not encode again (lcm-gen's encoder stops at the first NUL).
+TEST(LcmValidateTest, StringsWithANulInsideAreRejected) {
+  video_t video = samples::Video();
+  video.run_id = "run-0123";
+  std::vector<uint8_t> bytes = testing::Encode(video);
+  const auto at = std::search(bytes.begin(), bytes.end(), video.run_id.begin(), video.run_id.end());
+  ASSERT_NE(at, bytes.end());
+  ASSERT_TRUE(ValidateLcm<video_t>(bytes.data(), bytes.size()).ok());
+  at[3] = 0;  // "run\00123"
+  const LcmCheck check = ValidateLcm<video_t>(bytes.data(), bytes.size());
+  EXPECT_FALSE(check.ok());
+  EXPECT_STREQ(check.field, "video_t.run_id");
+  EXPECT_EQ(check.value, 3);
+  EXPECT_NE(check.Describe().find("NUL before its end"), std::string::npos) << check.Describe();
 }
 
 TEST(LcmValidateTest, EveryHostileLengthAndCountIsRejected) {

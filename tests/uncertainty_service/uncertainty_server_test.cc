@@ -70,6 +70,21 @@ TEST(UncertaintyServerTest, BadRequestsGetErrorRepliesAndTheServiceKeepsServing)
   EXPECT_TRUE(good.error.empty());
 }
 
+// Found by tests/fuzz/uncertainty_fuzz.cc: a request's policy action of 2.01 came back as the
+// executed action. Replies stay in the action space [-1, 1] whatever the request holds.
+TEST(UncertaintyServerTest, RepliesStayInTheActionSpaceWhateverTheRequestHolds) {
+  UncertaintyServer server(SmallConfig());
+  uncertainty_request_t request = synthetic::MakeRequest("run", 1, 2, kState);
+  request.policy_action[0] = {2.01f, -7.0f, 0.5f, 1.0f};
+  request.prev_action[1] = {-3.0f, 0.0f, 9.0f, 0.0f};
+  const uncertainty_reply_t reply = Ask(server, request);
+  ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_WARMING_UP);
+  ASSERT_EQ(reply.action.size(), 2u);
+  const std::vector<float> expected = {1.0f, -1.0f, 0.5f, 1.0f};
+  EXPECT_EQ(reply.action[0], expected);  // warm-up: the policy's action, clamped
+  EXPECT_EQ(reply.action[1], request.policy_action[1]);
+}
+
 TEST(UncertaintyServerTest, WarmUpReturnsThePolicyActionThenTheSelectorActs) {
   // A permissive selector (no margin, hot chain), so that the barely trained network's
   // proposals are sometimes executed; the default is conservative (docs/method.md).
