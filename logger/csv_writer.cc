@@ -213,17 +213,28 @@ void CsvTable::Flush() { std::fflush(file_); }
 // ---- MetricsCsv ----
 
 std::vector<std::string> EpisodeColumns() {
-  std::vector<std::string> columns{"utime",         "run_id",
-                                   "task",          "algorithm",
-                                   "bayes",         "seed",
-                                   "episode",       "env_id",
-                                   "evaluation",    "episode_return",
-                                   "success",       "length",
-                                   "env_steps",     "wall_time_s",
-                                   "mean_u_model",  "mean_u_aleatoric",
-                                   "mean_u_reward", "bayes_action_fraction",
-                                   "grasped_start", "bayes_q_gap",
-                                   "bayes_rank_corr", "bayes_replaced_random",
+  std::vector<std::string> columns{"utime",
+                                   "run_id",
+                                   "task",
+                                   "algorithm",
+                                   "bayes",
+                                   "seed",
+                                   "episode",
+                                   "env_id",
+                                   "evaluation",
+                                   "episode_return",
+                                   "success",
+                                   "length",
+                                   "env_steps",
+                                   "wall_time_s",
+                                   "mean_u_model",
+                                   "mean_u_aleatoric",
+                                   "mean_u_reward",
+                                   "bayes_action_fraction",
+                                   "grasped_start",
+                                   "bayes_q_gap",
+                                   "bayes_rank_corr",
+                                   "bayes_replaced_random",
                                    "bayes_replaced_noise"};
   AppendRecordColumns(&columns);
   return columns;
@@ -290,28 +301,32 @@ CsvRow EvaluationRow(const evaluation_result_t& r) {
           Num(r.timeline_start)};
 }
 
+std::vector<std::string> TrainingColumns() {
+  return {"utime",
+          "run_id",
+          "channel",
+          "source",
+          "algorithm",
+          "episode",
+          "env_steps",
+          "updates",
+          "actor_loss",
+          "critic_loss",
+          "mean_q",
+          "alpha",
+          "entropy",
+          "updates_per_s",
+          "env_steps_per_s",
+          "bayes_action_loss",
+          "bayes_return_loss",
+          "acceptance_rate",
+          "degraded_steps",
+          "bayes_reference_u_model"};
+}
+
 MetricsCsv::MetricsCsv(const std::string& run_dir)
     : episodes_(run_dir + "/episodes.csv", EpisodeColumns()),
-      training_(run_dir + "/training.csv", {"utime",
-                                            "run_id",
-                                            "channel",
-                                            "source",
-                                            "algorithm",
-                                            "episode",
-                                            "env_steps",
-                                            "updates",
-                                            "actor_loss",
-                                            "critic_loss",
-                                            "mean_q",
-                                            "alpha",
-                                            "entropy",
-                                            "updates_per_s",
-                                            "env_steps_per_s",
-                                            "bayes_action_loss",
-                                            "bayes_return_loss",
-                                            "acceptance_rate",
-                                            "degraded_steps",
-                                            "bayes_reference_u_model"}),
+      training_(run_dir + "/training.csv", TrainingColumns()),
       evaluation_(run_dir + "/evaluation.csv", EvaluationColumns()),
       uncertainty_(run_dir + "/uncertainty.csv", UncertaintyColumns()) {}
 

@@ -71,6 +71,7 @@ std::vector<CsvRow> ParseCsv(const std::string& text);
 // The columns of episodes.csv and of evaluation.csv (their abandoned_*.csv files have the same).
 std::vector<std::string> EpisodeColumns();
 std::vector<std::string> EvaluationColumns();
+std::vector<std::string> TrainingColumns();
 // The row a message becomes.
 CsvRow EpisodeRow(const episode_summary_t& episode);
 CsvRow EvaluationRow(const evaluation_result_t& evaluation);
@@ -92,6 +93,7 @@ class MetricsCsv {
   CsvTable& episodes() { return episodes_; }
   CsvTable& evaluation() { return evaluation_; }
   CsvTable& uncertainty() { return uncertainty_; }
+  CsvTable& training() { return training_; }
 
  private:
   CsvTable episodes_, training_, evaluation_, uncertainty_;

@@ -193,10 +193,42 @@ void LogRecorder::AbandonSuperseded() {
       if (keep_removed) WriteAbandoned(evaluation_result, row, id);
     }
   };
+  // The first training episode the resume redoes, from the rows it moves.
+  CsvTable& episodes = metrics_->episodes();
+  const int episode_col = episodes.ColumnIndex("episode");
+  const int evaluation_col = episodes.ColumnIndex("evaluation");
+  int64_t first_redone = -1;
+  for (const CsvRow& row : episodes.ReadRows()) {
+    const RecordId id = RowId(episodes, row);
+    if (!id.numbered() || timelines_.Live(id) || row.at(evaluation_col) != "0") continue;
+    const int64_t e = std::stoll(row.at(episode_col));
+    if (first_redone < 0 || e < first_redone) first_redone = e;
+  }
   // Each row goes to its abandoned file before the file it leaves is replaced.
   rewrite(metrics_->episodes(), false, true);
   rewrite(metrics_->evaluation(), true, true);
   rewrite(metrics_->uncertainty(), false, false);  // a view of episodes.csv's rows
+  if (first_redone >= 0) AbandonAgentTraining(first_redone);
+}
+
+void LogRecorder::AbandonAgentTraining(int64_t episodes_seen) {
+  // The agent's statistics after more episodes than the resumed checkpoint holds came from the
+  // timeline the resume replaced. (bdrl-uncertainty's rows stay: the service is not rolled back,
+  // so its history is still the one those rows describe.)
+  CsvTable& training = metrics_->training();
+  const int channel_col = training.ColumnIndex("channel");
+  const int episode_col = training.ColumnIndex("episode");
+  const std::vector<CsvRow> removed = training.Rewrite([&](const CsvRow& row) {
+    return row.at(channel_col) != kAgentTrainChannel ||
+           std::stoll(row.at(episode_col)) <= episodes_seen;
+  });
+  if (removed.empty()) return;
+  if (!abandoned_training_) {
+    abandoned_training_ =
+        std::make_unique<CsvTable>(options_.run_dir + "/abandoned_training.csv", TrainingColumns());
+  }
+  for (const CsvRow& row : removed) abandoned_training_->AddRow(row);
+  abandoned_training_->Flush();
 }
 
 void LogRecorder::WriteAbandoned(bool evaluation_result, const CsvRow& row, const RecordId& id) {

@@ -15,8 +15,9 @@
 // (so a restarted logger continues), writes a record only where it is missing, and acknowledges
 // with record_ack_t what both hold (TakeAck). When a resumed run's first record shows a newer
 // timeline, the rows it supersedes leave episodes.csv, evaluation.csv and uncertainty.csv for
-// abandoned_episodes.csv and abandoned_evaluation.csv: every reader of the CSVs then sees the
-// resumed run's records only, and nothing is lost. The event log keeps every record as received
+// abandoned_episodes.csv and abandoned_evaluation.csv, and training.csv's AGENT_TRAIN rows
+// after the first redone episode for abandoned_training.csv: every reader of the CSVs then sees
+// the resumed run's records only, and nothing is lost. The event log keeps every record as received
 // once (it is the wire's history); a reader tells the abandoned ones by their timelines.
 #pragma once
 
@@ -82,6 +83,8 @@ class LogRecorder {
   void OnRecord(const std::string& channel, const void* data, size_t size, int64_t receive_utime,
                 const RecordId& id, bool evaluation_result, const std::function<void()>& write_row,
                 const CsvRow& abandoned_row);
+  // Moves training.csv's AGENT_TRAIN rows after `episodes_seen` to abandoned_training.csv.
+  void AbandonAgentTraining(int64_t episodes_seen);
   // Moves the CSV rows no longer live (a newer timeline started below them) to abandoned_*.csv.
   void AbandonSuperseded();
   void WriteAbandoned(bool evaluation_result, const CsvRow& row, const RecordId& id);
@@ -92,7 +95,8 @@ class LogRecorder {
   LogRecorderOptions options_;
   std::unique_ptr<EventLogWriter> log_;
   std::unique_ptr<MetricsCsv> metrics_;
-  std::unique_ptr<CsvTable> abandoned_episodes_, abandoned_evaluation_;  // opened when needed
+  std::unique_ptr<CsvTable> abandoned_episodes_, abandoned_evaluation_,
+      abandoned_training_;  // opened when needed
   CounterSet counters_;
   int events_, bytes_, dropped_, filtered_, rotations_, decode_error_;
   int records_, duplicates_, abandoned_, bad_record_;

@@ -219,19 +219,34 @@ TEST(RecordRecorderTest, RestartedRecorderContinuesWhereTheFolderStands) {
 // A resumed agent (timeline kT1 from its checkpoint's record 3) redoes records 3 on: the rows
 // the killed one published from 3 on leave episodes.csv, evaluation.csv and uncertainty.csv for
 // the abandoned files; a late copy of one of them goes straight there.
+// Learner statistics after `episodes` episodes, from the agent or the Bayes service.
+training_stats_t Stats(int64_t episodes, const std::string& source) {
+  training_stats_t s{};
+  s.run_id = "run";
+  s.source = source;
+  s.algorithm = source == "agent" ? "sac" : "bayes";
+  s.episode = episodes;
+  return s;
+}
+
 TEST(RecordRecorderTest, ResumeMovesTheRowsItRedoesToAbandonedFiles) {
   TempDir dir;
   {
     LogRecorder before(Options(dir));
     for (int64_t r = 0; r < 3; ++r) Send(before, kEpisodeChannel, Numbered(r, r, kT0, 0));
+    Send(before, kAgentTrainChannel, Stats(2, "agent"));
+    Send(before, kBayesTrainChannel, Stats(2, "uncertainty"));
     Send(before, kEvalChannel, NumberedEval(3, 3, kT0, 0));
     Send(before, kEpisodeChannel, Numbered(3, 4, kT0, 0));
+    Send(before, kAgentTrainChannel, Stats(4, "agent"));  // after the checkpoint at 3
+    Send(before, kBayesTrainChannel, Stats(4, "uncertainty"));
     Send(before, kEpisodeChannel, Numbered(4, 5, kT0, 0));
     before.Close(1.0);
   }
   LogRecorder after(Options(dir));  // the resumed run's logger
   Send(after, kEvalChannel, NumberedEval(3, 3, kT1, 3));
   Send(after, kEpisodeChannel, Numbered(3, 4, kT1, 3));
+  Send(after, kAgentTrainChannel, Stats(4, "agent"));    // the resumed agent's
   Send(after, kEpisodeChannel, Numbered(4, 5, kT0, 0));  // late copy from the killed agent
   Send(after, kEpisodeChannel, Numbered(4, 5, kT1, 3));
   after.Close(1.0);
@@ -248,6 +263,16 @@ TEST(RecordRecorderTest, ResumeMovesTheRowsItRedoesToAbandonedFiles) {
   EXPECT_EQ(Column(run + "/abandoned_episodes.csv", "record"),
             (std::vector<std::string>{"4", "5"}));
   EXPECT_EQ(Column(run + "/abandoned_evaluation.csv", "record"), (std::vector<std::string>{"3"}));
+  // training.csv: the agent's rows up to the resumed 3 episodes and the resumed agent's; the
+  // service's rows all stay (it is not rolled back).
+  EXPECT_EQ(Column(run + "/training.csv", "channel"),
+            (std::vector<std::string>{kAgentTrainChannel, kBayesTrainChannel, kBayesTrainChannel,
+                                      kAgentTrainChannel}));
+  EXPECT_EQ(Column(run + "/training.csv", "episode"),
+            (std::vector<std::string>{"2", "2", "4", "4"}));
+  EXPECT_EQ(Column(run + "/abandoned_training.csv", "channel"),
+            (std::vector<std::string>{kAgentTrainChannel}));
+  EXPECT_EQ(Column(run + "/abandoned_training.csv", "episode"), (std::vector<std::string>{"4"}));
   EXPECT_EQ(after.counters().Get("abandoned"), 3);
   EXPECT_EQ(after.counters().Get("duplicates"), 1);  // the late copy: logged and moved before
   EXPECT_EQ(after.ack_next(), 6);
