@@ -12,7 +12,19 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BDRL_BUILD_DIR:-$root/build}"
 if [ -z "${BDRL_RUN_INSIDE:-}" ]; then
-  "$root/scripts/build.sh"
+  # Only the main job's programs, quietly: one line here, the whole output in build/build.log
+  # (the packages first, in the open, since apt or sudo may ask something).
+  "$root/scripts/install-deps.sh"
+  mkdir -p "$build"
+  echo "run.sh: building the main job's programs (log: $build/build.log)"
+  main_targets="bdrl-launch bdrl-agent bdrl-sim bdrl-uncertainty bdrl-logger bdrl-render \
+bdrl-dashboard bdrl-demo-reach"
+  if ! BDRL_TARGETS="${BDRL_TARGETS:-$main_targets}" "$root/scripts/build.sh" \
+      > "$build/build.log" 2>&1; then
+    tail -30 "$build/build.log" >&2
+    echo "run.sh: the build failed; the whole log is $build/build.log" >&2
+    exit 1
+  fi
   if ! ip route get 239.255.76.67 > /dev/null 2>&1; then
     if [ "$(id -u)" -eq 0 ]; then
       echo "run.sh: no multicast route; running in a private network namespace"
