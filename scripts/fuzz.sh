@@ -4,16 +4,26 @@
 # $BDRL_FUZZ_BUILD_DIR), and runs each for a bounded time from its seed corpus (valid messages
 # of every type and the hostile ones of docs/reliability.md). Any crash, sanitizer report,
 # leak, timeout or out-of-memory is a finding: the script names the input file and exits 1.
-# Usage: scripts/fuzz.sh [--seconds N (default 15)] [fuzzer ...]
+# With --tests it also builds, in the same ASan + UBSan build, the unit and multi-process tests of
+# the receiving paths (the validators, the LCM wrapper and tags, sim, uncertainty, logger) and
+# runs them with ctest.
+# Usage: scripts/fuzz.sh [--seconds N (default 15)] [--tests] [fuzzer ...]
 #   fuzzers: lcm_messages uncertainty sim logger agent launcher (default: all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BDRL_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 seconds=15
+tests=0
 fuzzers=()
+sanitized_tests=(lcmtypes_lcm_validate_test common_lcm_bus_test common_message_tag_test
+  sim_service_sim_protocol_test sim_service_sim_server_test sim_service_sim_batch_test
+  uncertainty_service_uncertainty_server_test uncertainty_service_uncertainty_netns_test
+  logger_log_recorder_test logger_record_ledger_test logger_dashboard_model_test
+  logger_logger_netns_test)
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
+    --tests) tests=1; shift ;;
     -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) fuzzers+=("$1"); shift ;;
   esac
@@ -22,15 +32,18 @@ done
 "$root/scripts/install-deps.sh" > /dev/null
 mkdir -p "$build"
 # shellcheck disable=SC2086
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DBDRL_FUZZ=ON -DBDRL_BUILD_TESTS=OFF \
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DBDRL_FUZZ=ON -DBDRL_BUILD_TESTS="$tests" \
   -DBDRL_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo ${BDRL_CMAKE_ARGS:-} \
   > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 echo "fuzz.sh: building the harnesses (log: $build/build.log)"
-cmake --build "$build" -j "$(nproc)" --target bdrl-fuzzers > "$build/build.log" 2>&1 || {
+targets=(bdrl-fuzzers)
+[ "$tests" = 0 ] || targets+=("${sanitized_tests[@]}")
+cmake --build "$build" -j "$(nproc)" --target "${targets[@]}" > "$build/build.log" 2>&1 || {
   tail -40 "$build/build.log"; exit 1; }
 seeds="$build/seeds"
 rm -rf "$seeds" && "$build/tests/fuzz/bdrl-fuzz-seeds" "$seeds"
 status=0
+[ "$seconds" != 0 ] || fuzzers=()
 for f in "${fuzzers[@]}"; do
   corpus="$build/corpus/$f" findings="$build/findings/$f"
   mkdir -p "$corpus" "$findings"
@@ -49,4 +62,10 @@ for f in "${fuzzers[@]}"; do
     grep -m 12 -E "ERROR|SUMMARY|runtime error|fuzz property|#[0-9] " "$log" >&2 || tail -20 "$log" >&2
   fi
 done
+if [ "$tests" = 1 ]; then
+  regex="^($(IFS='|'; echo "${sanitized_tests[*]}"))\$"
+  echo "fuzz.sh: ${#sanitized_tests[@]} test binaries under ASan + UBSan"
+  (cd "$build" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    ctest --output-on-failure -j "$(nproc)" --timeout 900 -R "$regex") || status=1
+fi
 exit $status
