@@ -364,7 +364,13 @@ TEST(LcmValidateTest, RandomMutationsNeverCrashValidateThenDecode) {
 // memory limit, so that the gigabyte allocation fails at once (bad_alloc, turned into an
 // abort here) instead of stalling the machine. Not under ASan, which reserves terabytes of
 // address space and cannot run under RLIMIT_AS.
-#if defined(__SANITIZE_ADDRESS__)
+// GCC defines __SANITIZE_ADDRESS__; clang answers __has_feature(address_sanitizer).
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BDRL_TEST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(BDRL_TEST_ASAN)
 constexpr bool kAsan = true;
 #else
 constexpr bool kAsan = false;
