@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake pkg-config git
   liblcm-dev liblcm-bin liblcm-java default-jdk-headless libjchart2d-java
   libmujoco-dev libeigen3-dev libosmesa6-dev libncurses-dev
-  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg zlib1g-dev
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2 util-linux tmux gnuplot-nox clang-format python3

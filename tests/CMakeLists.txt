@@ -15,6 +15,7 @@ set(BDRL_TEST_LIBS_agent_service bdrl_agent bdrl_agent_envs bdrl_experiment
 set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs bdrl_uncertainty
     bdrl_launcher bdrl_logger nlohmann_json::nlohmann_json)
 set(BDRL_TEST_LIBS_logger bdrl_dashboard bdrl_logger bdrl_transport)
+set(BDRL_TEST_LIBS_review bdrl_review bdrl_render)
 set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_uncertainty_client
     bdrl_uncertainty_options bdrl_transport)
 
@@ -22,7 +23,7 @@ add_library(bdrl_test_support INTERFACE)
 target_include_directories(bdrl_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
 
 foreach(area common lcmtypes rl sim_service render_service agent_service uncertainty_service logger
-             integration)
+             review integration)
   file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
   foreach(src ${test_sources})
     get_filename_component(name "${src}" NAME_WE)
@@ -39,6 +40,9 @@ foreach(area common lcmtypes rl sim_service render_service agent_service uncerta
     endif()
     if(area STREQUAL "logger")
       add_dependencies(${target} bdrl-logger bdrl-dashboard)
+    endif()
+    if(area STREQUAL "review")
+      add_dependencies(${target} bdrl-review)
     endif()
     if(area STREQUAL "lcmtypes")
       add_dependencies(${target} bdrl_lcmtypes_jar)
