@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs bdrl-review (docs/usage.md, "Videos"): a run's videos as a table, a contact sheet and a
-# reel. Builds it first when it is missing or older than its sources.
+# reel. Builds it first when it is missing or older than a file in review/ or render_service/.
 #   scripts/review.sh runs/<run> [--sort failures] [--contact-sheet sheet.png] [--reel reel.mp4]
 # Build folder: $BDRL_BUILD_DIR, else build/.
 set -euo pipefail
