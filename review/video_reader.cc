@@ -30,26 +30,36 @@ class Input {
   explicit Input(const std::string& path) : path_(path) {
     static std::once_flag quiet;
     std::call_once(quiet, [] { av_log_set_level(AV_LOG_ERROR); });
-    Check(avformat_open_input(&format_, path.c_str(), nullptr, nullptr), "avformat_open_input",
-          path);
-    Check(avformat_find_stream_info(format_, nullptr), "avformat_find_stream_info", path);
+    try {
+      Open();
+    } catch (...) {
+      Release();
+      throw;
+    }
+  }
+  ~Input() { Release(); }
+  Input(const Input&) = delete;
+  Input& operator=(const Input&) = delete;
+
+  void Open() {
+    Check(avformat_open_input(&format_, path_.c_str(), nullptr, nullptr), "avformat_open_input",
+          path_);
+    Check(avformat_find_stream_info(format_, nullptr), "avformat_find_stream_info", path_);
     const AVCodec* codec = nullptr;
     stream_index_ = av_find_best_stream(format_, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
-    Check(stream_index_, "finding a video stream", path);
+    Check(stream_index_, "finding a video stream", path_);
     stream_ = format_->streams[stream_index_];
     codec_ = avcodec_alloc_context3(codec);
-    if (codec_ == nullptr) throw std::runtime_error(path + ": out of memory");
+    if (codec_ == nullptr) throw std::runtime_error(path_ + ": out of memory");
     Check(avcodec_parameters_to_context(codec_, stream_->codecpar), "avcodec_parameters_to_context",
-          path);
+          path_);
     codec_->thread_count = 1;
-    Check(avcodec_open2(codec_, codec, nullptr), "avcodec_open2", path);
+    Check(avcodec_open2(codec_, codec, nullptr), "avcodec_open2", path_);
   }
-  ~Input() {
+  void Release() {
     avcodec_free_context(&codec_);
     avformat_close_input(&format_);
   }
-  Input(const Input&) = delete;
-  Input& operator=(const Input&) = delete;
 
   const std::string path_;
   AVFormatContext* format_ = nullptr;
