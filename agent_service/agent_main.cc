@@ -67,6 +67,10 @@ int main(int argc, char** argv) {
   app.add_option("--record-drain", cli.run.record_drain_s,
                  "at the end, wait up to S s for bdrl-logger to acknowledge every record")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--sim-outage", cli.run.sim_outage_s,
+                 "when bdrl-sim stops answering, wait up to S s more for it (or its restart) "
+                 "before stopping with exit 3 (bdrl-launch sets it)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--print-config", cli.print_config, "print the effective config and exit");
   CLI11_PARSE(app, argc, argv);
   if (!task.empty()) shortcuts["task"] = task;

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "agent_service/bayes_resync.h"
 #include "agent_service/env_adapters.h"
 #include "agent_service/record_outbox.h"
 #include "agent_service/run_summary.h"
@@ -26,6 +27,7 @@
 #include "common/run_identity.h"
 #include "common/signals.h"
 #include "uncertainty_service/uncertainty_client.h"
+#include "uncertainty_service/uncertainty_protocol.h"
 
 namespace bdrl::agent {
 namespace {
@@ -49,8 +51,14 @@ class LcmObserver : public TrainerObserver {
   explicit LcmObserver(LcmBus& bus) : bus_(bus) {}
   void OnEpisode(const episode_summary_t& s, const episode_data_t* d) override {
     PublishRecord("AGENT_EPISODE", s.record, Encode(s));
-    if (d != nullptr) bus_.Publish("AGENT_EPISODE_DATA", *d);
+    std::vector<uint8_t> data;
+    if (d != nullptr) {
+      data = Encode(*d);
+      bus_.PublishRaw("AGENT_EPISODE_DATA", data.data(), static_cast<int>(data.size()));
+    }
     std::lock_guard<std::mutex> lock(mutex);
+    // Kept for a restarted bdrl-uncertainty (its training episodes only).
+    if (resync && d != nullptr && !s.evaluation) resync->Keep(d->episode, std::move(data));
     last = s;
     if (!s.evaluation) {
       ++episodes;
@@ -61,6 +69,14 @@ class LcmObserver : public TrainerObserver {
   void OnPolicySnapshot(const policy_snapshot_t& s) override {
     bus_.Publish("AGENT_POLICY_SNAPSHOT", s);
   }
+  void OnEpisodesDiscarded(int count, const std::string& reason) override {
+    spdlog::warn(
+        "{}: discarded the {} partial episodes of the batch (not stored, not published); "
+        "running them again",
+        reason, count);
+    std::lock_guard<std::mutex> lock(mutex);
+    discarded += count;
+  }
   void OnEvaluation(const evaluation_result_t& r) override {
     PublishRecord("AGENT_EVAL", r.record, Encode(r));
     spdlog::info("evaluation after {} episodes: success {:.1f} %, return {:.2f} +- {:.2f}",
@@ -69,8 +85,10 @@ class LcmObserver : public TrainerObserver {
   std::mutex mutex;
   std::condition_variable acknowledged;  // the outbox shrank
   std::unique_ptr<RecordOutbox> outbox;  // set before the first record
+  std::unique_ptr<BayesResync> resync;   // with Bayes on, set before the first episode
   episode_summary_t last{};
   int64_t episodes = 0;
+  int64_t discarded = 0;  // partial episodes discarded (OnEpisodesDiscarded)
   double recent_success = 0.0;
 
  private:
@@ -128,12 +146,19 @@ class HeartbeatThread {
           }
         },
         nullptr, 1000);
+    bus.Subscribe<heartbeat_t>(
+        kHeartbeatChannel,
+        [this, &run_id](const std::string&, const heartbeat_t& b) {
+          if (b.service == "bdrl-uncertainty" && b.run_id == run_id) OnServiceBeat(b);
+        },
+        nullptr, 200);
     while (!done_) {
       const double now = MonotonicSeconds();
       if (beat.Due(now)) {
         Update(&beat, &counters);
         beat.Tick(bus, now, counters, 0.0);
       }
+      Resend(bus, now);
       bus.Handle(50);  // acknowledgements; returns at the latest after the beat cadence
     }
     Update(&beat, &counters);  // the final counts, on the last beat
@@ -141,20 +166,80 @@ class HeartbeatThread {
     beat.Tick(bus, MonotonicSeconds(), counters, 0.0);
   }
 
+  static int64_t BeatCounter(const heartbeat_t& b, const std::string& name) {
+    for (int i = 0; i < b.num_counters; ++i) {
+      if (b.counter_names[static_cast<size_t>(i)] == name) {
+        return b.counter_values[static_cast<size_t>(i)];
+      }
+    }
+    return 0;
+  }
+
+  // A beat of the run's bdrl-uncertainty: a new pid is a restarted service, which gets the
+  // episodes it no longer holds re-sent.
+  void OnServiceBeat(const heartbeat_t& b) {
+    std::lock_guard<std::mutex> lock(observer_.mutex);
+    BayesResync* r = observer_.resync.get();
+    if (r == nullptr || b.pid <= 0) return;
+    const int64_t held = BeatCounter(b, "episodes_held");
+    if (!r->OnServiceBeat(b.pid, held, BeatCounter(b, "checkpoint_episodes"))) return;
+    if (r->queued_count() > 0) {
+      spdlog::warn(
+          "bdrl-uncertainty restarted (pid {} -> {}) holding {} episodes: re-sending episodes "
+          "{}..{} ({})",
+          r->previous_pid(), b.pid, held, r->queued_first(),
+          r->queued_first() + r->queued_count() - 1, r->queued_count());
+    } else {
+      spdlog::warn("bdrl-uncertainty restarted (pid {} -> {}) holding {} episodes: none to re-send",
+                   r->previous_pid(), b.pid, held);
+    }
+    resending_ = r->queued_count() > 0;
+  }
+
+  void Resend(LcmBus& bus, double now) {
+    std::vector<BayesResync::Episode> episodes;
+    {
+      std::lock_guard<std::mutex> lock(observer_.mutex);
+      BayesResync* r = observer_.resync.get();
+      if (r == nullptr || !resending_) return;
+      episodes = r->TakeResend(now);
+      if (r->queued() == 0) {
+        resending_ = false;
+        spdlog::info("re-sent {} episodes to bdrl-uncertainty ({} in all)", r->queued_count(),
+                     r->resent());
+      }
+    }
+    for (const auto& e : episodes) {
+      bus.PublishRaw(uncertainty::kEpisodeResendChannel, e.bytes.data(),
+                     static_cast<int>(e.bytes.size()));
+    }
+  }
+
   void Update(Heartbeat* beat, CounterSet* counters) {
     std::lock_guard<std::mutex> lock(observer_.mutex);
     const int64_t degraded = bayes_ ? bayes_->degraded_steps() : 0;
-    const bool warn = bayes_ && bayes_->degraded() && state_ == heartbeat_t::STATE_OK;
+    const bool ok = state_ == heartbeat_t::STATE_OK;
+    const bool sim_wait = ok && sim_.waiting();
+    const bool warn = sim_wait || (ok && bayes_ && bayes_->degraded());
     beat->SetState(warn ? heartbeat_t::STATE_WARN : state_.load(),
-                   warn ? "Bayes degraded: policy actions (" + std::to_string(degraded) + " steps)"
-                        : "episode " + std::to_string(observer_.episodes));
+                   sim_wait ? "waiting for bdrl-sim to answer again"
+                   : warn
+                       ? "Bayes degraded: policy actions (" + std::to_string(degraded) + " steps)"
+                       : "episode " + std::to_string(observer_.episodes));
     counters->Add("bayes_degraded_steps", degraded - counters->Get("bayes_degraded_steps"));
     counters->Add("episodes", observer_.episodes - counters->Get("episodes"));
     counters->Add("sim_retransmits", sim_.retransmits() - counters->Get("sim_retransmits"));
+    counters->Add("sim_outages", sim_.outages() - counters->Get("sim_outages"));
+    counters->Add("discarded_episodes", observer_.discarded - counters->Get("discarded_episodes"));
+    const auto set = [counters](const char* name, int64_t value) {
+      counters->Add(name, value - counters->Get(name));
+    };
+    if (const BayesResync* r = observer_.resync.get()) {
+      set("bayes_restarts", r->restarts());
+      set("bayes_resent_episodes", r->resent());
+      set("bayes_kept_dropped", r->dropped());
+    }
     if (const RecordOutbox* o = observer_.outbox.get()) {
-      const auto set = [counters](const char* name, int64_t value) {
-        counters->Add(name, value - counters->Get(name));
-      };
       set("records", o->published());
       set("records_acked", o->acknowledged());
       set("records_resent", o->resent());
@@ -168,6 +253,7 @@ class HeartbeatThread {
   const sim::SimClient& sim_;
   std::atomic<bool> done_{false};
   std::atomic<int8_t> state_{heartbeat_t::STATE_OK};
+  bool resending_ = false;  // under observer_.mutex
   std::thread thread_;
 };
 
@@ -186,6 +272,7 @@ void WriteSummary(const std::filesystem::path& path, const AgentOptions& o,
   s.episodes = t.episodes_done();
   s.env_steps = t.env_steps();
   s.grasped_episodes = t.grasped_episodes();
+  s.discarded_episodes = t.discarded_episodes();
   SummarizeReturns(t.returns(), t.successes(), &s);
   s.eval_episodes = eval.num_episodes;
   s.eval_success = eval.success_rate;
@@ -352,7 +439,11 @@ int RunAgent(AgentOptions& o, const ConfigSchema& schema, const AgentRunOptions&
   }
   std::vector<int> ids(static_cast<size_t>(o.envs));
   std::iota(ids.begin(), ids.end(), o.env_id_offset);
-  LcmVectorEnv lcm_env(bus, o.run_name, task, ids, {o.sim_timeout_ms, o.sim_attempts});
+  sim::SimClientOptions sim_options;
+  sim_options.attempt_timeout_ms = o.sim_timeout_ms;
+  sim_options.max_attempts = o.sim_attempts;
+  sim_options.outage_wait_s = run.sim_outage_s;
+  LcmVectorEnv lcm_env(bus, o.run_name, task, ids, sim_options);
   DenseRewardEnv dense(lcm_env);
   VectorEnv& env = o.reward_type == "dense" ? static_cast<VectorEnv&>(dense) : lcm_env;
   const VectorEnvSpec& spec = env.spec();
@@ -378,6 +469,7 @@ int RunAgent(AgentOptions& o, const ConfigSchema& schema, const AgentRunOptions&
   // Larger than every earlier timeline of the run even if the clock went back.
   trainer.BeginTimeline(std::max(WallMicros(), trainer.timeline() + 1));
   observer.outbox = std::make_unique<RecordOutbox>(trainer.timeline());
+  if (bayes) observer.resync = std::make_unique<BayesResync>();
   HeartbeatThread beat(run.url, o, observer, bayes.get(), lcm_env.client());
   const int rc = Work(o, run, run_dir, config_yaml, trainer, beat);
   if (!StopRequested()) {

@@ -106,6 +106,18 @@ void LcmVectorEnv::Step(const double* actions) {
                source_.empty() ? nullptr : source_.data());
   uncertainty_.clear();
   source_.clear();
+  // The agent resets every env before stepping it, so "send RESET first" means the bdrl-sim
+  // serving the env has lost the episode: it was restarted.
+  std::string lost;
+  for (int i = 0; i < client_.num_envs(); ++i) {
+    const auto& obs = client_.observation(i);
+    if (obs.status != sim_observation_t::STATUS_NOT_RESET) continue;
+    lost += (lost.empty() ? "" : ", ") + std::to_string(obs.env_id);
+  }
+  if (!lost.empty()) {
+    throw EpisodesLostError("bdrl-sim holds no episode for env(s) " + lost +
+                            " (a restarted bdrl-sim)");
+  }
   Check();
 }
 

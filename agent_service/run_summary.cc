@@ -35,6 +35,7 @@ void WriteRunSummary(const std::string& path, const RunSummary& s) {
   j["episodes"] = s.episodes;
   j["env_steps"] = s.env_steps;
   j["grasped_episodes"] = s.grasped_episodes;
+  j["discarded_episodes"] = s.discarded_episodes;
   j["mean_return_all"] = s.mean_return_all;
   j["mean_return_last100"] = s.mean_return_last100;
   j["success_last100"] = s.success_last100;

@@ -16,6 +16,9 @@ struct RunSummary {
   std::string config_fnv1a64;  // FNV-1a 64 of the run's config.yaml bytes, hex
   std::string git_revision;    // bdrl::GitRevision() of the build
   int64_t episodes = 0, env_steps = 0, grasped_episodes = 0;
+  // Partial episodes the last agent process discarded: their bdrl-sim was restarted mid-way
+  // (run again, never in episodes.csv).
+  int64_t discarded_episodes = 0;
   // Over training episodes of standard starts (grasped starts are only counted above).
   double mean_return_all = 0.0, mean_return_last100 = 0.0, success_last100 = 0.0;
   int64_t eval_episodes = 0;  // the final deterministic evaluation

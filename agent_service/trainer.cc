@@ -56,6 +56,24 @@ LearnerContext Trainer::context() {
 }
 
 void Trainer::RunEpisodes(bool evaluation, EpisodeBatch* b) {
+  for (int lost = 1;; ++lost) {
+    try {
+      RunBatch(evaluation, b);
+      return;
+    } catch (const EpisodesLostError& e) {
+      // Nothing of the batch was published or learnt from yet: the same episodes (indices and
+      // seeds) run again from a reset, which also gives the envs new episodes.
+      discarded_episodes_ += spec_.num_envs;
+      if (observer_ != nullptr) observer_->OnEpisodesDiscarded(spec_.num_envs, e.what());
+      if (lost >= kMaxLostBatches) {
+        throw std::runtime_error(std::string(e.what()) + ", " + std::to_string(lost) +
+                                 " batches in a row");
+      }
+    }
+  }
+}
+
+void Trainer::RunBatch(bool evaluation, EpisodeBatch* b) {
   const int n = spec_.num_envs, steps = spec_.max_steps;
   const double env_start = MonotonicSeconds();
   ResetEnvs(evaluation, b);

@@ -86,7 +86,13 @@ class TrainerObserver {
   virtual void OnTrainStats(const training_stats_t& stats) = 0;
   virtual void OnEvaluation(const evaluation_result_t& result) = 0;
   virtual void OnPolicySnapshot(const policy_snapshot_t& /*snapshot*/) {}
+  // A batch's `count` partial episodes were discarded (EpisodesLostError, `reason`) and the
+  // batch is run again; none of them was published or stored.
+  virtual void OnEpisodesDiscarded(int /*count*/, const std::string& /*reason*/) {}
 };
+
+// Batches lost in a row (EpisodesLostError) before the trainer gives up with the error.
+inline constexpr int kMaxLostBatches = 10;
 
 // The networks of `target` and the normalisers' statistics as a policy_snapshot_t (counter:
 // the update count). False when the algorithm has no action-value target (PPO).
@@ -136,6 +142,9 @@ class Trainer {
   int64_t timeline_start() const { return timeline_start_; }
 
   int64_t episodes_done() const { return episodes_done_; }
+  // Partial episodes discarded because their envs lost them (a restarted bdrl-sim), by this
+  // process; never published, stored or counted in episodes_done().
+  int64_t discarded_episodes() const { return discarded_episodes_; }
   int64_t env_steps() const { return env_steps_; }
   // Returns and final-step successes of the standard-start training episodes, in order; the
   // grasped starts (grasp_start) are only counted, since theirs are not task returns.
@@ -157,7 +166,10 @@ class Trainer {
   void set_action_selector(rl::ActionSelector* selector) { router_.set_selector(selector); }
 
  private:
+  // Runs one batch of episodes; a batch whose envs lose their episodes is discarded and run
+  // again from its reset (at most kMaxLostBatches times in a row).
   void RunEpisodes(bool evaluation, EpisodeBatch* batch);
+  void RunBatch(bool evaluation, EpisodeBatch* batch);
   void ResetEnvs(bool evaluation, EpisodeBatch* batch);  // sizes the batch, seeds, resets
   void RecordStates(int t, EpisodeBatch* batch);         // the envs' state after step t
   void Route(bool evaluation, int t, EpisodeBatch* batch);
@@ -185,6 +197,7 @@ class Trainer {
   std::vector<float> diag_inputs_, diag_actions_, diag_q_, diag_ref_q_;
   std::vector<double> actions_d_;
   int64_t episodes_done_ = 0, env_steps_ = 0, batches_ = 0, updates_ = 0;
+  int64_t discarded_episodes_ = 0;
   int64_t records_ = 0, timeline_ = 0, timeline_start_ = 0;
   // Evaluations run so far in the run (checkpointed: video names number them from 1) and the
   // first episode within the current one of the batch being run.

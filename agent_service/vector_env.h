@@ -4,12 +4,21 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "rl/replay_buffer.h"
 
 namespace bdrl::agent {
+
+// Thrown by Step when envs lost their episodes mid-way (a restarted bdrl-sim holds none and
+// answers "send RESET first"). The trainer discards the batch's partial episodes and runs the
+// batch again from its reset.
+class EpisodesLostError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct VectorEnvSpec {
   std::string task;  // "FetchPush", "PointMass", ...
@@ -29,7 +38,8 @@ class VectorEnv {
   // cannot start so throws.
   virtual void Reset(const std::vector<int64_t>& seeds, bool record, int64_t episode,
                      const std::vector<uint8_t>& grasped) = 0;
-  // Steps every env; actions holds num_envs rows of action_dim values in [-1, 1].
+  // Steps every env; actions holds num_envs rows of action_dim values in [-1, 1]. Throws
+  // EpisodesLostError when an env no longer holds its episode.
   virtual void Step(const double* actions) = 0;
   // Uncertainties of the actions of the next Step (num_envs rows of U_model, U_aleatoric,
   // U_reward), for the video strip; envs that cannot carry them ignore them.

@@ -3,6 +3,7 @@
 #include "launcher/cpu_placement.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <stdexcept>
 
 #include "common/config_schema.h"
@@ -23,7 +24,18 @@ std::string ResumeDir(const std::vector<std::string>& agent_args) {
   return "";
 }
 
+bool HasOption(const std::vector<std::string>& args, const std::string& flag) {
+  for (const auto& a : args) {
+    if (a == flag || a.rfind(flag + "=", 0) == 0) return true;
+  }
+  return false;
+}
+
 }  // namespace
+
+double SimOutageWait(const LaunchOptions& o) {
+  return o.hang_timeout_s + o.restart_delay_s + kSimStartS;
+}
 
 RunSettings ParseEffectiveConfig(const std::string& yaml) {
   const FlatConfig flat = ParseConfigText(yaml, "effective config");
@@ -126,6 +138,11 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
   }
   plan.agent = service("bdrl-agent", "", {Bin(o, "agent_service/bdrl-agent")});
   for (const auto& a : o.agent_args) plan.agent.argv.push_back(a);
+  if (!HasOption(o.agent_args, "--sim-outage")) {
+    char wait[32];
+    std::snprintf(wait, sizeof wait, "%.1f", SimOutageWait(o));
+    plan.agent.argv.insert(plan.agent.argv.end(), {"--sim-outage", wait});
+  }
   plan.agent.argv.insert(plan.agent.argv.end(), {"--set", "run_name=" + id});
   plan.agent.restart = false;
   plan.agent.cpus = cpus.lockstep;

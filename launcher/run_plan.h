@@ -42,6 +42,13 @@ struct LaunchOptions {
   bool auth = true;               // tag every message with a per-run key (message_tag.h)
 };
 
+// How long the agent waits for a bdrl-sim that stopped answering (its --sim-outage): as long as
+// the launcher may take to replace it, the hang timeout (a stopped or hung sim is killed that
+// long after its last heartbeat) plus the restart delay plus kSimStartS for the new one to load
+// its model and answer.
+inline constexpr double kSimStartS = 10.0;
+double SimOutageWait(const LaunchOptions& options);
+
 struct RunPlan {
   std::string run_name, run_dir, logs_dir;
   std::vector<ServiceSpec> services;  // start order; awaited heartbeats before the agent
@@ -56,7 +63,8 @@ struct RunPlan {
 // settings from <run_dir>/config.yaml (--config); with the agent's --resume DIR it also gets
 // --init-from DIR/bayes.bnn. `settings.run_name` must be set; throws std::invalid_argument for
 // a bad CPU list. With options.auth every child gets $BDRL_KEY_FILE = plan.key_file (which the
-// launcher creates); without, $BDRL_KEY_FILE is set empty, so none inherits a key.
+// launcher creates); without, $BDRL_KEY_FILE is set empty, so none inherits a key. The agent gets
+// --sim-outage SimOutageWait(options) unless its arguments already hold one.
 RunPlan MakeRunPlan(const LaunchOptions& options, const RunSettings& settings);
 
 }  // namespace bdrl::launcher

@@ -122,6 +122,10 @@ void AddServiceLines(const std::vector<ServiceHealth>& services, int rows,
         note += Format("%s=%lld ", name.c_str(), static_cast<long long>(value));
       }
     }
+    // A replaced process (another pid on the row) comes first: what it lost may matter.
+    if (s.restarts > 0) {
+      note = Format("restarts=%lld ", static_cast<long long>(s.restarts)) + note;
+    }
     LineStyle style = LineStyle::kNormal;
     if (s.state == heartbeat_t::STATE_ERROR || s.state == heartbeat_t::STATE_WARN) {
       style = LineStyle::kError;

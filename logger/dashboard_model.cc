@@ -74,6 +74,7 @@ void DashboardModel::OnHeartbeat(const heartbeat_t& beat, double now_s) {
   health.instance = beat.instance;
   health.run_id = beat.run_id;
   health.message = beat.message;
+  if (health.pid != 0 && beat.pid != health.pid) ++health.restarts;
   health.pid = beat.pid;
   health.state = beat.state;
   health.rate_hz = beat.rate_hz;

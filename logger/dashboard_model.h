@@ -2,10 +2,11 @@
 // with their channel) and an explicit clock, so tests drive it directly.
 //
 // Services: one row per (service, instance) from HEARTBEAT; stale when nothing came for 3
-// beat periods (heartbeat_t.period_s). Errors: the sum of the counters whose names look like
-// errors (IsErrorCounter). Runs: every run id seen on any message, in order of appearance;
-// per run the AGENT_EPISODE curve (training episodes only), the three mean uncertainties,
-// training losses (AGENT_TRAIN, BAYES_TRAIN), the last AGENT_EVAL and the newest RENDER_VIDEO.
+// beat periods (heartbeat_t.period_s); a new pid on a row counts as a restart. Errors: the sum of
+// the counters whose names look like errors (IsErrorCounter). Runs: every run id seen on any
+// message, in order of appearance; per run the AGENT_EPISODE curve (training episodes only), the
+// three mean uncertainties, training losses (AGENT_TRAIN, BAYES_TRAIN), the last AGENT_EVAL and the
+// newest RENDER_VIDEO.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +42,9 @@ struct ServiceHealth {
   double age_s = 0;        // now - last_seen_s (filled by Services())
   bool stale = false;      // filled by Services()
   int64_t errors = 0;      // sum of error counters
+  // Times this row's process was replaced: beats of another pid after the first (a service
+  // restarted by bdrl-launch, or started again by hand).
+  int64_t restarts = 0;
   std::vector<std::pair<std::string, int64_t>> nonzero_errors;
 };
 

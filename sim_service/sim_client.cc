@@ -1,11 +1,15 @@
 #include "sim_service/sim_client.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <cstdio>
 #include <utility>
 
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
 #include "common/heartbeat.h"
+#include "common/signals.h"
 #include "lcmtypes/lcm_validate.h"
 #include "sim_service/fetch_env.h"
 #include "sim_service/sim_server.h"
@@ -100,6 +104,46 @@ void SimClient::PublishPending(bool batched, bool retransmit) {
   if (in_batch > 0) PublishBatch(in_batch);
 }
 
+void SimClient::WaitUntil(double deadline) {
+  while (pending_ > 0) {
+    const double left_ms = (deadline - MonotonicSeconds()) * 1e3;
+    if (left_ms <= 0) break;
+    bus_.Handle(static_cast<int>(std::max(1.0, left_ms)));
+  }
+}
+
+bool SimClient::WaitOutOutage(bool batched, double since) {
+  int first = 0;
+  while (first < num_envs() && received_[static_cast<size_t>(first)]) ++first;
+  const double start = MonotonicSeconds(), until = start + options_.outage_wait_s;
+  waiting_ = true;  // before the count: a beat that shows the outage shows the wait too
+  ++outages_;
+  spdlog::warn(
+      "bdrl-sim has not answered env {} for {:.1f} s ({} attempts): waiting up to {:.0f} s more "
+      "for it to come back or be restarted",
+      env_ids_[static_cast<size_t>(first)], start - since, options_.max_attempts,
+      options_.outage_wait_s);
+  double next_note = start + 10.0;
+  while (pending_ > 0 && !StopRequested()) {
+    const double now = MonotonicSeconds();
+    if (now >= until) break;
+    if (now >= next_note) {
+      spdlog::warn("still waiting for bdrl-sim: {:.0f} s of {:.0f}", now - start,
+                   options_.outage_wait_s);
+      next_note += 10.0;
+    }
+    // Once a second: a stopped bdrl-sim finds no long backlog of copies when it continues.
+    PublishPending(batched, true);
+    WaitUntil(std::min(until, now + 1.0));
+  }
+  waiting_ = false;
+  if (pending_ == 0) {
+    spdlog::info("bdrl-sim answered again after {:.1f} s", MonotonicSeconds() - since);
+    return true;
+  }
+  return false;
+}
+
 void SimClient::SendAndWait(bool batched) {
   for (size_t i = 0; i < commands_.size(); ++i) {
     commands_[i].utime = WallMicros();
@@ -108,23 +152,25 @@ void SimClient::SendAndWait(bool batched) {
     received_[i] = 0;
   }
   pending_ = num_envs();
+  const double since = MonotonicSeconds();
   for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
     PublishPending(batched, attempt > 0);
-    const double deadline = MonotonicSeconds() + options_.attempt_timeout_ms * 1e-3;
-    while (pending_ > 0) {
-      const double left_ms = (deadline - MonotonicSeconds()) * 1e3;
-      if (left_ms <= 0) break;
-      bus_.Handle(static_cast<int>(std::max(1.0, left_ms)));
-    }
+    WaitUntil(MonotonicSeconds() + options_.attempt_timeout_ms * 1e-3);
     if (pending_ == 0) return;
   }
+  if (options_.outage_wait_s > 0 && WaitOutOutage(batched, since)) return;
   for (size_t i = 0; i < commands_.size(); ++i) {
     if (received_[i]) continue;
+    char waited[96] = "";
+    if (options_.outage_wait_s > 0) {
+      std::snprintf(waited, sizeof waited, " and %.0f s more waiting for it to come back%s",
+                    options_.outage_wait_s, StopRequested() ? " (cut short by a stop signal)" : "");
+    }
     throw SimTimeoutError("bdrl-sim did not answer env " + std::to_string(env_ids_[i]) + " (seq " +
                               std::to_string(commands_[i].seq) + ") after " +
                               std::to_string(options_.max_attempts) + " attempts of " +
-                              std::to_string(options_.attempt_timeout_ms) +
-                              " ms; is a bdrl-sim serving that id running on " + bus_.url() + "?",
+                              std::to_string(options_.attempt_timeout_ms) + " ms" + waited +
+                              "; is a bdrl-sim serving that id running on " + bus_.url() + "?",
                           env_ids_[i]);
   }
 }

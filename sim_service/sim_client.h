@@ -1,10 +1,13 @@
 // SimClient: drives env instances served by any bdrl-sim processes, in lockstep, over LCM.
 // Every command carries a per-env sequence number; a missing reply is retransmitted with the
 // same seq (the server answers from its cache), and after the last attempt the client throws
-// SimTimeoutError naming the env id. Reset and Step send the commands of one attempt as one
+// SimTimeoutError naming the env id. With outage_wait_s the client first waits that much longer
+// for a bdrl-sim that stopped answering (hung, or killed and being restarted by bdrl-launch),
+// logging that it waits. Reset and Step send the commands of one attempt as one
 // SIM_COMMAND_BATCH (up to 64 per message), so a step of N envs costs one message per bdrl-sim.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -21,8 +24,12 @@ namespace bdrl::sim {
 
 struct SimClientOptions {
   int attempt_timeout_ms = 100;  // wait per attempt before retransmitting
-  int max_attempts = 30;         // then SimTimeoutError (3 s by default)
+  int max_attempts = 30;         // then the outage wait, or SimTimeoutError (3 s by default)
   bool batch = true;             // false: Reset and Step send one SIM_COMMAND per env
+  // After the attempts, wait this much longer for an unanswering bdrl-sim, retransmitting once
+  // a second, before SimTimeoutError: as long as bdrl-launch may take to kill a hung bdrl-sim and
+  // start a new one (its hang timeout + restart delay + the new one's start). 0: no wait.
+  double outage_wait_s = 0.0;
 };
 
 class SimTimeoutError : public std::runtime_error {
@@ -73,11 +80,19 @@ class SimClient {
 
   int64_t retransmits() const { return retransmits_; }  // commands sent again
   int64_t ignored_replies() const { return ignored_; }
+  // Outage waits begun (the attempts ran out and outage_wait_s was set), and whether one is
+  // under way now; safe to read from another thread (the agent's heartbeat).
+  int64_t outages() const { return outages_.load(); }
+  bool waiting() const { return waiting_.load(); }
 
  private:
   void OnReply(const sim_observation_t& reply);
   void OnBatchReply(const void* data, int size);
   void SendAndWait(bool batched);
+  // Handles replies until every command is answered or `deadline` (monotonic seconds) passes.
+  void WaitUntil(double deadline);
+  // The outage wait (outage_wait_s); true when every command was answered within it.
+  bool WaitOutOutage(bool batched, double since);
   // Sends every unanswered command: in batches of at most batch_capacity_, or one by one.
   void PublishPending(bool batched, bool retransmit);
   void PublishBatch(int count);
@@ -105,6 +120,8 @@ class SimClient {
   int pending_ = 0;
   int64_t retransmits_ = 0;
   int64_t ignored_ = 0;
+  std::atomic<int64_t> outages_{0};
+  std::atomic<bool> waiting_{false};
 };
 
 // Waits until a heartbeat of `service` (optionally of `run_id`) arrives; false on timeout.

@@ -11,21 +11,28 @@
 #include "common/clock.h"
 #include "common/cpu_list.h"
 #include "common/signals.h"
+#include "uncertainty_service/uncertainty_protocol.h"
 
 namespace bdrl::uncertainty {
 namespace {
 
-void SaveCheckpoint(UncertaintyServer& server, const std::string& path) {
+// Saves and sets *checkpointed to the episodes the file holds at least (read before the save:
+// an episode added meanwhile may be in the file too, never one fewer).
+void SaveCheckpoint(UncertaintyServer& server, const std::string& path,
+                    std::atomic<int64_t>* checkpointed) {
   if (path.empty()) return;
+  const int64_t episodes = server.episodes();
   server.SaveCheckpoint(path);
-  spdlog::info("bdrl-uncertainty: saved {}", path);
+  *checkpointed = episodes;
+  spdlog::info("bdrl-uncertainty: saved {} ({} episodes)", path, episodes);
 }
 
 // The training thread's statistics (on its own LCM handle) and checkpoints, by episodes seen.
 class Reporter {
  public:
-  Reporter(UncertaintyServer& server, const EndpointOptions& options)
-      : server_(server), options_(options), bus_(options.url) {}
+  Reporter(UncertaintyServer& server, const EndpointOptions& options,
+           std::atomic<int64_t>* checkpointed)
+      : server_(server), options_(options), checkpointed_(checkpointed), bus_(options.url) {}
   void Poll() {
     if (server_.episodes() - last_stats_ >= options_.stats_every) {
       last_stats_ = server_.episodes();
@@ -39,13 +46,14 @@ class Reporter {
     if (options_.checkpoint_every > 0 &&
         server_.episodes() - last_checkpoint_ >= options_.checkpoint_every) {
       last_checkpoint_ = server_.episodes();
-      SaveCheckpoint(server_, options_.checkpoint);
+      SaveCheckpoint(server_, options_.checkpoint, checkpointed_);
     }
   }
 
  private:
   UncertaintyServer& server_;
   const EndpointOptions& options_;
+  std::atomic<int64_t>* checkpointed_;
   LcmBus bus_;
   int64_t last_stats_ = 0, last_checkpoint_ = 0;
 };
@@ -73,6 +81,13 @@ UncertaintyEndpoint::UncertaintyEndpoint(UncertaintyServer& server, const Endpoi
       "AGENT_EPISODE_DATA",
       [this](const std::string&, const episode_data_t& episode) { OnEpisode(episode); },
       decode_error);
+  bus_->Subscribe<episode_data_t>(
+      kEpisodeResendChannel,
+      [this](const std::string&, const episode_data_t& episode) { OnResentEpisode(episode); },
+      decode_error);
+  held_counter_ = server_.RegisterCounter("episodes_held");
+  checkpointed_counter_ = server_.RegisterCounter("checkpoint_episodes");
+  regained_counter_ = server_.RegisterCounter("regained_episodes");
   // Rare (every uncertainty.snapshot_every episodes): adopting one waits for the update in
   // progress, if any.
   bus_->Subscribe<policy_snapshot_t>(
@@ -107,6 +122,7 @@ void UncertaintyEndpoint::LoadInitialState() {
   }
   if (path.empty()) return;
   server_.LoadCheckpoint(path);
+  checkpointed_ = server_.episodes();
   spdlog::info("bdrl-uncertainty: loaded {} ({} episodes, {} in the replay, {} updates, {})", path,
                server_.episodes(), server_.replay_episodes(), server_.updates(),
                server_.warm() ? "warm" : "warming up");
@@ -124,11 +140,26 @@ void UncertaintyEndpoint::OnRequest(const uncertainty_request_t& request) {
 }
 
 void UncertaintyEndpoint::OnEpisode(const episode_data_t& episode) {
+  const std::string& run = server_.config().run_id;
+  if (run.empty() || episode.run_id == run) regained_.OnLive(episode.episode);
   if (lockstep_) {
     lockstep_->Offer(episode);
   } else {
     episodes_.Push(episode);  // unbounded: never refused before Close
   }
+}
+
+void UncertaintyEndpoint::OnResentEpisode(const episode_data_t& episode) {
+  const std::string& run = server_.config().run_id;
+  if ((!run.empty() && episode.run_id != run) || !regained_.Accept(episode.episode)) return;
+  // Straight into the replay: the lockstep order has passed these indices (this process
+  // started at a later one), and they are the restart's loss, not new data.
+  std::string error;
+  if (!server_.AddEpisode(episode, &error)) {
+    spdlog::warn("dropped a re-sent episode: {}", error);
+    return;
+  }
+  server_.Count(regained_counter_);
 }
 
 int UncertaintyEndpoint::Run() {
@@ -158,7 +189,7 @@ int UncertaintyEndpoint::Run() {
     Beat(MonotonicSeconds());
   }
   StopTraining();
-  SaveCheckpoint(server_, options_.checkpoint);
+  SaveCheckpoint(server_, options_.checkpoint, &checkpointed_);
   heartbeat_->SetState(heartbeat_t::STATE_STOPPED, "stopped");
   heartbeat_->Tick(*bus_, MonotonicSeconds(), server_.counters(), 0.0);
   spdlog::info("bdrl-uncertainty: stopped after {} requests, {} updates", server_.requests(),
@@ -168,12 +199,24 @@ int UncertaintyEndpoint::Run() {
 
 void UncertaintyEndpoint::Beat(double now) {
   if (!heartbeat_->Due(now)) return;
+  if (regained_.taken() != regained_logged_) {  // at most once a beat
+    spdlog::info("bdrl-uncertainty: regained {} episodes the agent re-sent ({} in all)",
+                 regained_.taken() - regained_logged_, regained_.taken());
+    regained_logged_ = regained_.taken();
+  }
   heartbeat_->SetState(heartbeat_t::STATE_OK,
                        server_.warm()
                            ? "serving"
                            : "warming up (" + std::to_string(server_.episodes()) + "/" +
                                  std::to_string(server_.config().warmup_episodes) + " episodes)");
-  const CounterSet counters = server_.counters();
+  CounterSet counters = server_.counters();
+  // What the agent needs to know to re-send what a restart loses (both only rise).
+  const auto set = [&](int id, const char* name, int64_t value) {
+    server_.Count(id, value - counters.Get(name));
+    counters.Add(name, value - counters.Get(name));
+  };
+  set(held_counter_, "episodes_held", server_.episodes());
+  set(checkpointed_counter_, "checkpoint_episodes", checkpointed_.load());
   const int64_t replies = counters.Get("replies");
   heartbeat_->Tick(
       *bus_, now, counters,
@@ -198,7 +241,7 @@ void UncertaintyEndpoint::PinTrainingThread() const {
 
 void UncertaintyEndpoint::TrainLoop() {
   PinTrainingThread();
-  Reporter reporter(server_, options_);
+  Reporter reporter(server_, options_, &checkpointed_);
   std::deque<episode_data_t> pending;
   while (!stop_ && !StopRequested()) {
     const bool budget = options_.updates_per_episode <= 0 ||
@@ -221,7 +264,7 @@ void UncertaintyEndpoint::TrainLoop() {
 
 void UncertaintyEndpoint::LockstepLoop() {
   PinTrainingThread();
-  Reporter reporter(server_, options_);
+  Reporter reporter(server_, options_, &checkpointed_);
   const CounterSet before = server_.counters();
   int64_t gaps = before.Get("lockstep_gaps"), late = before.Get("lockstep_late");
   double next_check = 0.0;

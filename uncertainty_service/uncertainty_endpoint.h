@@ -5,7 +5,11 @@
 // the training thread ingests the queued episodes and trains within the update budget, so a
 // reply never waits for an update (the server swaps in the new weights between requests).
 // Lockstep mode (bdrl-launch's default): the same two threads run lockstep.h's deterministic
-// schedule instead.
+// schedule instead. A restarted service regains the episodes it lost from the agent: the
+// heartbeat shows episodes_held (the loaded checkpoint's and those received since) and
+// checkpoint_episodes (in the newest checkpoint); the agent re-sends the rest on
+// AGENT_EPISODE_RESEND, which go straight into the replay (regained_episodes), those that also
+// came live dropped (RegainedEpisodes).
 #pragma once
 
 #include <atomic>
@@ -21,6 +25,7 @@
 #include "common/lcm_bus.h"
 #include "common/work_queue.h"
 #include "uncertainty_service/lockstep.h"
+#include "uncertainty_service/regained_episodes.h"
 #include "uncertainty_service/uncertainty_server.h"
 
 namespace bdrl::uncertainty {
@@ -60,6 +65,8 @@ class UncertaintyEndpoint {
   void LoadInitialState();
   void OnRequest(const uncertainty_request_t& request);
   void OnEpisode(const episode_data_t& episode);
+  void OnResentEpisode(const episode_data_t& episode);
+  void SaveState();  // the checkpoint, and checkpointed_
   void Beat(double now);
   void StopTraining();
   void PinTrainingThread() const;
@@ -74,6 +81,10 @@ class UncertaintyEndpoint {
   WorkQueue<episode_data_t> episodes_;  // serving -> training thread (asynchronous mode)
   std::atomic<bool> stop_{false};
   std::thread training_;
+  RegainedEpisodes regained_;             // serving thread
+  std::atomic<int64_t> checkpointed_{0};  // episodes in the newest checkpoint (saved or loaded)
+  int held_counter_ = 0, checkpointed_counter_ = 0, regained_counter_ = 0;
+  int64_t regained_logged_ = 0;  // regained_.taken() at the last log line
   int64_t replies_at_beat_ = 0;
   double beat_time_ = 0.0;
 };

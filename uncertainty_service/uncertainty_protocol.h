@@ -14,6 +14,9 @@ namespace bdrl::uncertainty {
 
 inline constexpr const char* kBayesRequestChannel = "BAYES_REQUEST";
 inline constexpr const char* kBayesReplyChannel = "BAYES_UNCERTAINTY";
+// Training episodes (episode_data_t) the agent re-sends to a restarted bdrl-uncertainty: those
+// from the count its heartbeat says it holds (counter episodes_held) on.
+inline constexpr const char* kEpisodeResendChannel = "AGENT_EPISODE_RESEND";
 
 // Fills every field but utime, run_id and seq.
 void FillUncertaintyRequest(const float* inputs, const float* prev_action,

@@ -22,6 +22,7 @@ TEST(RunSummary, WrittenFileParsesBackWithEveryField) {
   s.episodes = 150;
   s.env_steps = 7500;
   s.grasped_episodes = 30;
+  s.discarded_episodes = 4;
   // 120 standard-start episodes: returns -i, the last 100 half successes.
   std::vector<double> returns;
   std::vector<char> successes;
@@ -50,6 +51,7 @@ TEST(RunSummary, WrittenFileParsesBackWithEveryField) {
   EXPECT_EQ(j.at("episodes"), 150);
   EXPECT_EQ(j.at("env_steps"), 7500);
   EXPECT_EQ(j.at("grasped_episodes"), 30);
+  EXPECT_EQ(j.at("discarded_episodes"), 4);
   EXPECT_DOUBLE_EQ(j.at("mean_return_all").get<double>(), -59.5);      // mean of 0..119
   EXPECT_DOUBLE_EQ(j.at("mean_return_last100").get<double>(), -69.5);  // mean of 20..119
   EXPECT_DOUBLE_EQ(j.at("success_last100").get<double>(), 0.5);
@@ -58,7 +60,7 @@ TEST(RunSummary, WrittenFileParsesBackWithEveryField) {
   EXPECT_DOUBLE_EQ(j.at("eval_return").get<double>(), -31.25);
   EXPECT_DOUBLE_EQ(j.at("wall_s").get<double>(), 12.5);
   EXPECT_DOUBLE_EQ(j.at("env_steps_per_s").get<double>(), 600.0);
-  EXPECT_EQ(j.size(), 18u);
+  EXPECT_EQ(j.size(), 19u);
   std::remove(path.c_str());
 }
 

@@ -8,6 +8,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <string>
 
@@ -142,6 +143,86 @@ TEST(TrainerTest, PolicySnapshotsCarryTheTargetNetworksAndDrawNothing) {
   }
   EXPECT_EQ(with.snapshots[0].episode, 2);
   EXPECT_EQ(with.snapshots[3].episode, 12);
+}
+
+// The point-mass task whose Step calls numbered in `lose` (from 0) step and then throw
+// EpisodesLostError, as LcmVectorEnv does when a restarted bdrl-sim holds no episode.
+class LosingEnv : public PointMassEnv {
+ public:
+  explicit LosingEnv(std::set<int64_t> lose, bool always = false)
+      : PointMassEnv({}), lose_(std::move(lose)), always_(always) {}
+  void Step(const double* actions) override {
+    PointMassEnv::Step(actions);
+    if (always_ || lose_.count(steps_++) > 0) throw EpisodesLostError("env 1 lost its episode");
+  }
+
+ private:
+  std::set<int64_t> lose_;
+  bool always_;
+  int64_t steps_ = 0;
+};
+
+struct DiscardRecorder : Recorder {
+  void OnEpisodesDiscarded(int count, const std::string& reason) override {
+    discards.emplace_back(count, reason);
+  }
+  std::vector<std::pair<int, std::string>> discards;
+};
+
+TEST(TrainerTest, LostEpisodesAreDiscardedAndRunAgain) {
+  // 20 steps per batch: call 25 is step 5 of the second batch (episodes 2 and 3), which then
+  // runs again as calls 26-45; the other three batches take calls up to 85, so call 90 is
+  // step 4 of the evaluation's batch after 8 episodes.
+  TrainerConfig config = SmallConfig();
+  config.episodes = 8;
+  config.eval_every = 8;
+  config.eval_episodes = 2;
+  LosingEnv env({25, 90});
+  DiscardRecorder rec;
+  const int in = env.spec().obs_dim + env.spec().goal_dim;
+  Trainer trainer(config, env, std::make_unique<Sac>(in, env.spec().action_dim, SmallSac(), 3),
+                  nullptr, &rec);
+  trainer.Train();
+  EXPECT_EQ(trainer.episodes_done(), 8);
+  EXPECT_EQ(trainer.discarded_episodes(), 4);  // the two envs of two batches
+  ASSERT_EQ(rec.discards.size(), 2u);
+  for (const auto& [count, reason] : rec.discards) {
+    EXPECT_EQ(count, 2);
+    EXPECT_EQ(reason, "env 1 lost its episode");
+  }
+  // Every training episode published once, whole; only whole episodes counted as steps.
+  std::map<int64_t, int> training;
+  int evaluation = 0;
+  for (const auto& s : rec.summaries) {
+    if (s.evaluation) {
+      ++evaluation;
+    } else {
+      ++training[s.episode];
+    }
+  }
+  EXPECT_EQ(training.size(), 8u);
+  for (int64_t e = 0; e < 8; ++e) EXPECT_EQ(training[e], 1) << "episode " << e;
+  for (const auto& d : rec.data) EXPECT_EQ(d.num_steps, env.spec().max_steps);
+  EXPECT_EQ(evaluation, 2);
+  ASSERT_EQ(rec.evals.size(), 1u);
+  EXPECT_EQ(rec.evals[0].num_episodes, 2);
+  EXPECT_EQ(trainer.env_steps(), 8 * env.spec().max_steps);
+  EXPECT_EQ(trainer.returns().size(), 8u);
+}
+
+TEST(TrainerTest, EnvsThatKeepLosingTheirEpisodesStopTheRun) {
+  LosingEnv env({}, true);
+  DiscardRecorder rec;
+  auto trainer =
+      std::make_unique<Trainer>(SmallConfig(), env,
+                                std::make_unique<Sac>(env.spec().obs_dim + env.spec().goal_dim,
+                                                      env.spec().action_dim, SmallSac(), 3),
+                                nullptr, &rec);
+  EXPECT_THROW(trainer->Train(1), std::runtime_error);
+  EXPECT_EQ(trainer->discarded_episodes(), 2 * kMaxLostBatches);
+  EXPECT_EQ(rec.discards.size(), static_cast<size_t>(kMaxLostBatches));
+  EXPECT_TRUE(rec.summaries.empty());
+  EXPECT_EQ(trainer->episodes_done(), 0);
 }
 
 TEST(TrainerTest, CheckpointRoundTripRestoresPolicyAndCounters) {

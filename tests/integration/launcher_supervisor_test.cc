@@ -289,6 +289,21 @@ TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
     EXPECT_EQ(std::find(u.begin(), u.end(), flag), u.end()) << flag << " is the config's";
   }
   EXPECT_EQ(plan.agent.argv.back(), "run_name=" + s.run_name);
+  // The agent waits for a silent bdrl-sim as long as the launcher may take to replace it.
+  const std::vector<std::string>& a = plan.agent.argv;
+  const auto outage = std::find(a.begin(), a.end(), "--sim-outage");
+  ASSERT_NE(outage, a.end());
+  ASSERT_NE(outage + 1, a.end());
+  EXPECT_DOUBLE_EQ(std::stod(*(outage + 1)), o.hang_timeout_s + o.restart_delay_s + kSimStartS);
+  o.hang_timeout_s = 5.0;
+  o.restart_delay_s = 2.0;
+  EXPECT_DOUBLE_EQ(SimOutageWait(o), 17.0);
+  o.agent_args.push_back("--sim-outage=3");
+  const RunPlan own = MakeRunPlan(o, s);
+  EXPECT_EQ(std::count_if(own.agent.argv.begin(), own.agent.argv.end(),
+                          [](const std::string& x) { return x.rfind("--sim-outage", 0) == 0; }),
+            1);
+  o.agent_args.pop_back();
   EXPECT_FALSE(plan.agent.restart);
   EXPECT_TRUE(plan.dashboard.argv.empty());
 

@@ -46,6 +46,25 @@ TEST(DashboardModelTest, HeartbeatsMakeTheHealthTableWithErrorSums) {
   EXPECT_FALSE(IsErrorCounter("resets"));
 }
 
+TEST(DashboardModelTest, ANewPidOnARowCountsAsARestart) {
+  DashboardModel model;
+  auto beat = Beat("bdrl-uncertainty", "state_dim 13", "run", 0);
+  beat.pid = 100;
+  model.OnHeartbeat(beat, 1.0);
+  model.OnHeartbeat(beat, 2.0);
+  EXPECT_EQ(model.Services(2.0)[0].restarts, 0);
+  beat.pid = 200;  // killed and started again
+  model.OnHeartbeat(beat, 5.0);
+  model.OnHeartbeat(beat, 6.0);
+  EXPECT_EQ(model.Services(6.0)[0].restarts, 1);
+  EXPECT_EQ(model.Services(6.0)[0].pid, 200);
+  beat.pid = 300;
+  model.OnHeartbeat(beat, 9.0);
+  EXPECT_EQ(model.Services(9.0)[0].restarts, 2);
+  const std::string text = Screen(LayoutDashboard(model, 9.0, 80, 24, "log test"));
+  EXPECT_NE(text.find("restarts=2"), std::string::npos) << text;
+}
+
 TEST(DashboardModelTest, StaleAfterThreeMissedBeats) {
   DashboardModel model;
   auto beat = Beat("bdrl-sim", "a", "", 0);

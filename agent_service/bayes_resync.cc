@@ -1,0 +1,73 @@
+#include "agent_service/bayes_resync.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace bdrl::agent {
+
+BayesResync::BayesResync(BayesResyncOptions options) : options_(options) {}
+
+void BayesResync::Keep(int64_t episode, std::vector<uint8_t> bytes) {
+  bytes_ += bytes.size();
+  kept_.push_back({episode, std::move(bytes)});
+  while (bytes_ > options_.max_bytes && kept_.size() > 1) {
+    bytes_ -= kept_.front().bytes.size();
+    kept_.pop_front();
+    ++dropped_;
+  }
+}
+
+const BayesResync::Episode* BayesResync::Find(int64_t episode) const {
+  const auto it =
+      std::lower_bound(kept_.begin(), kept_.end(), episode,
+                       [](const Episode& e, int64_t index) { return e.episode < index; });
+  return it != kept_.end() && it->episode == episode ? &*it : nullptr;
+}
+
+bool BayesResync::OnServiceBeat(int32_t pid, int64_t held, int64_t checkpointed) {
+  const bool restarted = pid_ != 0 && pid != pid_;
+  if (restarted) {
+    ++restarts_;
+    previous_pid_ = pid_;
+    held_at_restart_ = held;
+    queue_.clear();  // a restart during a re-send: the new one's own range replaces it
+    for (const Episode& e : kept_) {
+      if (e.episode >= held) queue_.push_back(e.episode);
+    }
+    queued_first_ = queue_.empty() ? -1 : queue_.front();
+    queued_count_ = static_cast<int64_t>(queue_.size());
+    tokens_ = static_cast<double>(options_.max_burst);  // the first burst at once
+    last_take_s_ = -1.0;
+  }
+  pid_ = pid;
+  // What the service's newest checkpoint holds comes back with any restart: no longer kept.
+  // Not while a re-send is under way, whose episodes may lie below it.
+  if (queue_.empty()) {
+    while (!kept_.empty() && kept_.front().episode < checkpointed) {
+      bytes_ -= kept_.front().bytes.size();
+      kept_.pop_front();
+    }
+  }
+  return restarted;
+}
+
+std::vector<BayesResync::Episode> BayesResync::TakeResend(double now_s) {
+  std::vector<Episode> out;
+  if (queue_.empty()) return out;
+  if (last_take_s_ >= 0.0) {
+    tokens_ = std::min(tokens_ + (now_s - last_take_s_) * options_.resend_per_s,
+                       static_cast<double>(options_.max_burst));
+  }
+  last_take_s_ = now_s;
+  while (!queue_.empty() && tokens_ >= 1.0) {
+    const Episode* e = Find(queue_.front());
+    queue_.pop_front();
+    if (e == nullptr) continue;  // dropped for the byte budget meanwhile
+    out.push_back(*e);
+    tokens_ -= 1.0;
+    ++resent_;
+  }
+  return out;
+}
+
+}  // namespace bdrl::agent
