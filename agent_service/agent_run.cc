@@ -244,7 +244,8 @@ class HeartbeatThread {
       set("records_acked", o->acknowledged());
       set("records_resent", o->resent());
       set("records_dropped", o->dropped());
-      set("records_unacked", static_cast<int64_t>(o->pending()));
+      // No gauge of the records pending: heartbeat counters only rise (the launcher's
+      // HeartbeatGate takes a fall for a forged or replayed beat).
     }
   }
 
