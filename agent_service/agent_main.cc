@@ -10,6 +10,7 @@
 #include "agent_service/agent_options.h"
 #include "agent_service/agent_run.h"
 #include "agent_service/run_schema.h"
+#include "common/log_streams.h"
 #include "common/signals.h"
 
 namespace bdrl::agent {
@@ -45,6 +46,7 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
 }  // namespace bdrl::agent
 
 int main(int argc, char** argv) {
+  bdrl::SplitLogStreams();
   using namespace bdrl::agent;
   using bdrl::ConfigError, bdrl::ConfigSchema, bdrl::FlatConfig;
   CLI::App app{"bdrl-agent: DDPG, TD3, SAC and PPO with HER on the Fetch tasks, over LCM"};

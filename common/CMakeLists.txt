@@ -1,6 +1,7 @@
 # bdrl_common: plain helpers with no LCM (clock, counters, heartbeat model, signals, logging).
 # bdrl_transport: the one LCM wrapper (the only code that includes lcm.h) and its message tags.
-add_library(bdrl_common clock.cc counters.cc cpu_list.cc heartbeat.cc run_identity.cc signals.cc)
+add_library(bdrl_common clock.cc counters.cc cpu_list.cc heartbeat.cc log_streams.cc run_identity.cc
+            signals.cc)
 target_include_directories(bdrl_common PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_common PUBLIC bdrl_lcmtypes spdlog::spdlog bdrl_git_revision
                       PRIVATE bdrl_warnings)

@@ -7,12 +7,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <stdexcept>
 
+#include "common/log_streams.h"
 #include "common/signals.h"
 #include "launcher/cpu_placement.h"
 #include "launcher/launch_run.h"
 
 int main(int argc, char** argv) {
+  bdrl::SplitLogStreams();
   CLI::App app{
       "bdrl-launch: starts a whole run (logger, sims, uncertainty, render, agent, dashboard) "
       "and supervises it. Options it does not know go to bdrl-agent, e.g. --config FILE --task "
@@ -33,15 +36,19 @@ int main(int argc, char** argv) {
   app.add_option("--sims", o.sims, "bdrl-sim processes sharing the envs")->check(CLI::Range(1, 64));
   app.add_option("--max-restarts", o.max_restarts, "restarts per service over the run")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--restart-delay", o.restart_delay_s, "seconds between a death and a restart");
+  app.add_option("--restart-delay", o.restart_delay_s, "seconds between a death and a restart")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--hang-timeout", o.hang_timeout_s,
                  "seconds without a heartbeat before a service is killed as hung (0: never)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--heartbeat-timeout", cli.heartbeat_timeout_s,
-                 "seconds to wait for the services' first heartbeats");
+                 "seconds to wait for the services' first heartbeats")
+      ->check(CLI::PositiveNumber);
   app.add_option("--drain-timeout", cli.drain_timeout_s,
-                 "seconds bdrl-render may take for the last videos");
-  app.add_option("--progress", cli.progress_s, "seconds between progress lines (no dashboard)");
+                 "seconds bdrl-render may take for the last videos")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--progress", cli.progress_s, "seconds between progress lines (no dashboard)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-dashboard", no_dashboard, "never start bdrl-dashboard");
   app.add_flag("--dashboard", force_dashboard, "start bdrl-dashboard even without a tty");
   app.add_flag("--no-render", no_render, "no bdrl-render (no videos)");
@@ -59,6 +66,12 @@ int main(int argc, char** argv) {
   o.render = !no_render;
   o.auth = !no_auth;
   o.allowed_cpus = bdrl::launcher::AllowedCpus();
+  try {
+    bdrl::launcher::PlaceCpus(o.cpus, o.sims, o.allowed_cpus);  // a bad list stops the start here
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("--cpus: {}", e.what());
+    return 2;
+  }
   o.dashboard = !no_dashboard && (force_dashboard || isatty(STDOUT_FILENO));
   bdrl::InstallStopHandlers();
   try {

@@ -12,6 +12,7 @@
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "common/log_streams.h"
 #include "common/signals.h"
 #include "logger/log_recorder.h"
 
@@ -76,6 +77,7 @@ int Run(bdrl::logger::LogRecorderOptions options, const std::string& url,
 }  // namespace
 
 int main(int argc, char** argv) {
+  bdrl::SplitLogStreams();
   CLI::App app{"bdrl-logger: LCM event log and CSV metrics of a run"};
   bdrl::logger::LogRecorderOptions options;
   std::string url, channels = ".*";

@@ -19,6 +19,7 @@
 #include "common/counters.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "common/log_streams.h"
 #include "common/signals.h"
 #include "render_service/render_endpoint.h"
 #include "render_service/render_worker.h"
@@ -64,6 +65,7 @@ int Run(const bdrl::sim::RenderWorkerOptions& options, const std::string& url,
 }  // namespace
 
 int main(int argc, char** argv) {
+  bdrl::SplitLogStreams();
   CLI::App app{"bdrl-render: recorded episodes (SIM_STATE) to MP4 files (RENDER_VIDEO)"};
   bdrl::sim::RenderWorkerOptions options;
   std::string url;

@@ -10,6 +10,7 @@
 #include "common/clock.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
+#include "common/log_streams.h"
 #include "common/signals.h"
 #include "sim_service/sim_endpoint.h"
 #include "sim_service/sim_server.h"
@@ -51,6 +52,7 @@ int Run(const bdrl::sim::SimServerOptions& options, const std::string& url,
 }  // namespace
 
 int main(int argc, char** argv) {
+  bdrl::SplitLogStreams();
   CLI::App app{"bdrl-sim: the four sparse-reward Fetch tasks served over LCM"};
   std::string task = "FetchReach";
   std::string url;

@@ -130,15 +130,15 @@ int ResolveCommandLine(const CLI::App& app, UncertaintyCommandLine* cl) {
   }
   // No --task: the object tasks' size, so a bare service serves Push, PickAndPlace and Slide.
   const std::string& task = cl->task;
-  if (const rl::TaskDims* dims = rl::FindTaskDims(task.empty() ? "FetchPush" : task)) {
-    if (cl->state_dim == 0) cl->state_dim = dims->state_dim();
-    cl->config.network.action_dim = dims->action_dim;
-    cl->config.goal_dim = dims->goal_dim;
-    cl->config.trainer.max_steps = dims->max_steps;
-  } else if (cl->state_dim == 0) {
+  const rl::TaskDims* dims = rl::FindTaskDims(task.empty() ? "FetchPush" : task);
+  if (dims == nullptr) {
     spdlog::error("--task: unknown task '{}'", task);
     return 2;
   }
+  if (cl->state_dim == 0) cl->state_dim = dims->state_dim();
+  cl->config.network.action_dim = dims->action_dim;
+  cl->config.goal_dim = dims->goal_dim;
+  cl->config.trainer.max_steps = dims->max_steps;
   cl->config.network.state_dim = cl->state_dim;
   cl->config.seed = cl->seed;
   return 0;

@@ -6,12 +6,14 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/log_streams.h"
 #include "common/signals.h"
 #include "uncertainty_service/uncertainty_endpoint.h"
 #include "uncertainty_service/uncertainty_flags.h"
 #include "uncertainty_service/uncertainty_server.h"
 
 int main(int argc, char** argv) {
+  bdrl::SplitLogStreams();
   CLI::App app{"bdrl-uncertainty: MC-dropout Bayesian network and action selector over LCM"};
   bdrl::uncertainty::UncertaintyCommandLine cl;
   if (const int rc = bdrl::uncertainty::LoadConfigDefaults(argc, argv, &cl); rc != 0) return rc;

@@ -206,3 +206,96 @@ TEST(LearnerTest, PpoIgnoresRandomEpisodes) {
 
 }  // namespace
 }  // namespace bdrl::agent
+
+namespace bdrl::agent {
+namespace {
+
+// The real Ppo behind a check of every rollout it is given, before its update.
+struct CheckedPpo : OnPolicyAlgorithm {
+  explicit CheckedPpo(std::unique_ptr<Ppo> ppo) : inner(std::move(ppo)) {}
+  std::string name() const override { return inner->name(); }
+  void Act(const float* inputs, int n, bool explore, float* actions, float* log_probs,
+           float* values) override {
+    inner->Act(inputs, n, explore, actions, log_probs, values);
+  }
+  void Evaluate(const float* inputs, const float* actions, int n, float* log_probs,
+                float* values) override {
+    inner->Evaluate(inputs, actions, n, log_probs, values);
+  }
+  void Update(const Rollout& r) override {
+    // The policy has not changed since the rollout was collected: every row's stored log-prob
+    // must be log pi(a|s) of the action the rollout holds for it, foreign or sampled.
+    const size_t rows = static_cast<size_t>(r.num_steps * r.num_envs);
+    recomputed.resize(rows);
+    std::vector<float> values(rows);
+    inner->Evaluate(r.inputs.data(), r.actions.data(), static_cast<int>(rows), recomputed.data(),
+                    values.data());
+    rollouts.push_back(r);
+    inner->Update(r);
+  }
+  TrainStats stats() const override { return inner->stats(); }
+  std::vector<nn::NamedTensor> State() override { return inner->State(); }
+  nn::Rng& rng() override { return inner->rng(); }
+  std::unique_ptr<Ppo> inner;
+  std::vector<Rollout> rollouts;
+  std::vector<float> recomputed;  // of the last rollout
+};
+
+// Replaces env 0's action with a fixed one (Bayesian) at every training step; env 1 keeps the
+// policy's.
+struct FirstEnvSelector : rl::ActionSelector {
+  bool Select(const float*, const float*, const float* policy, int n, int, int ad, bool, int64_t,
+              rl::Selection* out) override {
+    out->action.assign(policy, policy + n * ad);
+    out->source.assign(static_cast<size_t>(n), rl::kSourcePolicy);
+    for (int k = 0; k < ad; ++k) out->action[static_cast<size_t>(k)] = kAction[k];
+    out->source[0] = rl::kSourceBayes;
+    out->u_model.assign(static_cast<size_t>(n), 0.0f);
+    out->u_aleatoric = out->u_reward = out->u_model;
+    return true;
+  }
+  int64_t degraded_steps() const override { return 0; }
+  static constexpr float kAction[2] = {0.75f, -0.5f};
+};
+
+// PPO through the real Trainer with a selector: the Bayesian rows of the rollout hold the
+// executed action, the foreign flag and the current policy's log-density of that action
+// (re-evaluated when it replaced the sample); the policy's own rows keep their sample and its
+// log-prob. The update then runs on it.
+TEST(LearnerTest, PpoRolloutReEvaluatesTheLogProbOfSelectedActions) {
+  PointMassEnv env({});
+  const int n = env.spec().num_envs, steps = env.spec().max_steps;
+  ASSERT_EQ(n, 2);
+  auto algo = std::make_unique<CheckedPpo>(SmallPpo(env));
+  CheckedPpo* ppo = algo.get();
+  TrainerConfig config = PpoConfigFor(2 * n);
+  config.bayes = true;
+  Trainer trainer(config, env, nullptr, std::move(algo), nullptr);
+  FirstEnvSelector selector;
+  trainer.set_action_selector(&selector);
+  trainer.Train();
+  ASSERT_EQ(ppo->rollouts.size(), 2u);
+  EXPECT_GT(ppo->stats().updates, 0);
+  const Rollout& r = ppo->rollouts.back();
+  ASSERT_EQ(r.foreign.size(), static_cast<size_t>(steps * n));
+  int differs = 0;
+  for (int t = 0; t < steps; ++t) {
+    for (int i = 0; i < n; ++i) {
+      const size_t row = static_cast<size_t>(t * n + i);
+      const float* a = &r.actions[row * 2];
+      EXPECT_NEAR(r.log_probs[row], ppo->recomputed[row], 1e-4f) << "t " << t << " env " << i;
+      if (i == 0) {
+        EXPECT_EQ(r.foreign[row], 1) << "t " << t;
+        EXPECT_EQ(a[0], FirstEnvSelector::kAction[0]);
+        EXPECT_EQ(a[1], FirstEnvSelector::kAction[1]);
+      } else {
+        EXPECT_EQ(r.foreign[row], 0) << "t " << t;
+        differs += a[0] != FirstEnvSelector::kAction[0] ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_EQ(differs, steps) << "env 1 ran the policy's samples";
+}
+
+}  // namespace
+}  // namespace bdrl::agent

@@ -1,11 +1,13 @@
 // End to end over LCM in a private network namespace: bdrl-sim and bdrl-agent as real
 // processes. SAC + HER reaches >= 90 % deterministic success on FetchReach within 300
 // episodes; the run folder holds the effective config and a checkpoint that --resume --eval
-// loads; a sim that dies mid-run stops the agent with a clear error instead of a hang.
+// loads; a sim that dies mid-run stops the agent with a clear error instead of a hang, and the
+// checkpoint it writes then loads; a bad config key is named on stderr.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 
 #include "bdrl/episode_data_t.hpp"
@@ -103,7 +105,22 @@ TEST_F(AgentNetnsTest, DeadSimStopsTheAgentWithAnErrorNotAHang) {
   const int status = RunUntilExit(agent, 30.0);
   ASSERT_TRUE(WIFEXITED(status)) << "agent hung after its sim died";
   EXPECT_EQ(WEXITSTATUS(status), 3);
-  EXPECT_TRUE(std::filesystem::exists(runs_ + "/dead/checkpoint.bnn"));
+  ASSERT_TRUE(std::filesystem::exists(runs_ + "/dead/checkpoint.bnn"));
+  // The checkpoint written on the way out loads: a new sim, the run resumed for an evaluation
+  // that starts from the training episodes done before the sim died.
+  const int done = episodes_;
+  sim = std::make_unique<testing::ChildProcess>(
+      std::vector<std::string>{kSim, "--task", "FetchReach", "--envs", "2"});
+  evals_.clear();
+  testing::ChildProcess eval({kAgent, "--resume", runs_ + "/dead", "--eval", "2"});
+  const int eval_status = RunUntilExit(eval, 120.0);
+  ASSERT_TRUE(WIFEXITED(eval_status));
+  EXPECT_EQ(WEXITSTATUS(eval_status), 0);
+  ASSERT_EQ(evals_.size(), 1u);
+  EXPECT_EQ(evals_[0].run_id, "dead");
+  EXPECT_EQ(evals_[0].num_episodes, 2);
+  EXPECT_GE(evals_[0].episode, 2);
+  EXPECT_LE(evals_[0].episode, done);
 }
 
 TEST_F(AgentNetnsTest, BayesOnWithoutServiceRunsDegradedAndKeepsTraining) {
@@ -120,10 +137,15 @@ TEST_F(AgentNetnsTest, BayesOnWithoutServiceRunsDegradedAndKeepsTraining) {
 }
 
 TEST_F(AgentNetnsTest, BadConfigStopsStartupNamingTheKey) {
-  testing::ChildProcess agent({kAgent, "--config", kConfig, "--set", "sac.gama=0.9"});
+  std::filesystem::create_directories(runs_);
+  const std::string err = runs_ + "/bad_config.stderr";
+  testing::ChildProcess agent({kAgent, "--config", kConfig, "--set", "sac.gama=0.9"}, err);
   const int status = RunUntilExit(agent, 30.0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
+  std::ifstream in(err);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("'sac.gama'"), std::string::npos) << "stderr: " << text;
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // SAC + HER on FetchReach (2 in-process envs) with the Bayesian mechanism in the same process
 // (InProcessBayesSelector below, over UncertaintyServer and the service's wire protocol): the
-// selector must not spoil behaviour. After the budget the deterministic evaluation through the
-// selector succeeds at least 80 %.
+// selector must not spoil behaviour. After the budget the deterministic evaluation, through the
+// selector and of the policy alone, succeeds at least 80 %, and the selector has executed
+// Bayesian actions, but on a minority of the steps, in training and in evaluation.
 // BDRL_REACH_EPISODES, BDRL_REACH_SEED, BDRL_REACH_BAYES=0/1 and BDRL_REACH_VERBOSE=1 turn the
 // test into the experiment harness of docs/method.md.
 #include <gtest/gtest.h>
@@ -65,6 +66,11 @@ class InProcessBayesSelector : public rl::ActionSelector, public agent::TrainerO
 
   UncertaintyServer& server() { return server_; }
   SelectorDiagnostics& diagnostics() { return diag_; }
+  // Over the whole run (never reset): training steps answered, those with the selector warm,
+  // and those of them that executed the Bayesian network's action.
+  int64_t total_train_steps() const { return total_train_; }
+  int64_t total_active_steps() const { return total_active_; }
+  int64_t total_bayes_steps() const { return total_bayes_; }
 
  private:
   UncertaintyServer server_;
@@ -72,6 +78,7 @@ class InProcessBayesSelector : public rl::ActionSelector, public agent::TrainerO
   agent::TrainerObserver* forward_;
   uncertainty_request_t request_;
   int64_t seq_ = 0, degraded_ = 0;
+  int64_t total_train_ = 0, total_active_ = 0, total_bayes_ = 0;
   SelectorDiagnostics diag_;
 };
 
@@ -106,6 +113,7 @@ bool InProcessBayesSelector::Select(const float* inputs, const float* prev_actio
   const UncertaintyEstimator& est = server_.estimator();
   for (size_t i = 0; i < un; ++i) {
     ++diag_.steps;
+    total_train_ += evaluation ? 0 : 1;
     if (!active) continue;
     if (evaluation) {
       ++diag_.eval_steps;
@@ -115,7 +123,10 @@ bool InProcessBayesSelector::Select(const float* inputs, const float* prev_actio
     const int e = static_cast<int>(i);
     const EnvEstimate& s = est.estimate(e);
     ++diag_.active_steps;
-    diag_.bayes_steps += reply->source[i] == uncertainty_reply_t::SOURCE_BAYES ? 1 : 0;
+    const int64_t bayes = reply->source[i] == uncertainty_reply_t::SOURCE_BAYES ? 1 : 0;
+    diag_.bayes_steps += bayes;
+    ++total_active_;
+    total_bayes_ += bayes;
     const int j_count = est.config().proposals;
     diag_.proposals += j_count;
     diag_.accepted += std::lround(reply->acceptance_rate[i] * static_cast<float>(j_count));
@@ -205,6 +216,10 @@ struct ReachResult {
   double policy_success = 0.0;   // the same policy without the selector
   double last100_success = 0.0;  // training episodes
   double eval_bayes_fraction = 0.0;
+  int64_t eval_active_steps = 0;      // evaluation steps answered with the selector warm
+  int64_t train_steps = 0;            // training env steps
+  int64_t train_active_steps = 0;     // ... answered with the selector warm
+  double train_bayes_fraction = 0.0;  // of the active ones, executing the Bayesian action
 };
 
 ReachResult RunReach(int episodes, int seed, bool bayes, bool verbose) {
@@ -253,20 +268,30 @@ ReachResult RunReach(int episodes, int seed, bool bayes, bool verbose) {
   const size_t from = s.size() > 100 ? s.size() - 100 : 0;
   for (size_t i = from; i < s.size(); ++i) r.last100_success += s[i];
   r.last100_success /= static_cast<double>(s.size() - from);
-  if (selector) selector->diagnostics().Reset();
+  if (selector) {
+    r.train_steps = selector->total_train_steps();
+    r.train_active_steps = selector->total_active_steps();
+    r.train_bayes_fraction = static_cast<double>(selector->total_bayes_steps()) /
+                             static_cast<double>(std::max<int64_t>(r.train_active_steps, 1));
+    selector->diagnostics().Reset();
+  }
   r.eval_success = trainer.Evaluate(20).success_rate;
   if (selector) {
     const SelectorDiagnostics& d = selector->diagnostics();
+    r.eval_active_steps = d.eval_steps;
     r.eval_bayes_fraction = static_cast<double>(d.eval_bayes_steps) /
                             static_cast<double>(std::max<int64_t>(d.eval_steps, 1));
   }
   trainer.set_action_selector(nullptr);
   r.policy_success = trainer.Evaluate(20).success_rate;
   std::printf(
-      "RESULT seed %d bayes %d episodes %d: eval %.2f (bayes steps %.2f), policy-only eval "
-      "%.2f, last-100 training %.2f, %.0f s\n",
-      seed, bayes ? 1 : 0, episodes, r.eval_success, r.eval_bayes_fraction, r.policy_success,
-      r.last100_success, MonotonicSeconds() - start);
+      "RESULT seed %d bayes %d episodes %d: eval %.2f (bayes steps %.3f of %lld active), "
+      "policy-only eval %.2f, last-100 training %.2f, training bayes steps %.3f of %lld active "
+      "(of %lld), %.0f s\n",
+      seed, bayes ? 1 : 0, episodes, r.eval_success, r.eval_bayes_fraction,
+      static_cast<long long>(r.eval_active_steps), r.policy_success, r.last100_success,
+      r.train_bayes_fraction, static_cast<long long>(r.train_active_steps),
+      static_cast<long long>(r.train_steps), MonotonicSeconds() - start);
   std::fflush(stdout);
   return r;
 }
@@ -277,6 +302,19 @@ TEST(BayesReachTest, SelectorKeepsSacHerReachSuccessful) {
   const bool bayes = EnvInt("BDRL_REACH_BAYES", 1) != 0;
   const ReachResult r = RunReach(episodes, seed, bayes, EnvInt("BDRL_REACH_VERBOSE", 0) != 0);
   EXPECT_GE(r.eval_success, 0.8) << "deterministic evaluation through the selector";
+  EXPECT_GE(r.policy_success, 0.8) << "deterministic evaluation of the policy alone";
+  if (!bayes) return;
+  // The selector took part (seed 1, 100 episodes: warm on 4000 of the 5000 training steps,
+  // the Bayesian action on 11.8 % of them, and on 14 of the 1000 evaluation steps), and the
+  // conservative rule kept it the exception: a selector that never acts, or never warms up,
+  // fails the lower bounds; one that replaces most actions (the baseline rule: 99 %) fails the
+  // upper ones.
+  EXPECT_GE(r.train_active_steps, r.train_steps / 2) << "the selector hardly ever warm";
+  EXPECT_GE(r.train_bayes_fraction, 0.02) << "training executed (almost) no Bayesian action";
+  EXPECT_LE(r.train_bayes_fraction, 0.5) << "training ran mostly Bayesian actions";
+  EXPECT_EQ(r.eval_active_steps, 20 * 50) << "evaluation did not go through the warm selector";
+  EXPECT_GE(r.eval_bayes_fraction, 0.005) << "evaluation never took a_hat";
+  EXPECT_LE(r.eval_bayes_fraction, 0.5) << "evaluation took a_hat mostly";
 }
 
 }  // namespace

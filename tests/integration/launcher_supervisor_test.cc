@@ -225,6 +225,83 @@ TEST(LauncherSupervisor, FailedExecShowsAsExit127) {
   EXPECT_EQ(DescribeStatus(events[0].status), "exit 127");
 }
 
+// Over several hangs of one service: each hang kills it exactly once (one kHung, then one
+// exit by SIGKILL of that pid) and restarts it with a new pid, in that order every time.
+TEST(LauncherSupervisor, EachHangKillsTheServiceExactlyOnce) {
+  Supervisor sup;
+  ServiceSpec hung = Shell("hung", "exec sleep 30");
+  hung.hang_timeout_s = 0.2;
+  hung.max_restarts = 3;
+  const size_t h = sup.Add(hung);
+  sup.Start(h);
+  std::vector<pid_t> pids{sup.pid(h)};
+  bool gave_up = false;
+  std::vector<SupervisorEvent> events;
+  const double deadline = Now() + 30.0;
+  while (!gave_up && Now() < deadline) {
+    for (const auto& e : sup.Poll(Now())) {
+      events.push_back(e);
+      if (e.kind == SupervisorEvent::Kind::kRestarted) pids.push_back(sup.pid(h));
+      gave_up |= e.kind == SupervisorEvent::Kind::kGaveUp;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // poll interval
+  }
+  ASSERT_TRUE(gave_up);
+  // Three hangs restarted, the fourth given up on: Hung, Exited, Restarted three times, then
+  // Hung, GaveUp.
+  using K = SupervisorEvent::Kind;
+  const std::vector<K> want{K::kHung,      K::kExited,    K::kRestarted, K::kHung,
+                            K::kExited,    K::kRestarted, K::kHung,      K::kExited,
+                            K::kRestarted, K::kHung,      K::kGaveUp};
+  ASSERT_EQ(events.size(), want.size());
+  for (size_t k = 0; k < want.size(); ++k) {
+    EXPECT_EQ(events[k].kind, want[k]) << "event " << k;
+    EXPECT_EQ(events[k].index, h);
+    if (events[k].kind == K::kExited || events[k].kind == K::kGaveUp) {
+      EXPECT_TRUE(WIFSIGNALED(events[k].status) && WTERMSIG(events[k].status) == SIGKILL)
+          << "event " << k;
+    }
+  }
+  ASSERT_EQ(pids.size(), 4u);
+  for (size_t a = 0; a < pids.size(); ++a) {
+    for (size_t b = a + 1; b < pids.size(); ++b) EXPECT_NE(pids[a], pids[b]);
+  }
+  EXPECT_EQ(sup.starts(h), 4);
+  EXPECT_EQ(sup.restarts(h), 3);
+  EXPECT_TRUE(sup.Poll(Now() + 100.0).empty());
+}
+
+// bdrl-launch's --max-restarts, --restart-delay and --hang-timeout reach every restarted
+// service of the plan; a service without a heartbeat is never killed as hung, and the agent
+// and the dashboard are never restarted.
+TEST(LauncherRunPlan, RestartBudgetDelayAndHangTimeoutReachEveryService) {
+  RunSettings s = ParseEffectiveConfig(
+      "algorithm: \"sac\"\nbayes: true\nenvs: 2\nrun_name: \"x\"\nruns_dir: \"/tmp/r\"\n"
+      "task: \"FetchReach\"\n");
+  s.run_name = "x";
+  LaunchOptions o;
+  o.build_dir = "/b";
+  o.sims = 2;
+  o.dashboard = true;
+  o.cpus = "off";
+  o.max_restarts = 7;
+  o.restart_delay_s = 2.5;
+  o.hang_timeout_s = 42.0;
+  const RunPlan plan = MakeRunPlan(o, s);
+  ASSERT_EQ(plan.services.size(), 5u);  // logger, 2 sims, uncertainty, render
+  for (const ServiceSpec& spec : plan.services) {
+    EXPECT_TRUE(spec.restart) << spec.name;
+    EXPECT_EQ(spec.max_restarts, 7) << spec.name;
+    EXPECT_EQ(spec.restart_delay_s, 2.5) << spec.name;
+    EXPECT_FALSE(spec.heartbeat_service.empty()) << spec.name;
+    EXPECT_EQ(spec.hang_timeout_s, 42.0) << spec.name;
+  }
+  EXPECT_FALSE(plan.agent.restart);
+  EXPECT_EQ(plan.agent.hang_timeout_s, 0.0);
+  EXPECT_FALSE(plan.dashboard.restart);
+  EXPECT_EQ(plan.dashboard.hang_timeout_s, 0.0);
+}
+
 TEST(LauncherRunPlan, EveryServiceSharesTheRunIdAndFolder) {
   const std::string yaml =
       "algorithm: \"sac\"  # ddpg, td3, sac or ppo\nbayes: true\nenvs: 4\nenv_id_offset: 2\n"

@@ -1,9 +1,10 @@
 // EpisodeRenderer and VideoWriter: a seeded, scripted FetchPush episode rendered off-screen
 // (OSMesa) and encoded to MP4, then checked with ffprobe/ffmpeg: frame count, size, codec,
-// non-blank and changing pictures, the overlay, and a golden first frame.
+// non-blank and changing pictures, the overlay, and a golden frame.
 //
-// Golden image: tests/data/render_push_seed7_frame0.ppm is frame 0 without overlay, box-filtered
-// 4x down to 120x120. Regenerate it (after a deliberate change to the models, the camera or the
+// Golden image: tests/data/render_push_seed7_frame10.ppm is frame 10 without overlay,
+// box-filtered 4x down to 120x120, compared as a whole and block by block (a frame without the
+// goal marker fails it). Regenerate it (after a deliberate change to the models, the camera or the
 // renderer) with
 //   BDRL_UPDATE_GOLDEN=1 build/tests/render_service_render_test --gtest_filter='*Golden*'
 #include "render_service/episode_renderer.h"
@@ -34,8 +35,14 @@ using Vec3 = std::array<double, 3>;
 
 constexpr int kSize = 480;
 constexpr int kGoldenScale = 4;
+// Blocks of the golden comparison (kGoldenTile x kGoldenTile thumbnail pixels) and the largest
+// mean difference one block may show.
+constexpr int kGoldenTile = 4;
+constexpr double kGoldenTileTolerance = 10.0;
 constexpr uint64_t kSeed = 7;
-const char* const kGoldenPath = BDRL_SOURCE_DIR "/tests/data/render_push_seed7_frame0.ppm";
+// Frame 10: the gripper hides the goal marker in frame 0, not here (68 of its pixels show).
+constexpr int kGoldenFrame = 10;
+const char* const kGoldenPath = BDRL_SOURCE_DIR "/tests/data/render_push_seed7_frame10.ppm";
 
 // A push controller: get behind the object (seen from the goal), then drive it to the goal.
 std::vector<EpisodeFrame> RecordPushEpisode(uint64_t seed) {
@@ -255,14 +262,51 @@ TEST_F(RenderTest, EpisodeVideoHas51FramesOf480x480InH264) {
   fs::remove_all(path.parent_path());
 }
 
-TEST_F(RenderTest, FirstFrameMatchesGolden) {
-  const Image small = Downscale(Render(frames_->front(), nullptr), kGoldenScale);
+// The largest mean absolute difference over the tile x tile blocks of two n x n images: a
+// small object missing or misplaced (the goal marker: a few thumbnail pixels) moves one block's
+// mean by tens, where it moves the whole image's mean by well under 1.
+double MaxTileDiff(const Image& a, const Image& b, int n, int tile) {
+  double worst = 0.0;
+  for (int y0 = 0; y0 < n; y0 += tile) {
+    for (int x0 = 0; x0 < n; x0 += tile) {
+      double sum = 0.0;
+      int count = 0;
+      for (int y = y0; y < std::min(n, y0 + tile); ++y) {
+        for (int x = x0; x < std::min(n, x0 + tile); ++x) {
+          for (int c = 0; c < 3; ++c) {
+            const auto i = static_cast<size_t>(3 * (y * n + x) + c);
+            sum += std::abs(int{a[i]} - int{b[i]});
+            ++count;
+          }
+        }
+      }
+      worst = std::max(worst, sum / count);
+    }
+  }
+  return worst;
+}
+
+TEST_F(RenderTest, FrameMatchesGolden) {
+  const EpisodeFrame& frame = (*frames_)[kGoldenFrame];
+  const Image small = Downscale(Render(frame, nullptr), kGoldenScale);
   const int n = kSize / kGoldenScale;
   if (std::getenv("BDRL_UPDATE_GOLDEN") != nullptr) WritePpm(kGoldenPath, small, n);
   const Image golden = ReadPpm(kGoldenPath, n);
   ASSERT_FALSE(golden.empty()) << "cannot read " << kGoldenPath;
-  // Software GL is deterministic here; the tolerance absorbs other Mesa versions' rounding.
+  // Software GL is deterministic here; the tolerances absorb other Mesa versions' rounding.
   EXPECT_LT(MeanAbsDiff(small, golden), 2.0);
+  EXPECT_LT(MaxTileDiff(small, golden, n, kGoldenTile), kGoldenTileTolerance);
+  // The same frame without its goal marker (the goal moved far out of view) must fail.
+  EpisodeFrame no_marker = frame;
+  no_marker.desired_goal[2] += 100.0;
+  const Image without = Downscale(Render(no_marker, nullptr), kGoldenScale);
+  std::printf(
+      "golden: mean %.3f, worst %dx%d tile %.2f; without the goal marker: mean %.3f, "
+      "worst tile %.2f\n",
+      MeanAbsDiff(small, golden), kGoldenTile, kGoldenTile,
+      MaxTileDiff(small, golden, n, kGoldenTile), MeanAbsDiff(without, golden),
+      MaxTileDiff(without, golden, n, kGoldenTile));
+  EXPECT_GT(MaxTileDiff(without, golden, n, kGoldenTile), kGoldenTileTolerance);
 }
 
 TEST_F(RenderTest, OverlayChangesOnlyItsStripAndFollowsTheValues) {

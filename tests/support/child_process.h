@@ -2,6 +2,7 @@
 // SIGKILL) when the object goes away, so a failing test never leaves services behind.
 #pragma once
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -17,13 +18,20 @@ namespace bdrl::testing {
 
 class ChildProcess {
  public:
-  explicit ChildProcess(const std::vector<std::string>& argv) {
+  // stderr_path: a file that receives the child's standard error (empty: the test's).
+  explicit ChildProcess(const std::vector<std::string>& argv, const std::string& stderr_path = "") {
     std::vector<char*> args;
     for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
     args.push_back(nullptr);
     pid_ = fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
+      if (!stderr_path.empty()) {
+        const int fd = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd < 0) std::_Exit(126);
+        dup2(fd, STDERR_FILENO);
+        close(fd);
+      }
       execv(args[0], args.data());
       std::_Exit(127);
     }

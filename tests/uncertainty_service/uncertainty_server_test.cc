@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <vector>
 
 #include "common/nn/serialize.h"
 #include "uncertainty_service/synthetic_episodes.h"
@@ -149,20 +151,52 @@ TEST(UncertaintyServerTest, ThompsonActsOnOneDropoutSamplePerEpisode) {
   EXPECT_EQ(changed, 3);
 }
 
+// Evaluation is greedy between a_pi and a_hat, without a chain: a_hat (SOURCE_BAYES) exactly
+// where g(a_hat) beats the margin, a_pi elsewhere. Twin servers (same seed, episodes, updates
+// and seq, so the same estimates) differ only in the margin; the second margin lies between
+// the envs' advantages, so both branches run in one reply.
 TEST(UncertaintyServerTest, EvaluationIsGreedyBetweenPolicyAndMeanAction) {
-  UncertaintyServer server(SmallConfig());
-  Feed(server, 2, 5);
   uncertainty_request_t request = synthetic::MakeRequest("run", 1, 4, kState);
   request.evaluation = true;
-  const uncertainty_reply_t reply = Ask(server, request);
+  const auto answer = [&request](float margin) {
+    UncertaintyServerConfig config = SmallConfig();
+    config.selector.advantage_margin = margin;
+    UncertaintyServer server(config);
+    Feed(server, 2, 5);
+    EXPECT_TRUE(server.warm());
+    return Ask(server, request);
+  };
+  const uncertainty_reply_t probe = answer(1e9f);  // no a_hat is good enough
+  ASSERT_EQ(probe.status, uncertainty_reply_t::STATUS_OK);
+  ASSERT_EQ(probe.num_envs, 4);
+  for (int e = 0; e < 4; ++e) {
+    const auto i = static_cast<size_t>(e);
+    EXPECT_EQ(probe.source[i], uncertainty_reply_t::SOURCE_POLICY);
+    EXPECT_EQ(probe.action[i], request.policy_action[i]);
+  }
+  std::vector<float> g = probe.mean_advantage;
+  std::sort(g.begin(), g.end());
+  ASSERT_LT(g[1], g[2]) << "the envs' advantages must differ to split them";
+  const float margin = 0.5f * (g[1] + g[2]);
+  const uncertainty_reply_t reply = answer(margin);
   ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_OK);
+  int bayes = 0;
   for (int e = 0; e < 4; ++e) {
     const auto i = static_cast<size_t>(e);
     EXPECT_EQ(reply.acceptance_rate[i], 0.0f);
-    if (reply.source[i] == uncertainty_reply_t::SOURCE_POLICY) {
-      EXPECT_EQ(reply.action[i], request.policy_action[i]);
+    EXPECT_EQ(reply.mean_advantage[i], probe.mean_advantage[i]);  // the same estimates
+    EXPECT_EQ(reply.mean_action[i], probe.mean_action[i]);
+    if (reply.mean_advantage[i] > margin) {
+      ++bayes;
+      EXPECT_EQ(reply.source[i], uncertainty_reply_t::SOURCE_BAYES) << "env " << e;
+      EXPECT_EQ(reply.action[i], reply.mean_action[i]) << "env " << e;
+      EXPECT_NE(reply.action[i], request.policy_action[i]) << "env " << e;
+    } else {
+      EXPECT_EQ(reply.source[i], uncertainty_reply_t::SOURCE_POLICY) << "env " << e;
+      EXPECT_EQ(reply.action[i], request.policy_action[i]) << "env " << e;
     }
   }
+  EXPECT_EQ(bayes, 2);
 }
 
 TEST(UncertaintyServerTest, SameSeedGivesSameRepliesAndDuplicatesAreCached) {
@@ -298,7 +332,7 @@ rl::Episode ControllerEpisode(std::mt19937_64& rng) {
 TEST(UncertaintyServerTest, ReferenceModelUncertaintyTracksTraining) {
   UncertaintyServerConfig c = SmallConfig();
   c.estimator.mc_samples = 20;
-  std::vector<double> values;
+  std::vector<double> values, next;
   for (int run = 0; run < 2; ++run) {
     UncertaintyServer server(c);
     EXPECT_EQ(server.ReferenceModelUncertainty(), 0.0);
@@ -315,11 +349,15 @@ TEST(UncertaintyServerTest, ReferenceModelUncertaintyTracksTraining) {
     EXPECT_TRUE(std::isfinite(before) && before > 0.0) << before;
     EXPECT_TRUE(std::isfinite(after) && after > 0.0) << after;
     EXPECT_GT(std::abs(after - before), 0.1 * before) << "training did not move the probe";
-    const double published = server.TakeStats(1).bayes_reference_u_model;
-    EXPECT_NEAR(published, after, 0.5 * after) << "BAYES_TRAIN carries the probe";
     values.push_back(after);
+    // Each probe draws new dropout masks, so the second one is another sample: BAYES_TRAIN's
+    // value in run 0 must be exactly run 1's second probe of the same seed.
+    next.push_back(run == 0 ? server.TakeStats(1).bayes_reference_u_model
+                            : server.ReferenceModelUncertainty());
   }
   EXPECT_EQ(values[0], values[1]) << "same seed, same probe";
+  EXPECT_EQ(next[0], next[1]) << "BAYES_TRAIN carries the probe";
+  EXPECT_NE(next[0], values[0]) << "a probe draws new masks";
 }
 
 // Epistemic uncertainty must shrink as B_phi sees more data: episodes arrive one at a time
