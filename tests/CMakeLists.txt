@@ -2,6 +2,10 @@
 # <name>_netns_test.cc are multi-process LCM tests: they run inside their own network namespace
 # with a loopback multicast route (tests/netns_run.sh), and report themselves skipped with the
 # reason where namespaces are not permitted.
+# Every binary uses the main of support/gtest_main.cc: exit 77 when a case skipped and none
+# failed (SKIP_RETURN_CODE 77: CTest shows it skipped), 1 on any failure, with each skipped
+# case's reason printed. Load rules (TIMEOUT, PROCESSORS, RESOURCE_LOCK) are set per test below
+# (docs/usage.md "Tests").
 set(BDRL_TEST_LIBS_common bdrl_common bdrl_transport)
 if(TARGET bdrl_nn)
   list(APPEND BDRL_TEST_LIBS_common bdrl_nn)
@@ -21,15 +25,23 @@ set(BDRL_TEST_LIBS_uncertainty_service bdrl_uncertainty bdrl_uncertainty_client
 add_library(bdrl_test_support INTERFACE)
 target_include_directories(bdrl_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
 
-foreach(area common lcmtypes rl sim_service render_service agent_service uncertainty_service logger
-             integration)
+add_library(bdrl_gtest_main STATIC support/gtest_main.cc)
+target_link_libraries(bdrl_gtest_main PUBLIC GTest::gtest PRIVATE bdrl_test_support bdrl_warnings)
+
+# The shared main's exit codes, shown on a binary with a passing, a skipping and a failing case
+# (run by support_gtest_main_test with filters; not a CTest test itself).
+add_executable(support_gtest_main_probe support/gtest_main_probe.cc)
+target_link_libraries(support_gtest_main_probe PRIVATE bdrl_gtest_main bdrl_warnings)
+
+foreach(area support common lcmtypes rl sim_service render_service agent_service
+             uncertainty_service logger integration)
   file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
   foreach(src ${test_sources})
     get_filename_component(name "${src}" NAME_WE)
     set(target "${area}_${name}")
     add_executable(${target} "${src}")
     target_link_libraries(${target} PRIVATE ${BDRL_TEST_LIBS_${area}} bdrl_test_support
-                          GTest::gtest GTest::gtest_main bdrl_warnings Threads::Threads)
+                          bdrl_gtest_main bdrl_warnings Threads::Threads)
     if(area STREQUAL "integration")
       add_dependencies(${target} bdrl-sim bdrl-demo-reach bdrl-agent bdrl-uncertainty bdrl-launch
                        bdrl-logger bdrl-render bdrl-dashboard)
@@ -48,12 +60,12 @@ foreach(area common lcmtypes rl sim_service render_service agent_service uncerta
     if(name MATCHES "_netns_test$")
       add_test(NAME ${target}
                COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh" $<TARGET_FILE:${target}>)
-      set_tests_properties(${target} PROPERTIES TIMEOUT 600 LABELS "netns;multiprocess"
-                           SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+      set_tests_properties(${target} PROPERTIES LABELS "netns;multiprocess")
     else()
       add_test(NAME ${target} COMMAND ${target})
-      set_tests_properties(${target} PROPERTIES TIMEOUT 600 ENVIRONMENT "LCM_DEFAULT_URL=memq://")
+      set_tests_properties(${target} PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://")
     endif()
+    set_tests_properties(${target} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
   endforeach()
 endforeach()
 
@@ -64,3 +76,27 @@ add_test(NAME integration_two_hosts_veth
                  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
 set_tests_properties(integration_two_hosts_veth PROPERTIES TIMEOUT 700 SKIP_RETURN_CODE 77
                      LABELS "netns;multiprocess")
+# Load rules. The learning tests train agents (or run whole launcher runs) for minutes on both
+# cores: each takes PROCESSORS 2 (at -j 2 it runs alone) and the lock "learning" (on a larger
+# machine no two of them overlap), so their wall time, and every deadline they set themselves,
+# holds on a loaded machine. TIMEOUT: above the longest deadline a binary sets itself plus its
+# run time, so a hang is reported by the test's own assertion, not by CTest's kill.
+set(BDRL_LEARNING_TESTS
+    integration_agent_netns_test 1500       # a 900 s training deadline, then 120 + 60 + 30 + 120
+    integration_bayes_netns_test 2400       # 900 s, then two lockstep runs of 600 s each
+    integration_bayes_reach_test 900        # in-process training, no deadline of its own
+    integration_golden_run_netns_test 900   # two runs of 240 s each
+    integration_reproduce_netns_test 900    # a tiny reproduce.sh grid (no deadline of its own)
+    integration_launcher_netns_test 1500    # 400 s (two runs), 240 + 4 x 120 s
+    integration_records_netns_test 1500     # 300 s waits, four launcher runs
+    integration_auth_netns_test 1200        # 400 + 300 s runs
+    integration_two_hosts_veth 900)         # a 600 s agent run, then 60 s
+while(BDRL_LEARNING_TESTS)
+  list(POP_FRONT BDRL_LEARNING_TESTS name timeout)
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} PROCESSORS 2 RESOURCE_LOCK learning)
+endwhile()
+
+target_compile_definitions(support_gtest_main_test PRIVATE
+  BDRL_GTEST_MAIN_PROBE="$<TARGET_FILE:support_gtest_main_probe>")
+add_dependencies(support_gtest_main_test support_gtest_main_probe)
+

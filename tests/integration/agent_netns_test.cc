@@ -90,12 +90,14 @@ TEST_F(AgentNetnsTest, SacHerSolvesReachOverLcmAndResumes) {
   EXPECT_GE(evals_[0].success_rate, 0.8) << "the resumed checkpoint lost the policy";
 }
 
+// The agent gives up on a sim after 20 attempts of 250 ms: 5 s that a live sim never leaves
+// unanswered even on a loaded machine, and well inside the 30 s the agent has to stop.
 TEST_F(AgentNetnsTest, DeadSimStopsTheAgentWithAnErrorNotAHang) {
   auto sim = std::make_unique<testing::ChildProcess>(
       std::vector<std::string>{kSim, "--task", "FetchReach", "--envs", "2"});
   testing::ChildProcess agent({kAgent, "--config", kConfig, "--episodes", "1000", "--set",
                                "runs_dir=" + runs_, "--set", "run_name=dead", "--set",
-                               "sim_timeout_ms=50", "--set", "sim_attempts=5"});
+                               "sim_timeout_ms=250", "--set", "sim_attempts=20"});
   const double deadline = MonotonicSeconds() + 60.0;
   while (episodes_ < 2 && MonotonicSeconds() < deadline) bus_->Handle(50);
   ASSERT_GE(episodes_, 2);

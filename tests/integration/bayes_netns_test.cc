@@ -3,7 +3,7 @@
 // uncertainty is finite and non-negative, the Bayesian network's actions are executed after
 // warm-up, the service trains on the agent's episodes, and U_model falls as it trains: along
 // the episodes the agent publishes and on the service's fixed reference states (BAYES_TRAIN).
-// With bdrl-uncertainty --lockstep, two runs with one seed publish identical episodes.
+// Both cases run bdrl-uncertainty --lockstep; two runs with one seed publish identical episodes.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,13 +38,14 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
       "AGENT_TRAIN", [&](const std::string&, const training_stats_t& s) { agent_stats = s; });
   testing::ChildProcess sim(
       {BDRL_BINARY_DIR "/sim_service/bdrl-sim", "--task", "FetchReach", "--envs", "2"});
-  testing::ChildProcess bayes(
-      {BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty", "--task", "FetchReach"});
+  // Lockstep: every reply, and so every number asserted below, is a function of the seed, not
+  // of how fast the service trains beside the agent.
+  testing::ChildProcess bayes({BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty", "--task",
+                               "FetchReach", "--lockstep"});
   testing::ChildProcess agent({BDRL_BINARY_DIR "/agent_service/bdrl-agent", "--config",
                                BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml", "--bayes", "on",
                                "--episodes", "120", "--set", "runs_dir=" + runs, "--set",
-                               "eval_episodes=10", "--set", "bayes_timeout_ms=50", "--set",
-                               "bayes_lockstep=false"});
+                               "eval_episodes=10", "--set", "bayes_lockstep=true"});
   const double deadline = MonotonicSeconds() + 900.0;
   while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
   const int status = agent.Stop();
@@ -92,7 +93,7 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   EXPECT_LT(reference(100, 121), 0.6 * reference(6, 31))
       << "U_model on the reference states did not fall (" << bayes_stats.updates << " updates)";
   EXPECT_GT(bayes_stats.updates, 0);
-  EXPECT_LT(agent_stats.degraded_steps, 120 * 50 / 10) << "too many steps without a reply";
+  EXPECT_EQ(agent_stats.degraded_steps, 0) << "steps without a lockstep reply";
 }
 
 // One SAC + Bayes FetchReach run of `episodes` training episodes with bdrl-uncertainty

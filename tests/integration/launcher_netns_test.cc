@@ -94,6 +94,8 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   auto launcher = Launch("tiny", 24);
   ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-agent"].empty(); }, 120.0))
       << "the agent never started (no heartbeat)";
+  ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-render"].empty(); }, 60.0))
+      << "no heartbeat from bdrl-render";
   ASSERT_EQ(pids_["bdrl-render"].size(), 1u);
   const int render = *pids_["bdrl-render"].begin();
   ASSERT_EQ(kill(render, SIGKILL), 0);
@@ -103,6 +105,8 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   const std::string dir = runs_ + "/tiny";
   ASSERT_TRUE(HandleUntil([&] { return std::filesystem::exists(dir + "/bayes.bnn"); }, 120.0))
       << "bdrl-uncertainty wrote no checkpoint";
+  ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-uncertainty"].empty(); }, 60.0))
+      << "no heartbeat from bdrl-uncertainty";
   ASSERT_EQ(pids_["bdrl-uncertainty"].size(), 1u);
   ASSERT_EQ(kill(*pids_["bdrl-uncertainty"].begin(), SIGKILL), 0);
   EXPECT_TRUE(HandleUntil([&] { return pids_["bdrl-uncertainty"].size() >= 2; }, 60.0))
@@ -182,11 +186,14 @@ TEST_F(LauncherNetnsTest, TwoRunsOnOneUrlDoNotMix) {
 
 TEST_F(LauncherNetnsTest, SigtermStopsEveryChild) {
   auto launcher = Launch("stopped", 100000);
-  ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-agent"].empty(); }, 120.0));
-  HandleUntil([] { return false; }, 1.5);  // a beat from everyone
-  for (const char* s : {"bdrl-logger", "bdrl-sim", "bdrl-uncertainty", "bdrl-render"}) {
-    EXPECT_FALSE(pids_[s].empty()) << s;
-  }
+  const auto all_beat = [&] {
+    for (const char* s :
+         {"bdrl-agent", "bdrl-logger", "bdrl-sim", "bdrl-uncertainty", "bdrl-render"}) {
+      if (pids_[s].empty()) return false;
+    }
+    return true;
+  };
+  ASSERT_TRUE(HandleUntil(all_beat, 120.0)) << "not every service sent a heartbeat";
   const int status = launcher->Stop(SIGTERM, 120.0);
   ASSERT_TRUE(WIFEXITED(status)) << "launcher did not exit on SIGTERM";
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);

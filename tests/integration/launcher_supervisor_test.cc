@@ -99,7 +99,8 @@ TEST(LauncherSupervisor, RestartedServiceGetsANewPidAfterItsDelay) {
 }
 
 // A service that stays alive but stops beating is killed as hung and restarted; one that keeps
-// reporting itself alive is left alone.
+// reporting itself alive is left alone. Poll and MarkAlive run on a clock of the test's own,
+// 50 ms a round, so "beating" beats every 50 ms of that clock however late the test thread runs.
 TEST(LauncherSupervisor, HungServiceIsKilledAndRestartedOnlyWithoutHeartbeats) {
   Supervisor sup;
   ServiceSpec hung = Shell("hung", "exec sleep 30");
@@ -111,11 +112,9 @@ TEST(LauncherSupervisor, HungServiceIsKilledAndRestartedOnlyWithoutHeartbeats) {
   sup.Start(b);
   const pid_t first = sup.pid(h), steady = sup.pid(b);
   std::vector<SupervisorEvent> events;
-  const double start = Now();
-  while (Now() - start < 1.5) {
-    sup.MarkAlive(sup.pid(b), Now());  // the heartbeat of "beating" only
-    for (const auto& e : sup.Poll(Now())) events.push_back(e);
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // poll interval
+  for (double clock = 0.0; clock < 1.5; clock += 0.05) {
+    sup.MarkAlive(sup.pid(b), clock);  // the heartbeat of "beating" only
+    for (const auto& e : sup.Poll(clock)) events.push_back(e);
   }
   ASSERT_GE(events.size(), 3u);
   EXPECT_EQ(events[0].kind, SupervisorEvent::Kind::kHung);

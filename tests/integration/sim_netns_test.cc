@@ -199,7 +199,11 @@ TEST_F(SimNetnsTest, UnservedIdAndDeadPeerGiveAClearError) {
     EXPECT_NE(std::string(e.what()).find("env 99"), std::string::npos);
   }
 
-  SimClient client(*bus_, "netns-dead", {0, 2}, quick);
+  // The Reset must succeed: a budget (20 x 250 ms) no live sim misses, even on a loaded machine.
+  SimClientOptions patient;
+  patient.attempt_timeout_ms = 250;
+  patient.max_attempts = 20;
+  SimClient client(*bus_, "netns-dead", {0, 2}, patient);
   client.Reset({1, 2});
   sims_[1]->Stop(SIGKILL);
   const std::vector<double> actions(8, 0.0);

@@ -139,6 +139,9 @@ TEST(LockstepTest, ALostEpisodeIsSkippedAfterTheGapAndCounted) {
   LockstepConfig config;
   config.updates_per_episode = 2;
   config.gap_s = 0.05;
+  // The request below waits for the training thread to skip the gap, however slowly it runs:
+  // it can only be answered late (lockstep_late) if this wait runs out.
+  config.wait_s = 600.0;
   UncertaintyServer server(SmallConfig());
   LockstepService service(server, config);
   TrainingThread training(service, 0);
