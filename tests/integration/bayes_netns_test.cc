@@ -71,9 +71,9 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
     std::printf("episodes %zu-%zu: mean U_model %.4f\n", i, i + 9, mean_u(i, i + 10));
   }
   // The concrete-dropout rates fall as data accumulates (regulariser weight 2/N), and U_model
-  // with them. Measured with two learning runs beside it (about 5600 updates, at the service's
-  // budget of 50 per episode): episodes 10-29 0.068, 100-119 0.019; reference states 0.070 at
-  // episodes 6-30, 0.017 at 100-120. Asserted with a margin of two.
+  // with them. With the lockstep service these numbers follow from the seed (5950 updates at
+  // the budget of 50 per episode): episodes 10-29 0.074, 100-119 0.019; reference states 0.069
+  // at episodes 6-30, 0.018 at 100-120. Asserted as a fall of at least 40 %.
   EXPECT_GT(mean_u(20, 120), 0.0);
   EXPECT_LT(mean_u(100, 120), 0.6 * mean_u(10, 30)) << "U_model did not fall along the episodes";
   const auto reference = [&](int64_t from, int64_t to) {
