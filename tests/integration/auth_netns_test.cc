@@ -81,13 +81,16 @@ class AuthNetnsTest : public ::testing::Test {
     wrong_key_->UseKey(std::vector<uint8_t>(kRunKeyBytes, 0x5a));
   }
 
+  // --hang-timeout 20: live services beat every second, so 20 s of silence is a hang even on a
+  // loaded machine (4 s killed a live bdrl-logger there), and the stopped bdrl-render is caught
+  // well within the 120 s the test waits.
   std::unique_ptr<testing::ChildProcess> Launch(const std::string& run, int episodes,
                                                 std::vector<std::string> extra) {
     run_ = run;
     std::vector<std::string> argv{kLaunch,           "--no-dashboard",
                                   "--run-name",      run,
                                   "--restart-delay", "0.2",
-                                  "--hang-timeout",  "4",
+                                  "--hang-timeout",  "20",
                                   "--progress",      "5",
                                   "--config",        kConfig,
                                   "--bayes",         "off",
@@ -175,7 +178,7 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
         }
         return pids_["bdrl-render"].size() >= 2;
       },
-      60.0);
+      120.0);
   EXPECT_TRUE(restarted) << "the hung bdrl-render was not restarted: a forged beat hid it";
   forged_commands += ForgeResets();
   ASSERT_TRUE(HandleUntil([&] { return !launcher->running(); }, 400.0)) << "run did not end";
