@@ -183,7 +183,7 @@ void LogRecorder::OnRecord(const std::string& channel, const void* data, size_t 
 
 void LogRecorder::AbandonSuperseded() {
   const auto rewrite = [this](CsvTable& table, bool evaluation_result, bool keep_removed) {
-    const std::vector<CsvRow> removed = table.Rewrite([&](const CsvRow& row) {
+    std::vector<CsvRow> removed = table.Rewrite([&](const CsvRow& row) {
       const RecordId id = RowId(table, row);
       return !id.numbered() || timelines_.Live(id);
     });
@@ -192,22 +192,22 @@ void LogRecorder::AbandonSuperseded() {
       in_csv_.erase(id.key());
       if (keep_removed) WriteAbandoned(evaluation_result, row, id);
     }
+    return removed;
   };
-  // The first training episode the resume redoes, from the rows it moves.
+  // Each row goes to its abandoned file before the file it leaves is replaced.
   CsvTable& episodes = metrics_->episodes();
+  const std::vector<CsvRow> redone = rewrite(episodes, false, true);
+  rewrite(metrics_->evaluation(), true, true);
+  rewrite(metrics_->uncertainty(), false, false);  // a view of episodes.csv's rows
+  // The first training episode the resume redoes, from the episode rows it moved.
   const int episode_col = episodes.ColumnIndex("episode");
   const int evaluation_col = episodes.ColumnIndex("evaluation");
   int64_t first_redone = -1;
-  for (const CsvRow& row : episodes.ReadRows()) {
-    const RecordId id = RowId(episodes, row);
-    if (!id.numbered() || timelines_.Live(id) || row.at(evaluation_col) != "0") continue;
+  for (const CsvRow& row : redone) {
+    if (row.at(evaluation_col) != "0") continue;
     const int64_t e = std::stoll(row.at(episode_col));
     if (first_redone < 0 || e < first_redone) first_redone = e;
   }
-  // Each row goes to its abandoned file before the file it leaves is replaced.
-  rewrite(metrics_->episodes(), false, true);
-  rewrite(metrics_->evaluation(), true, true);
-  rewrite(metrics_->uncertainty(), false, false);  // a view of episodes.csv's rows
   if (first_redone >= 0) AbandonAgentTraining(first_redone);
 }
 
