@@ -18,6 +18,7 @@
 #include "common/clock.h"
 #include "common/lcm_bus.h"
 #include "support/child_process.h"
+#include "support/heartbeat_counter.h"
 
 namespace bdrl {
 namespace {
@@ -38,12 +39,7 @@ std::string Read(const std::string& path) {
 }
 
 int64_t Counter(const heartbeat_t& b, const std::string& name) {
-  for (int i = 0; i < b.num_counters; ++i) {
-    if (b.counter_names[static_cast<size_t>(i)] == name) {
-      return b.counter_values[static_cast<size_t>(i)];
-    }
-  }
-  return -1;
+  return bdrl::testing::HeartbeatCounter(b, name);
 }
 
 TEST(BayesRestartNetnsTest, KilledServiceRegainsTheEpisodesItHad) {

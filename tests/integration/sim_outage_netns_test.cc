@@ -28,6 +28,7 @@
 #include "logger/csv_writer.h"
 #include "sim_service/sim_protocol.h"
 #include "support/child_process.h"
+#include "support/heartbeat_counter.h"
 
 namespace bdrl {
 namespace {
@@ -48,12 +49,7 @@ std::string Read(const std::string& path) {
 }
 
 int64_t Counter(const heartbeat_t& b, const std::string& name) {
-  for (int i = 0; i < b.num_counters; ++i) {
-    if (b.counter_names[static_cast<size_t>(i)] == name) {
-      return b.counter_values[static_cast<size_t>(i)];
-    }
-  }
-  return -1;
+  return bdrl::testing::HeartbeatCounter(b, name);
 }
 
 class SimOutageNetnsTest : public ::testing::Test {
@@ -235,8 +231,8 @@ TEST_F(SimOutageNetnsTest, HungSimIsReplacedAndItsPartialEpisodesAreRunAgain) {
       ASSERT_EQ(kill(sim, SIGCONT), 0);
     }
   }
-  ASSERT_TRUE(stepping) << "every stop found the agent between episodes (last step "
-                        << last_step_ << ")";
+  ASSERT_TRUE(stepping) << "every stop found the agent between episodes (last step " << last_step_
+                        << ")";
   // The launcher kills the stopped sim as hung and starts another; the agent is still waiting.
   ASSERT_TRUE(HandleUntil([&] { return pids_["bdrl-sim"].size() >= 2; }, 60.0))
       << "bdrl-sim was not restarted";

@@ -17,6 +17,7 @@
 #include "logger/run_filter.h"
 #include "support/child_process.h"
 #include "support/handle_until.h"
+#include "support/heartbeat_counter.h"
 #include "tests/logger/messages.h"
 #include "tests/logger/temp_dir.h"
 
@@ -48,11 +49,8 @@ class LoggerNetnsTest : public ::testing::Test {
   std::unique_ptr<LcmBus> bus_;
 };
 
-int64_t Counter(const heartbeat_t& beat, const std::string& name) {
-  for (size_t i = 0; i < beat.counter_names.size(); ++i) {
-    if (beat.counter_names[i] == name) return beat.counter_values[i];
-  }
-  return -1;
+int64_t Counter(const heartbeat_t& b, const std::string& name) {
+  return bdrl::testing::HeartbeatCounter(b, name);
 }
 
 TEST_F(LoggerNetnsTest, RecordsOneRunWithCsvsCountersAndCleanExit) {
