@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <ctime>
@@ -58,7 +59,8 @@ class LcmObserver : public TrainerObserver {
     }
     std::lock_guard<std::mutex> lock(mutex);
     // Kept for a restarted bdrl-uncertainty (its training episodes only).
-    if (resync && d != nullptr && !s.evaluation) resync->Keep(d->episode, std::move(data));
+    if (resync && d != nullptr && !s.evaluation)
+      resync->Keep(d->episode, std::move(data), MonotonicSeconds());
     last = s;
     if (!s.evaluation) {
       ++episodes;
@@ -182,16 +184,24 @@ class HeartbeatThread {
     BayesResync* r = observer_.resync.get();
     if (r == nullptr || b.pid <= 0) return;
     const int64_t held = BeatCounter(b, "episodes_held");
-    if (!r->OnServiceBeat(b.pid, held, BeatCounter(b, "checkpoint_episodes"))) return;
+    // The validator lets any finite uptime through: a negative one counts as a process that
+    // has just started, a huge one as one that was always there.
+    const double uptime = std::isfinite(b.uptime_s) ? std::max(b.uptime_s, 0.0) : 1e300;
+    if (!r->OnServiceBeat(b.pid, held, BeatCounter(b, "checkpoint_episodes"),
+                          MonotonicSeconds() - uptime)) {
+      return;
+    }
+    const std::string from =
+        r->previous_pid() != 0 ? std::to_string(r->previous_pid()) : "one never heard";
     if (r->queued_count() > 0) {
       spdlog::warn(
           "bdrl-uncertainty restarted (pid {} -> {}) holding {} episodes: re-sending episodes "
           "{}..{} ({})",
-          r->previous_pid(), b.pid, held, r->queued_first(),
-          r->queued_first() + r->queued_count() - 1, r->queued_count());
+          from, b.pid, held, r->queued_first(), r->queued_first() + r->queued_count() - 1,
+          r->queued_count());
     } else {
       spdlog::warn("bdrl-uncertainty restarted (pid {} -> {}) holding {} episodes: none to re-send",
-                   r->previous_pid(), b.pid, held);
+                   from, b.pid, held);
     }
     resending_ = r->queued_count() > 0;
   }

@@ -7,7 +7,8 @@ namespace bdrl::agent {
 
 BayesResync::BayesResync(BayesResyncOptions options) : options_(options) {}
 
-void BayesResync::Keep(int64_t episode, std::vector<uint8_t> bytes) {
+void BayesResync::Keep(int64_t episode, std::vector<uint8_t> bytes, double sent_s) {
+  if (first_sent_s_ < 0.0) first_sent_s_ = sent_s;
   bytes_ += bytes.size();
   kept_.push_back({episode, std::move(bytes)});
   while (bytes_ > options_.max_bytes && kept_.size() > 1) {
@@ -24,8 +25,11 @@ const BayesResync::Episode* BayesResync::Find(int64_t episode) const {
   return it != kept_.end() && it->episode == episode ? &*it : nullptr;
 }
 
-bool BayesResync::OnServiceBeat(int32_t pid, int64_t held, int64_t checkpointed) {
-  const bool restarted = pid_ != 0 && pid != pid_;
+bool BayesResync::OnServiceBeat(int32_t pid, int64_t held, int64_t checkpointed, double started_s) {
+  // The first pid heard is a restart too when its process is younger than the first episode
+  // sent: whatever ran before it got that episode, and its beats were never heard.
+  const bool unseen_predecessor = pid_ == 0 && first_sent_s_ >= 0.0 && started_s > first_sent_s_;
+  const bool restarted = pid != pid_ && (pid_ != 0 || unseen_predecessor);
   if (restarted) {
     ++restarts_;
     previous_pid_ = pid_;

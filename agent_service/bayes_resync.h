@@ -4,10 +4,13 @@
 // those received since) and `checkpoint_episodes` (the episodes in its newest checkpoint, which
 // a restart would load). Kept are the episodes from the newest checkpoint_episodes on (older
 // ones are in that checkpoint), within a byte budget. A beat with another pid than the one known
-// is a new incarnation: every kept episode from its episodes_held on is queued and re-sent at a
-// bounded rate on AGENT_EPISODE_RESEND (uncertainty_protocol.h; the service drops those it got
-// live). The shell
-// publishes and locks around every call.
+// is a new incarnation, and so is the first pid heard when that process started (the beat's time
+// minus its uptime) after the first episode was sent: the agent missed the beats of the one
+// before, which a kill within a second of the agent's start makes likely. Either way every kept
+// episode from its episodes_held on is queued and re-sent at a bounded rate on
+// AGENT_EPISODE_RESEND (uncertainty_protocol.h; the service drops those it got live). Times are
+// the agent's monotonic seconds; an uptime is a duration, so this holds across hosts too. The
+// shell publishes and locks around every call.
 #pragma once
 
 #include <cstddef>
@@ -33,11 +36,14 @@ class BayesResync {
 
   explicit BayesResync(BayesResyncOptions options = {});
 
-  // A training episode just sent (indices increase). Drops the oldest when over max_bytes.
-  void Keep(int64_t episode, std::vector<uint8_t> bytes);
-  // A heartbeat of the run's bdrl-uncertainty. Returns true when it is a new incarnation (a
-  // pid after another one), whose re-sending is then queued: the kept episodes from `held` on.
-  bool OnServiceBeat(int32_t pid, int64_t held, int64_t checkpointed);
+  // A training episode just sent at sent_s (indices increase). Drops the oldest when over
+  // max_bytes.
+  void Keep(int64_t episode, std::vector<uint8_t> bytes, double sent_s);
+  // A heartbeat of the run's bdrl-uncertainty from a process that started at started_s (the
+  // beat's arrival minus its uptime). Returns true when it is a new incarnation (a pid after
+  // another one, or a first pid that started after the first episode was sent), whose
+  // re-sending is then queued: the kept episodes from `held` on.
+  bool OnServiceBeat(int32_t pid, int64_t held, int64_t checkpointed, double started_s);
   // The episodes to re-send now: a first burst of max_burst, then resend_per_s on average.
   std::vector<Episode> TakeResend(double now_s);
 
@@ -61,6 +67,7 @@ class BayesResync {
   size_t bytes_ = 0;
   std::deque<int64_t> queue_;  // episode indices to re-send, in order
   int32_t pid_ = 0, previous_pid_ = 0;
+  double first_sent_s_ = -1.0;  // when the first episode was sent; -1 before
   int64_t restarts_ = 0, resent_ = 0, dropped_ = 0;
   int64_t queued_first_ = -1, queued_count_ = 0, held_at_restart_ = 0;
   double tokens_ = 0.0, last_take_s_ = -1.0;

@@ -1,6 +1,7 @@
 #include "logger/dashboard_model.h"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 #include "common/heartbeat.h"
@@ -86,7 +87,11 @@ void DashboardModel::OnHeartbeat(const heartbeat_t& beat, double now_s) {
   const size_t n = std::min(beat.counter_names.size(), beat.counter_values.size());
   for (size_t i = 0; i < n; ++i) {
     if (!IsErrorCounter(beat.counter_names[i])) continue;
-    health.errors += beat.counter_values[i];
+    // Counters come off the network: a negative or huge value must not overflow the sum.
+    const int64_t value = std::max<int64_t>(beat.counter_values[i], 0);
+    health.errors = value > std::numeric_limits<int64_t>::max() - health.errors
+                        ? std::numeric_limits<int64_t>::max()
+                        : health.errors + value;
     if (beat.counter_values[i] != 0) {
       health.nonzero_errors.emplace_back(beat.counter_names[i], beat.counter_values[i]);
     }

@@ -7,12 +7,18 @@
 # With --tests it also builds, in the same ASan + UBSan build, the unit and multi-process tests of
 # the receiving paths (the validators, the LCM wrapper and tags, sim, uncertainty, logger) and
 # runs them with ctest.
-# Usage: scripts/fuzz.sh [--seconds N (default 15)] [--tests] [fuzzer ...]
+# With --ci the run is reproducible: libFuzzer's seed is fixed and each harness executes a fixed
+# number of inputs (about 10 s each on an idle 2-core machine), so the same commit gives the same
+# verdict every time; without it each harness runs for --seconds from a random seed, which is for
+# searching, not for a gate. Every input under tests/fuzz/regressions/<harness>/ (earlier
+# findings) is run first, in both modes.
+# Usage: scripts/fuzz.sh [--ci | --seconds N (default 15)] [--tests] [fuzzer ...]
 #   fuzzers: lcm_messages uncertainty sim logger agent launcher (default: all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BDRL_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 seconds=15
+ci=0
 tests=0
 fuzzers=()
 sanitized_tests=(lcmtypes_lcm_validate_test common_lcm_bus_test common_message_tag_test
@@ -24,7 +30,8 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --tests) tests=1; shift ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    --ci) ci=1; shift ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) fuzzers+=("$1"); shift ;;
   esac
 done
@@ -44,21 +51,35 @@ seeds="$build/seeds"
 rm -rf "$seeds" && "$build/tests/fuzz/bdrl-fuzz-seeds" "$seeds"
 status=0
 [ "$seconds" != 0 ] || fuzzers=()
+# Inputs per harness in --ci mode, from the executions per second of each on an idle machine.
+declare -A ci_runs=([lcm_messages]=2000000 [uncertainty]=100000 [sim]=600000 [logger]=300000
+  [agent]=1500000 [launcher]=3000000)
 for f in "${fuzzers[@]}"; do
   corpus="$build/corpus/$f" findings="$build/findings/$f"
+  regressions="$root/tests/fuzz/regressions/$f"
   mkdir -p "$corpus" "$findings"
   log="$build/fuzz-$f.log"
+  if [ "$ci" = 1 ]; then
+    rm -rf "$corpus" && mkdir -p "$corpus"  # the same start every time
+    budget=(-seed=1 -runs="${ci_runs[$f]}")
+  else
+    budget=(-max_total_time="$seconds")
+  fi
+  inputs=("$corpus" "$seeds/$f")
+  [ ! -d "$regressions" ] || inputs+=("$regressions")
   # Leaks are checked at exit of the whole run (the harnesses keep one service object alive).
+  start=$SECONDS
   if ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      "$build/tests/fuzz/bdrl-fuzz-$f" -max_total_time="$seconds" -timeout=10 \
+      "$build/tests/fuzz/bdrl-fuzz-$f" "${budget[@]}" -timeout=10 \
       -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
-      -artifact_prefix="$findings/" "$corpus" "$seeds/$f" > "$log" 2>&1; then
+      -artifact_prefix="$findings/" "${inputs[@]}" > "$log" 2>&1; then
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
     cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1)
-    echo "fuzz.sh: $f: ${runs:-?} inputs in ${seconds} s, $cov, no finding"
+    echo "fuzz.sh: $f: ${runs:-?} inputs in $((SECONDS - start)) s, $cov, no finding"
   else
     status=1
     echo "fuzz.sh: $f: FINDING; input: $(ls -t "$findings" | head -1 | sed "s|^|$findings/|")" >&2
+    echo "fuzz.sh: after fixing it, add the input to tests/fuzz/regressions/$f/" >&2
     grep -m 12 -E "ERROR|SUMMARY|runtime error|fuzz property|#[0-9] " "$log" >&2 || tail -20 "$log" >&2
   fi
 done

@@ -31,10 +31,10 @@ if [ -f Testing/Temporary/LastTest.log ]; then
     echo "$skips"
   fi
 fi
-# The libFuzzer harnesses (clang, ASan + UBSan), a bounded run each; BDRL_FUZZ_SECONDS=0 skips
-# them (and ctest arguments, which select a part of the suite, do too).
-fuzz_seconds="${BDRL_FUZZ_SECONDS:-15}"
-if [ "$fuzz_seconds" != 0 ] && [ $# -eq 0 ]; then
-  "$root/scripts/fuzz.sh" --seconds "$fuzz_seconds" || status=1
+# The libFuzzer harnesses (clang, ASan + UBSan): the earlier findings, then a fixed-seed run of a
+# fixed number of inputs each, so a verdict is the same on every run of one commit.
+# BDRL_FUZZ_SECONDS=0 skips them (and ctest arguments, which select a part of the suite, do too).
+if [ "${BDRL_FUZZ_SECONDS:-}" != 0 ] && [ $# -eq 0 ]; then
+  "$root/scripts/fuzz.sh" --ci || status=1
 fi
 exit "$status"

@@ -12,6 +12,10 @@
 namespace bdrl::uncertainty {
 namespace {
 
+// A request's normalised state values are within the normaliser's clip range; beyond this they
+// are clamped.
+constexpr float kStateBound = 5.0f;
+
 // Checks an array of n rows of `cols` finite values; writes the reason on failure.
 bool CheckRows(const std::vector<std::vector<float>>& rows, int n, int cols, const char* name,
                std::string* error) {
@@ -100,6 +104,7 @@ UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
   // Updates whose configured variant target had no snapshot yet and used the default one.
   ids_.mc_fallback = counters_.Register("mc_fallback");
   ids_.executed_fallback = counters_.Register("executed_fallback");
+  ids_.bad_network_action = counters_.Register("bad_network_action");
 }
 
 bool UncertaintyServer::warm() const {
@@ -243,6 +248,9 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
   // client sends them) are clamped, so that no reply leaves it.
   for (float& a : s.prev_action) a = std::clamp(a, -1.0f, 1.0f);
   for (float& a : s.policy_action) a = std::clamp(a, -1.0f, 1.0f);
+  // States are normalised, so within the normaliser's clip range (+-5); a huge finite value would
+  // overflow the network's activations into Inf and NaN.
+  for (float& x : s.state) x = std::clamp(x, -kStateBound, kStateBound);
   // The request's dropout masks and chain draws: one stream per (seed, mask_stream).
   nn::Rng rng(SplitMix64(config_.seed ^ SplitMix64(mask_stream)));
   s.estimator.Estimate(s.state.data(), s.prev_action.data(), s.policy_action.data(), n, rng);
@@ -286,11 +294,19 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
     const float* chosen = &s.policy_action[i * static_cast<size_t>(k)];
     if (choice.candidate == ActionChoice::kMean) chosen = s.estimator.mean_action(e);
     if (choice.candidate >= 0) chosen = s.estimator.proposal(e, choice.candidate);
+    bool bayes = choice.bayes();
+    // A network broken by its training (NaN weights) must not reach the robot: the policy's
+    // action runs instead, counted.
+    if (!std::all_of(chosen, chosen + k, [](float a) { return std::isfinite(a); })) {
+      Count(ids_.bad_network_action);
+      chosen = &s.policy_action[i * static_cast<size_t>(k)];
+      bayes = false;
+    }
     s.window_accepted += choice.accepted;
     s.window_proposals += choice.proposals;
     reply->action[i].assign(chosen, chosen + k);
     reply->source[i] =
-        choice.bayes() ? uncertainty_reply_t::SOURCE_BAYES : uncertainty_reply_t::SOURCE_POLICY;
+        bayes ? uncertainty_reply_t::SOURCE_BAYES : uncertainty_reply_t::SOURCE_POLICY;
     reply->u_model[i] = est.u_model;
     reply->u_aleatoric[i] = est.u_aleatoric;
     reply->u_reward[i] = est.u_reward;

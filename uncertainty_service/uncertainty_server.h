@@ -156,7 +156,7 @@ class UncertaintyServer {
   struct CounterIds {
     int requests, replies, duplicates, bad_request, decode_error, episodes_seen, updates,
         bad_episode, foreign, snapshots, bad_snapshot, stale_snapshot, foreign_snapshot,
-        mc_fallback, executed_fallback;
+        mc_fallback, executed_fallback, bad_network_action;
   };
 
   void Answer(const uncertainty_request_t& request, bool active, uint64_t mask_stream,

@@ -21,11 +21,11 @@ std::vector<int64_t> Indices(const std::vector<BayesResync::Episode>& episodes) 
 
 TEST(BayesResyncTest, ARestartBeforeAnyCheckpointGetsEveryEpisodeBack) {
   BayesResync r;
-  EXPECT_FALSE(r.OnServiceBeat(100, 0, 0));  // the first incarnation seen
-  for (int64_t e = 0; e < 12; ++e) r.Keep(e, Bytes(e));
-  EXPECT_FALSE(r.OnServiceBeat(100, 12, 0));
-  EXPECT_TRUE(r.TakeResend(0.0).empty());   // nothing lost, nothing sent
-  EXPECT_TRUE(r.OnServiceBeat(200, 0, 0));  // killed before its first checkpoint
+  EXPECT_FALSE(r.OnServiceBeat(100, 0, 0, 0.0));  // the first incarnation seen
+  for (int64_t e = 0; e < 12; ++e) r.Keep(e, Bytes(e), 1.0 + static_cast<double>(e));
+  EXPECT_FALSE(r.OnServiceBeat(100, 12, 0, 0.0));
+  EXPECT_TRUE(r.TakeResend(0.0).empty());        // nothing lost, nothing sent
+  EXPECT_TRUE(r.OnServiceBeat(200, 0, 0, 0.0));  // killed before its first checkpoint
   EXPECT_EQ(r.restarts(), 1);
   EXPECT_EQ(r.previous_pid(), 100);
   EXPECT_EQ(r.queued_first(), 0);
@@ -41,8 +41,29 @@ TEST(BayesResyncTest, ARestartBeforeAnyCheckpointGetsEveryEpisodeBack) {
   for (int64_t e = 0; e < 12; ++e) all[static_cast<size_t>(e)] = e;
   EXPECT_EQ(sent, all);
   EXPECT_EQ(r.resent(), 12);
-  EXPECT_FALSE(r.OnServiceBeat(200, 12, 0));  // the same incarnation again: nothing new
+  EXPECT_FALSE(r.OnServiceBeat(200, 12, 0, 0.0));  // the same incarnation again: nothing new
   EXPECT_TRUE(r.TakeResend(20.0).empty());
+}
+
+TEST(BayesResyncTest, AFirstPidYoungerThanTheFirstSentEpisodeIsARestartNeverHeard) {
+  // The service started at t = 0.5, was killed at about t = 4 before it beat a second time to
+  // this agent, and its successor started at t = 5: its first beat heard is the successor's.
+  BayesResync r;
+  for (int64_t e = 0; e < 8; ++e) r.Keep(e, Bytes(e), 1.0 + 0.5 * static_cast<double>(e));
+  ASSERT_TRUE(r.OnServiceBeat(200, 0, 0, 5.0));
+  EXPECT_EQ(r.restarts(), 1);
+  EXPECT_EQ(r.previous_pid(), 0);  // never heard
+  EXPECT_EQ(r.queued_count(), 8);
+  EXPECT_EQ(Indices(r.TakeResend(6.0)).size(), 8u);
+  // The first pid heard from a process older than the first episode is no restart.
+  BayesResync fresh;
+  for (int64_t e = 0; e < 8; ++e) fresh.Keep(e, Bytes(e), 1.0 + static_cast<double>(e));
+  EXPECT_FALSE(fresh.OnServiceBeat(100, 3, 0, 0.5));
+  EXPECT_EQ(fresh.restarts(), 0);
+  EXPECT_EQ(fresh.queued(), 0u);
+  // Nor is any first pid before an episode was sent.
+  BayesResync idle;
+  EXPECT_FALSE(idle.OnServiceBeat(100, 0, 0, 7.0));
 }
 
 TEST(BayesResyncTest, OnlyWhatTheLoadedCheckpointLacksIsReSentAtABoundedRate) {
@@ -50,11 +71,11 @@ TEST(BayesResyncTest, OnlyWhatTheLoadedCheckpointLacksIsReSentAtABoundedRate) {
   options.resend_per_s = 10.0;
   options.max_burst = 2;
   BayesResync r(options);
-  r.OnServiceBeat(100, 0, 0);
-  for (int64_t e = 0; e < 10; ++e) r.Keep(e, Bytes(e));
-  r.OnServiceBeat(100, 10, 4);  // its checkpoint holds 0-3: no longer kept
+  r.OnServiceBeat(100, 0, 0, 0.0);
+  for (int64_t e = 0; e < 10; ++e) r.Keep(e, Bytes(e), 1.0 + static_cast<double>(e));
+  r.OnServiceBeat(100, 10, 4, 0.0);  // its checkpoint holds 0-3: no longer kept
   EXPECT_EQ(r.kept(), 6u);
-  ASSERT_TRUE(r.OnServiceBeat(200, 4, 4));  // loaded that checkpoint
+  ASSERT_TRUE(r.OnServiceBeat(200, 4, 4, 0.0));  // loaded that checkpoint
   EXPECT_EQ(r.queued_first(), 4);
   EXPECT_EQ(r.queued_count(), 6);
   EXPECT_EQ(Indices(r.TakeResend(1.0)), (std::vector<int64_t>{4, 5}));  // a first burst
@@ -62,20 +83,20 @@ TEST(BayesResyncTest, OnlyWhatTheLoadedCheckpointLacksIsReSentAtABoundedRate) {
   EXPECT_EQ(Indices(r.TakeResend(1.1)), (std::vector<int64_t>{6}));     // 10 per second
   EXPECT_EQ(Indices(r.TakeResend(5.0)), (std::vector<int64_t>{7, 8}));  // never above a burst
   // A checkpoint beat while re-sending keeps what is still to go.
-  r.OnServiceBeat(200, 10, 10);
+  r.OnServiceBeat(200, 10, 10, 0.0);
   EXPECT_EQ(Indices(r.TakeResend(6.0)), (std::vector<int64_t>{9}));
   EXPECT_EQ(r.queued(), 0u);
-  r.OnServiceBeat(200, 10, 10);
+  r.OnServiceBeat(200, 10, 10, 0.0);
   EXPECT_EQ(r.kept(), 0u);
 }
 
 TEST(BayesResyncTest, ARestartDuringAReSendStartsOverFromTheNewCount) {
   BayesResync r;
-  r.OnServiceBeat(100, 0, 0);
-  for (int64_t e = 0; e < 30; ++e) r.Keep(e, Bytes(e));
-  ASSERT_TRUE(r.OnServiceBeat(200, 0, 0));
-  EXPECT_EQ(r.TakeResend(0.0).size(), 20u);  // the default burst
-  ASSERT_TRUE(r.OnServiceBeat(300, 0, 0));   // died again, before a checkpoint
+  r.OnServiceBeat(100, 0, 0, 0.0);
+  for (int64_t e = 0; e < 30; ++e) r.Keep(e, Bytes(e), 1.0 + static_cast<double>(e));
+  ASSERT_TRUE(r.OnServiceBeat(200, 0, 0, 0.0));
+  EXPECT_EQ(r.TakeResend(0.0).size(), 20u);      // the default burst
+  ASSERT_TRUE(r.OnServiceBeat(300, 0, 0, 0.0));  // died again, before a checkpoint
   EXPECT_EQ(r.restarts(), 2);
   EXPECT_EQ(r.queued_count(), 30);
   EXPECT_EQ(r.TakeResend(1.0).front().episode, 0);
@@ -85,11 +106,11 @@ TEST(BayesResyncTest, TheByteBudgetDropsTheOldestAndCountsThem) {
   BayesResyncOptions options;
   options.max_bytes = 350;  // three episodes of 100 bytes
   BayesResync r(options);
-  r.OnServiceBeat(100, 0, 0);
-  for (int64_t e = 0; e < 5; ++e) r.Keep(e, Bytes(e));
+  r.OnServiceBeat(100, 0, 0, 0.0);
+  for (int64_t e = 0; e < 5; ++e) r.Keep(e, Bytes(e), 1.0 + static_cast<double>(e));
   EXPECT_EQ(r.kept(), 3u);
   EXPECT_EQ(r.dropped(), 2);
-  ASSERT_TRUE(r.OnServiceBeat(200, 0, 0));
+  ASSERT_TRUE(r.OnServiceBeat(200, 0, 0, 0.0));
   EXPECT_EQ(r.queued_first(), 2);  // 0 and 1 are gone
   EXPECT_EQ(Indices(r.TakeResend(0.0)), (std::vector<int64_t>{2, 3, 4}));
 }

@@ -1,6 +1,7 @@
 // Writes the fuzzers' seed corpora: each file is a selector byte followed by a message, valid
 // ones of every type and the hostile encodings that crashed or stalled the services before
 // received bytes were validated. Usage: bdrl-fuzz-seeds <dir>; makes <dir>/<fuzzer>/.
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,16 @@ void Write(const fs::path& dir, const std::string& name, uint8_t selector, const
 template <typename Msg>
 Bytes Encode(const Msg& m) {
   return bdrl::testing::Encode(m);
+}
+
+// A beat whose error counters are the extremes of int64: summing them overflowed the dashboard's
+// error total before it saturated.
+bdrl::heartbeat_t ExtremeCounterBeat() {
+  bdrl::heartbeat_t b = bdrl::samples::Heartbeat();
+  b.counter_names = {"decode_error", "bad_tag", "timeouts", "stale_seq"};
+  b.counter_values = {INT64_MIN, INT64_MIN / 2 - 1, INT64_MAX, INT64_MAX / 2 + 1};
+  b.num_counters = 4;
+  return b;
 }
 
 }  // namespace
@@ -80,6 +91,7 @@ int main(int argc, char** argv) {
   Write(l, "episode_data", 11, Encode(s::EpisodeData(3, 10, 4)));
   Write(l, "hostile_request_string_length", 9, s::HostileRequestStringLength());
   Write(l, "hostile_episode_num_states", 11, s::HostileEpisodeNumStates());
+  Write(l, "extreme_counters", 4, Encode(ExtremeCounterBeat()));
   // agent: 0 BAYES_UNCERTAINTY, 1 SIM_OBSERVATION_BATCH.
   const fs::path a = root / "agent";
   Write(a, "reply", 0, Encode(s::Reply()));
@@ -87,5 +99,6 @@ int main(int argc, char** argv) {
   // launcher: HEARTBEAT for one of five services.
   const fs::path h = root / "launcher";
   Write(h, "heartbeat", 0, Encode(s::Heartbeat()));
+  Write(h, "extreme_counters", 0, Encode(ExtremeCounterBeat()));
   return 0;
 }

@@ -44,12 +44,6 @@ int64_t Counter(const heartbeat_t& b, const std::string& name) {
 
 TEST(BayesRestartNetnsTest, KilledServiceRegainsTheEpisodesItHad) {
   BDRL_SKIP_WITHOUT_NETNS();
-  // Fails on an idle machine: bdrl-agent's heartbeat thread receives the heartbeats of the sim,
-  // the logger and its own, but none of bdrl-uncertainty's (710-728 bytes, seen by this test's
-  // bus, the launcher and the logger), so it never sees the new pid and re-sends nothing.
-  // Reported as a skip until that is found; docs/reliability.md says the regain does not work.
-  GTEST_SKIP() << "known failure: bdrl-agent does not receive bdrl-uncertainty's heartbeats "
-                  "on its heartbeat thread, so a restart is not noticed";
   const std::string runs = ::testing::TempDir() + "/bayes_restart_netns_runs";
   const std::string run = "bayes_restart";
   std::filesystem::remove_all(runs);

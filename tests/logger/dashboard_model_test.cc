@@ -3,6 +3,8 @@
 // text layout at 80x24 and on a bigger screen.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "logger/dashboard_layout.h"
 #include "logger/dashboard_model.h"
 #include "logger/run_filter.h"
@@ -44,6 +46,19 @@ TEST(DashboardModelTest, HeartbeatsMakeTheHealthTableWithErrorSums) {
   EXPECT_TRUE(IsErrorCounter("oversized"));
   EXPECT_TRUE(IsErrorCounter("not_reset"));
   EXPECT_FALSE(IsErrorCounter("resets"));
+}
+
+TEST(DashboardModelTest, ErrorSumsOfForgedCountersSaturateInsteadOfOverflowing) {
+  DashboardModel model;
+  const int64_t big = std::numeric_limits<int64_t>::max() - 5;
+  model.OnHeartbeat(Beat("bdrl-sim", "main", "", 0,
+                         {{"decode_error", big}, {"bad_action", big}, {"stale_seq", -7}}),
+                    1.0);
+  const auto rows = model.Services(1.0);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].errors, std::numeric_limits<int64_t>::max());
+  model.OnHeartbeat(Beat("bdrl-sim", "main", "", 0, {{"decode_error", 2}, {"stale_seq", -7}}), 2.0);
+  EXPECT_EQ(model.Services(2.0)[0].errors, 2);  // a negative counter adds nothing
 }
 
 TEST(DashboardModelTest, ANewPidOnARowCountsAsARestart) {

@@ -87,6 +87,39 @@ TEST(UncertaintyServerTest, RepliesStayInTheActionSpaceWhateverTheRequestHolds) 
   EXPECT_EQ(reply.action[1], request.policy_action[1]);
 }
 
+// Found by the fuzzer too: finite but huge state values (3e38) overflowed the network's
+// activations, and the Bayesian action executed was NaN. States are clamped to the normaliser's
+// range, so a warm server's replies stay finite.
+TEST(UncertaintyServerTest, HugeStatesGiveFiniteActionsAndUncertainties) {
+  UncertaintyServerConfig config = SmallConfig();
+  config.selector.advantage_margin = 0.0f;  // permissive: the network's actions are executed
+  config.selector.tau_start = config.selector.tau_end = 1.0f;
+  UncertaintyServer server(config);
+  Feed(server, 2, 4);
+  server.Train();
+  ASSERT_TRUE(server.warm());
+  uncertainty_request_t request = synthetic::MakeRequest("run", 1, 3, kState);
+  for (auto& row : request.state) {
+    for (size_t j = 0; j < row.size(); ++j) row[j] = (j % 2 == 0 ? 3e38f : -3e38f);
+  }
+  int bayes = 0;
+  for (int i = 0; i < 20; ++i, ++request.seq) {
+    const uncertainty_reply_t reply = Ask(server, request);
+    ASSERT_EQ(reply.status, uncertainty_reply_t::STATUS_OK);
+    for (size_t e = 0; e < 3; ++e) {
+      for (float a : reply.action[e]) {
+        ASSERT_TRUE(std::isfinite(a) && std::fabs(a) <= 1.0f) << a;
+      }
+      EXPECT_TRUE(std::isfinite(reply.u_model[e]));
+      EXPECT_TRUE(std::isfinite(reply.u_aleatoric[e]));
+      EXPECT_TRUE(std::isfinite(reply.u_reward[e]));
+      bayes += reply.source[e] == uncertainty_reply_t::SOURCE_BAYES;
+    }
+  }
+  EXPECT_GT(bayes, 0);  // the network's actions were among those checked
+  EXPECT_EQ(server.counters().Get("bad_network_action"), 0);
+}
+
 TEST(UncertaintyServerTest, WarmUpReturnsThePolicyActionThenTheSelectorActs) {
   // A permissive selector (no margin, hot chain), so that the barely trained network's
   // proposals are sometimes executed; the default is conservative (docs/method.md).
