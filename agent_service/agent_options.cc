@@ -1,6 +1,7 @@
 #include "agent_service/agent_options.h"
 
 #include <cctype>
+#include <cmath>
 
 namespace bdrl::agent {
 namespace {
@@ -68,7 +69,13 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("bayes_exploration", &t.bayes_exploration,
         "replaced: the selector sees the policy's exploring action and may replace it; kept: it "
         "chooses between the policy's mean action and the network's, and the policy's own noise "
-        "and random actions are added to whichever runs (off-policy algorithms)");
+        "and random actions are added to whichever runs (off-policy algorithms); policy: the "
+        "policy's action always runs in training, the selector is asked for the uncertainties");
+  s.Add("bayes_bonus", &t.bayes_bonus,
+        "exploration bonus: weight of the step's normalised U_model in the replayed reward "
+        "min(0, r + w b_t) (off-policy, Bayes on; 0: off)");
+  s.Add("bayes_bonus_episodes", &t.bayes_bonus_episodes,
+        "training episodes over which the bonus weight decays linearly to 0");
   s.Add("bayes_eval", &t.bayes_eval,
         "evaluation episodes of a Bayes run: selector (the mechanism's choice) or policy (the "
         "policy alone)");
@@ -160,10 +167,15 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(o.ppo.rollout_batches >= 1 && o.ppo.rollout_batches <= 4096, "ppo.rollout_batches",
           "must be in 1..4096");
   const std::string& explore = o.trainer.bayes_exploration;
-  require(explore == "replaced" || explore == "kept", "bayes_exploration",
-          "must be replaced or kept");
-  require(explore == "replaced" || a != "ppo", "bayes_exploration",
+  require(explore == "replaced" || explore == "kept" || explore == "policy", "bayes_exploration",
+          "must be replaced, kept or policy");
+  require(explore != "kept" || a != "ppo", "bayes_exploration",
           "kept needs an off-policy algorithm's mean action");
+  const double bonus = o.trainer.bayes_bonus;
+  require(std::isfinite(bonus) && bonus >= 0 && bonus <= 1, "bayes_bonus", "must be in [0, 1]");
+  require(bonus == 0 || o.trainer.bayes, "bayes_bonus", "needs bayes on (it uses U_model)");
+  require(bonus == 0 || a != "ppo", "bayes_bonus", "needs an off-policy algorithm's replay");
+  require(o.trainer.bayes_bonus_episodes >= 1, "bayes_bonus_episodes", "must be >= 1");
   require(o.trainer.bayes_eval == "selector" || o.trainer.bayes_eval == "policy", "bayes_eval",
           "must be selector or policy");
   require(o.trainer.grasp_start >= 0 && o.trainer.grasp_start <= 1, "grasp_start",

@@ -44,6 +44,7 @@ Trainer::Trainer(TrainerConfig config, VectorEnv& env, std::unique_ptr<Learner> 
       start_s_(MonotonicSeconds()) {
   if (learner_ == nullptr) throw std::invalid_argument("Trainer needs a learner");
   kept_exploration_ = config_.bayes_exploration == "kept";
+  policy_exploration_ = config_.bayes_exploration == "policy";
   eval_policy_ = config_.bayes_eval == "policy";
 }
 
@@ -172,10 +173,16 @@ void Trainer::Route(bool evaluation, int t, EpisodeBatch* b) {
   if (kept) actions_ = mean_;  // the selector chooses between mu and the network's action
   bool replaced =
       router_.Route(inputs_.data(), n, evaluation, episodes_done_, learner_->critic(), &actions_);
+  const bool policy_only = policy_exploration_ && !evaluation;
+  if (policy_only && replaced) {
+    actions_ = policy_;  // the uncertainties are kept, the selector's choice is not
+    router_.SetExecuted(actions_);
+    replaced = false;
+  }
   const rl::Selection& selection = router_.selection();
   for (int i = 0; i < n; ++i) {
     const size_t cell = static_cast<size_t>(i * b->steps + t), e = static_cast<size_t>(i);
-    b->source[cell] = selection.source[e];
+    b->source[cell] = policy_only ? rl::kSourcePolicy : selection.source[e];
     b->u_model[cell] = selection.u_model[e];
     b->u_aleatoric[cell] = selection.u_aleatoric[e];
     b->u_reward[cell] = selection.u_reward[e];

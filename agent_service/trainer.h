@@ -54,8 +54,17 @@ struct TrainerConfig {
   // How the selector meets exploration (DDPG, TD3, SAC). "replaced": it is asked about the
   // policy's exploring action a_pi and may replace it. "kept": it chooses between the policy's
   // mean action mu and the network's, and the policy's own perturbation a_pi - mu is added to
-  // a Bayesian choice; a uniform random action (random_eps) always runs as drawn.
+  // a Bayesian choice; a uniform random action (random_eps) always runs as drawn. "policy": the
+  // policy's action always runs in training (the selector is asked only for the uncertainties,
+  // as bayes_bonus needs them).
   std::string bayes_exploration = "replaced";
+  // Exploration bonus from the Bayesian network's model uncertainty (off-policy, Bayes on).
+  // Each training step's U_model (Eq. 8) over the running mean of U_model, capped at 2 and
+  // halved, is the step's b_t in [0, 1], kept in the replay; a sampled reward becomes
+  // min(0, r + beta_e b_t) with beta_e = bayes_bonus * max(0, 1 - e / bayes_bonus_episodes) at
+  // training episode e. 0: off.
+  double bayes_bonus = 0.0;
+  int bayes_bonus_episodes = 1000;
   // Evaluation episodes of a Bayes run: "selector" (the mechanism's choice) or "policy" (the
   // policy alone, the selector not asked).
   std::string bayes_eval = "selector";
@@ -192,6 +201,7 @@ class Trainer {
   std::unique_ptr<EpisodeBatch> batch_;
   std::vector<float> inputs_, scratch_obs_, actions_;
   bool kept_exploration_ = false, eval_policy_ = false;  // bayes_exploration, bayes_eval
+  bool policy_exploration_ = false;                      // bayes_exploration "policy"
   std::vector<float> policy_, mean_;                     // a_pi and mu of the step being routed
   std::vector<int8_t> step_source_;                      // the routed step's sources
   std::vector<float> diag_inputs_, diag_actions_, diag_q_, diag_ref_q_;

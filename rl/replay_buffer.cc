@@ -82,6 +82,11 @@ void EpisodeReplayBuffer::set_energy_priority(const EnergyPriority& p) {
   }
 }
 
+void EpisodeReplayBuffer::enable_bonus() {
+  if (size_ > 0) throw std::logic_error("EpisodeReplayBuffer::enable_bonus after a Store");
+  bonus_.assign(static_cast<size_t>(capacity_) * static_cast<size_t>(num_steps_), 0.0f);
+}
+
 void EpisodeReplayBuffer::Clear() {
   head_ = size_ = 0;
   std::fill(energy_.begin(), energy_.end(), 0.0);
@@ -120,7 +125,8 @@ void EpisodeReplayBuffer::Store(const Episode& e) {
   if (e.num_steps != num_steps_ || e.obs.size() != states * static_cast<size_t>(obs_dim_) ||
       e.achieved.size() != states * static_cast<size_t>(goal_dim_) ||
       e.goal.size() != static_cast<size_t>(goal_dim_) ||
-      e.action.size() != static_cast<size_t>(num_steps_ * action_dim_)) {
+      e.action.size() != static_cast<size_t>(num_steps_ * action_dim_) ||
+      (!e.bonus.empty() && e.bonus.size() != static_cast<size_t>(num_steps_))) {
     throw std::invalid_argument("EpisodeReplayBuffer::Store: episode of " +
                                 std::to_string(e.num_steps) + " steps has the wrong sizes");
   }
@@ -131,6 +137,15 @@ void EpisodeReplayBuffer::Store(const Episode& e) {
   std::copy(e.goal.begin(), e.goal.end(), goal_.begin() + static_cast<long>(s * e.goal.size()));
   std::copy(e.action.begin(), e.action.end(),
             action_.begin() + static_cast<long>(s * e.action.size()));
+  if (has_bonus()) {
+    const auto first = bonus_.begin() + static_cast<long>(s * static_cast<size_t>(num_steps_));
+    if (e.bonus.empty()) {
+      std::fill_n(first, num_steps_, 0.0f);
+    } else {
+      std::transform(e.bonus.begin(), e.bonus.end(), first,
+                     [](float b) { return std::isfinite(b) ? std::clamp(b, 0.0f, 1.0f) : 0.0f; });
+    }
+  }
   SetEnergy(head_, TrajectoryEnergy(e.achieved.data(), num_steps_ + 1, goal_dim_, priority_.clip,
                                     priority_.dt));
   head_ = (head_ + 1) % capacity_;
@@ -173,8 +188,11 @@ void EpisodeReplayBuffer::Sample(int batch_size, double future_p, std::mt19937_6
   out->action.resize(n * ad);
   out->reward.resize(n);
   next_achieved_.resize(n * gd);  // ag_{t+1} of each row, for the reward
+  const bool bonus = has_bonus() && bonus_scale_ != 0.0f;
+  if (bonus) row_bonus_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const DrawnTransition d = Draw(future_p, rng);
+    if (bonus) row_bonus_[i] = bonus_[static_cast<size_t>(d.slot * num_steps_ + d.t)];
     const float* obs = obs_row(d.slot, d.t);
     std::memcpy(&out->obs[i * od], obs, sizeof(float) * od);
     std::memcpy(&out->next_obs[i * od], obs + obs_dim_, sizeof(float) * od);
@@ -184,6 +202,10 @@ void EpisodeReplayBuffer::Sample(int batch_size, double future_p, std::mt19937_6
     std::memcpy(&out->goal[i * gd], goal_of(d), sizeof(float) * gd);
   }
   reward_(next_achieved_.data(), out->goal.data(), batch_size, goal_dim_, out->reward.data());
+  if (!bonus) return;
+  for (size_t i = 0; i < n; ++i) {
+    out->reward[i] = std::min(0.0f, out->reward[i] + bonus_scale_ * row_bonus_[i]);
+  }
 }
 
 void EpisodeReplayBuffer::RelabelledInputs(const Episode& e, double future_p, std::mt19937_64& rng,
@@ -214,6 +236,7 @@ Episode EpisodeReplayBuffer::GetEpisode(int i) const {
   e.achieved = slice(achieved_, slot, states * static_cast<size_t>(goal_dim_));
   e.goal = slice(goal_, slot, static_cast<size_t>(goal_dim_));
   e.action = slice(action_, slot, static_cast<size_t>(num_steps_ * action_dim_));
+  if (has_bonus()) e.bonus = slice(bonus_, slot, static_cast<size_t>(num_steps_));
   return e;
 }
 

@@ -3,6 +3,9 @@
 // ag_{t+1}..ag_T, the achieved goals *after* the action (never ag_t), chosen with probability
 // future_p = 1 - 1/(1+k) (0.8 for k = 4); the reward is recomputed from ag_{t+1}.
 // The 50-step limit is a truncation, never a terminal: batches carry no done flags.
+// Optionally each step carries an exploration bonus b_t in [0, 1] (enable_bonus), and a sampled
+// reward becomes min(0, r + scale * b_t) (set_bonus_scale): an intrinsic reward on the failing
+// steps that leaves the rewards in [-1, 0], so the critics' target clip still holds.
 // Optionally a fraction of the episodes is drawn in proportion to their trajectory energy
 // (Zhao & Tresp 2018, "Energy-Based Hindsight Experience Prioritization"): episodes in which the
 // achieved goal (the object) was set in motion or lifted, the rare informative ones on Push,
@@ -25,6 +28,7 @@ struct Episode {
   std::vector<float> achieved;  // (T+1) x goal_dim
   std::vector<float> goal;      // goal_dim (the episode's desired goal)
   std::vector<float> action;    // T x action_dim
+  std::vector<float> bonus;     // T exploration bonuses in [0, 1]; empty: none (zeros)
 };
 
 // Sampled transitions; rows are aligned.
@@ -76,6 +80,13 @@ class EpisodeReplayBuffer {
   // are recomputed with the new clip and dt.
   void set_energy_priority(const EnergyPriority& p);
   double episode_energy(int i) const { return energy_[static_cast<size_t>(Slot(i))]; }
+  // Keeps a bonus per step from now on (before the first Store); episodes stored without one
+  // get zeros.
+  void enable_bonus();
+  bool has_bonus() const { return !bonus_.empty(); }
+  // The weight of the stored bonuses in the rewards Sample returns; 0 (the default) adds none.
+  void set_bonus_scale(float scale) { bonus_scale_ = scale; }
+  float bonus_scale() const { return bonus_scale_; }
   // future_p = 0 turns HER off. Allocation-free once `out` has held a batch this large.
   void Sample(int batch_size, double future_p, std::mt19937_64& rng, TransitionBatch* out) const;
   // T relabelled (obs, goal) rows of one episode, for the normalisers (baselines updates its
@@ -129,7 +140,9 @@ class EpisodeReplayBuffer {
   RewardFunction reward_;
   int head_ = 0, size_ = 0;
   std::vector<float> obs_, achieved_, goal_, action_;
-  mutable std::vector<float> next_achieved_;  // Sample() scratch
+  std::vector<float> bonus_;  // capacity x T when enabled, else empty
+  float bonus_scale_ = 0.0f;
+  mutable std::vector<float> next_achieved_, row_bonus_;  // Sample() scratch
   EnergyPriority priority_;
   std::vector<double> energy_, energy_tree_;  // per slot; Fenwick sums (1-based)
 };

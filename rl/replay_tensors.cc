@@ -7,6 +7,11 @@ void ReplayTensors::Resize(int episodes, const EpisodeReplayBuffer& b) {
   achieved.resize(episodes, (b.num_steps() + 1) * b.goal_dim());
   goal.resize(episodes, b.goal_dim());
   action.resize(episodes, b.num_steps() * b.action_dim());
+  if (b.has_bonus()) {
+    bonus.resize(episodes, b.num_steps());
+  } else {
+    bonus = nn::Matrix();
+  }
 }
 
 void ReplayTensors::Fill(const EpisodeReplayBuffer& b) {
@@ -17,6 +22,7 @@ void ReplayTensors::Fill(const EpisodeReplayBuffer& b) {
     achieved.row(i) = nn::ConstMatrixMap(e.achieved.data(), 1, achieved.cols());
     goal.row(i) = nn::ConstMatrixMap(e.goal.data(), 1, goal.cols());
     action.row(i) = nn::ConstMatrixMap(e.action.data(), 1, action.cols());
+    if (b.has_bonus()) bonus.row(i) = nn::ConstMatrixMap(e.bonus.data(), 1, bonus.cols());
   }
 }
 
@@ -33,6 +39,7 @@ void ReplayTensors::StoreInto(EpisodeReplayBuffer* b) const {
     e.achieved = row(achieved, i);
     e.goal = row(goal, i);
     e.action = row(action, i);
+    if (bonus.rows() == obs.rows() && bonus.cols() > 0) e.bonus = row(bonus, i);
     b->Store(e);
   }
 }
@@ -42,6 +49,7 @@ void ReplayTensors::Release() {
   achieved = nn::Matrix();
   goal = nn::Matrix();
   action = nn::Matrix();
+  bonus = nn::Matrix();
 }
 
 void ReplayTensors::Append(std::vector<nn::NamedTensor>* tensors, const std::string& prefix) {
@@ -49,6 +57,7 @@ void ReplayTensors::Append(std::vector<nn::NamedTensor>* tensors, const std::str
   tensors->push_back({prefix + "achieved", &achieved});
   tensors->push_back({prefix + "goal", &goal});
   tensors->push_back({prefix + "action", &action});
+  if (bonus.cols() > 0) tensors->push_back({prefix + "bonus", &bonus});
 }
 
 }  // namespace bdrl::rl

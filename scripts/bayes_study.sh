@@ -48,6 +48,8 @@ variant_sets() {  # variant -> the --set arguments of its runs
     policy) echo "--set uncertainty.action_target=policy" ;;
     thompson) echo "--set uncertainty.selector=thompson" ;;
     thompson_kept) echo "--set uncertainty.selector=thompson --set bayes_exploration=kept" ;;
+    bonus) echo "--set bayes_exploration=policy --set bayes_bonus=0.3 --set bayes_eval=policy" ;;
+    bonus_select) echo "--set bayes_bonus=0.3 --set critic_gate=all" ;;
     *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
   esac
 }

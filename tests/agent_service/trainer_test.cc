@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -695,6 +696,79 @@ TEST(TrainerTest, KeptExplorationNeverReplacesRandomActions) {
   for (const auto& s : rec.summaries) EXPECT_EQ(s.bayes_action_fraction, 0.0);
 }
 
+// A selector whose U_model varies with the state (0.1 + |first input|), so that the bonus
+// differs from step to step; it replaces every action with 0.25.
+struct VaryingUncertaintySelector : FixedSelector {
+  bool Select(const float* inputs, const float* prev, const float* policy, int n, int in, int ad,
+              bool evaluation, int64_t episode, rl::Selection* out) override {
+    FixedSelector::Select(inputs, prev, policy, n, in, ad, evaluation, episode, out);
+    for (int i = 0; i < n; ++i) {
+      out->u_model[static_cast<size_t>(i)] = 0.1f + std::fabs(inputs[i * in]);
+    }
+    return true;
+  }
+};
+
+// bayes_exploration: policy. The selector is asked (its uncertainties are recorded) but the
+// policy's action runs: the run is the one without a selector, with the uncertainties added.
+TEST(TrainerTest, PolicyExplorationRunsThePolicyAndKeepsTheUncertainties) {
+  PointMassEnv env_plain({}), env_policy({});
+  auto plain = MakeTrainer(env_plain, nullptr);
+  TrainerConfig config = SmallConfig();
+  config.bayes_exploration = "policy";
+  Recorder rec;
+  auto routed = MakeTrainer(env_policy, &rec, config);
+  FixedSelector selector;
+  selector.replace = true;  // it would execute 0.25 everywhere
+  routed->set_action_selector(&selector);
+  plain->Train(4);
+  routed->Train(4);
+  EXPECT_GT(selector.calls, 0);
+  EXPECT_EQ(plain->returns(), routed->returns());
+  ASSERT_FALSE(rec.data.empty());
+  for (const auto& d : rec.data) {
+    for (int t = 0; t < d.num_steps; ++t) {
+      EXPECT_EQ(d.source[static_cast<size_t>(t)], rl::kSourcePolicy);
+      EXPECT_EQ(d.u_model[static_cast<size_t>(t)], 0.5f);
+    }
+  }
+  for (const auto& s : rec.summaries) EXPECT_EQ(s.bayes_action_fraction, 0.0);
+}
+
+// bayes_bonus: the replayed rewards get the normalised U_model, so training changes; the bonus
+// and its running mean are in the checkpoint, so a resumed run continues bit for bit.
+TEST(TrainerTest, BayesBonusChangesTrainingAndResumesBitForBit) {
+  const std::string path = ::testing::TempDir() + "/trainer_bonus.bnn";
+  TrainerConfig config = SmallConfig();
+  config.bayes_exploration = "policy";
+  PointMassEnv env_none({}), env_a({}), env_b({});
+  VaryingUncertaintySelector s_none, s_a, s_b;
+  auto none = MakeTrainer(env_none, nullptr, config);
+  none->set_action_selector(&s_none);
+  config.bayes_bonus = 0.5;
+  config.bayes_bonus_episodes = 40;
+  auto a = MakeTrainer(env_a, nullptr, config);
+  a->set_action_selector(&s_a);
+  none->Train(8);
+  a->Train(4);
+  a->SaveCheckpoint(path);
+  const auto tensors = nn::ReadTensorInfo(path);
+  EXPECT_NE(nn::FindTensor(tensors, "replay.bonus"), nullptr);
+  EXPECT_NE(nn::FindTensor(tensors, "bonus.u_stats"), nullptr);
+  a->Train(4);
+  EXPECT_NE(a->returns(), none->returns());  // the bonus moved the critic, so the policy
+  auto b = MakeTrainer(env_b, nullptr, config);
+  b->set_action_selector(&s_b);
+  b->LoadCheckpoint(path);
+  b->Train(4);
+  EXPECT_EQ(b->returns(), a->returns());
+  // A run without the bonus has neither entry.
+  none->SaveCheckpoint(path);
+  const auto plain_tensors = nn::ReadTensorInfo(path);
+  EXPECT_EQ(nn::FindTensor(plain_tensors, "replay.bonus"), nullptr);
+  EXPECT_EQ(nn::FindTensor(plain_tensors, "bonus.u_stats"), nullptr);
+}
+
 // bayes_eval: policy tests the policy alone: the selector is not asked in evaluation episodes.
 TEST(TrainerTest, PolicyEvaluationDoesNotAskTheSelector) {
   for (const std::string mode : {"selector", "policy"}) {
@@ -796,6 +870,24 @@ std::string ValidationMessage(const std::vector<std::string>& assignments) {
     return std::string(e.what());
   }
   return std::string();
+}
+
+TEST(AgentOptionsTest, BayesBonusNeedsBayesAnOffPolicyAlgorithmAndAWeightInZeroOne) {
+  EXPECT_EQ(ValidationMessage({"bayes=true", "bayes_bonus=0.3", "bayes_exploration=policy"}), "");
+  EXPECT_NE(ValidationMessage({"bayes_bonus=0.3"}).find("'bayes_bonus'"), std::string::npos);
+  EXPECT_NE(ValidationMessage({"bayes=true", "bayes_bonus=1.5"}).find("'bayes_bonus'"),
+            std::string::npos);
+  EXPECT_NE(ValidationMessage({"bayes=true", "bayes_bonus=-0.1"}).find("'bayes_bonus'"),
+            std::string::npos);
+  EXPECT_NE(
+      ValidationMessage({"bayes=true", "algorithm=ppo", "bayes_bonus=0.3"}).find("'bayes_bonus'"),
+      std::string::npos);
+  EXPECT_NE(ValidationMessage({"bayes=true", "bayes_bonus=0.3", "bayes_bonus_episodes=0"})
+                .find("'bayes_bonus_episodes'"),
+            std::string::npos);
+  EXPECT_NE(ValidationMessage({"bayes_exploration=sometimes"}).find("'bayes_exploration'"),
+            std::string::npos);
+  EXPECT_EQ(ValidationMessage({"algorithm=ppo", "bayes_exploration=policy"}), "");
 }
 
 TEST(AgentOptionsTest, GraspStartNeedsPickAndPlaceAndAShare) {

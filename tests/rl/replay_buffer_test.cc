@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -222,6 +223,55 @@ TEST(NormalizerTest, MatchesMeanStdWithFloorAndClips) {
   copy.SetState(norm.State());
   EXPECT_EQ(copy.mean(), norm.mean());
   EXPECT_THROW(copy.SetState({1.0}), std::invalid_argument);
+}
+
+// The exploration bonus: a sampled reward is min(0, r + scale b_t) with b_t of the drawn step;
+// at scale 0 the batches are those of a buffer without bonuses, draw for draw.
+TEST(ReplayBufferTest, BonusRaisesFailingRewardsOnlyAndScaleZeroChangesNothing) {
+  EpisodeReplayBuffer plain(1000, kT, 2, 3, 4), bonus(1000, kT, 2, 3, 4);
+  bonus.enable_bonus();
+  EXPECT_TRUE(bonus.has_bonus());
+  for (int id = 0; id < 3; ++id) {
+    Episode e = LineEpisode(id);
+    plain.Store(e);
+    for (int t = 0; t < kT; ++t) e.bonus.push_back(0.1f * static_cast<float>(t + id));
+    bonus.Store(e);
+  }
+  std::mt19937_64 rng_a(5), rng_b(5);
+  TransitionBatch a, b;
+  plain.Sample(256, 0.8, rng_a, &a);
+  bonus.Sample(256, 0.8, rng_b, &b);
+  ExpectSameBatch(a, b);  // scale 0
+  bonus.set_bonus_scale(0.5f);
+  std::mt19937_64 rng_c(5), rng_d(5);
+  plain.Sample(256, 0.8, rng_c, &a);
+  bonus.Sample(256, 0.8, rng_d, &b);
+  EXPECT_EQ(a.obs, b.obs);  // the same draws
+  int raised = 0;
+  for (int i = 0; i < 256; ++i) {
+    const float t = a.obs[static_cast<size_t>(2 * i)];
+    const float id = a.obs[static_cast<size_t>(2 * i + 1)] - 100.0f;
+    const float bt = 0.1f * (t + id);
+    if (a.reward[static_cast<size_t>(i)] == 0.0f) {
+      EXPECT_EQ(b.reward[static_cast<size_t>(i)], 0.0f);  // a success stays 0
+    } else {
+      EXPECT_FLOAT_EQ(b.reward[static_cast<size_t>(i)], -1.0f + 0.5f * bt);
+      raised += bt > 0.0f;
+    }
+  }
+  EXPECT_GT(raised, 50);
+  // Kept with the episode, clamped to [0, 1]; episodes stored without get zeros.
+  Episode odd = LineEpisode(9);
+  odd.bonus = {2.0f, -1.0f, std::nanf(""), 0.5f, 0.25f};
+  bonus.Store(odd);
+  bonus.Store(LineEpisode(10));
+  EXPECT_EQ(bonus.GetEpisode(3).bonus, (std::vector<float>{1.0f, 0.0f, 0.0f, 0.5f, 0.25f}));
+  EXPECT_EQ(bonus.GetEpisode(4).bonus, std::vector<float>(kT, 0.0f));
+  EXPECT_TRUE(plain.GetEpisode(0).bonus.empty());
+  Episode wrong = LineEpisode(11);
+  wrong.bonus = {0.5f};
+  EXPECT_THROW(bonus.Store(wrong), std::invalid_argument);
+  EXPECT_THROW(bonus.enable_bonus(), std::logic_error);  // only before the first Store
 }
 
 }  // namespace
