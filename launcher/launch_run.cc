@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -204,6 +205,26 @@ void RunController::OnHeartbeat(const heartbeat_t& b) {
   }
   book_.Add(b);
   sup_.MarkAlive(static_cast<pid_t>(b.pid), MonotonicSeconds());
+  if (child == render_) render_pid_ = b.pid;
+}
+
+int64_t RunController::RendererDone(int pid) const {
+  const auto* b = book_.Find("bdrl-render", pid);
+  if (b == nullptr) return 0;
+  return HeartbeatBook::Counter(*b, "episodes_rendered") +
+         HeartbeatBook::Counter(*b, "episodes_dropped") +
+         HeartbeatBook::Counter(*b, "render_error") +
+         HeartbeatBook::Counter(*b, "incomplete_episodes");
+}
+
+void RunController::OnRendererRestarted() {
+  const int64_t lost = std::max<int64_t>(0, recorded_ - render_base_ - RendererDone(render_pid_));
+  if (lost > 0) {
+    spdlog::warn("bdrl-render restarted: {} recorded episode(s) it had not rendered are lost",
+                 lost);
+  }
+  videos_lost_ += lost;
+  render_base_ = recorded_;
 }
 
 void RunController::AddServices() {
@@ -292,17 +313,19 @@ int RunController::RunAgent() {
 void RunController::DrainRenderer(int rc) {
   if (render_ == SIZE_MAX || rc != 0 || !settings_.record || !sup_.running(render_)) return;
   const double until = MonotonicSeconds() + options_.drain_timeout_s;
-  int64_t done = -1;
+  int64_t done = 0;
+  // What the running renderer owes: the episodes recorded since it started.
+  const auto owed = [this] { return recorded_ - render_base_; };
   while (MonotonicSeconds() < until && !StopRequested()) {
     Pump();
-    const auto* b = book_.Find("bdrl-render", sup_.pid(render_));
-    if (b == nullptr) continue;
-    done = HeartbeatBook::Counter(*b, "episodes_rendered") +
-           HeartbeatBook::Counter(*b, "episodes_dropped") +
-           HeartbeatBook::Counter(*b, "render_error");
-    if (done >= recorded_) break;
+    done = RendererDone(sup_.pid(render_));
+    if (done >= owed()) break;
   }
-  spdlog::info("bdrl-render: {} of {} recorded episodes done", done, recorded_);
+  const std::string lost = videos_lost_ > 0
+                               ? "; " + std::to_string(videos_lost_) +
+                                     " recorded before a restart of bdrl-render were lost with it"
+                               : "";
+  spdlog::info("bdrl-render: {} of {} recorded episodes done{}", done, owed(), lost);
 }
 
 bool RunController::CheckRecords(std::string* verdict) {
@@ -332,6 +355,12 @@ bool RunController::CheckRecords(std::string* verdict) {
 void RunController::Pump() {
   bus_->Handle(100);
   for (const auto& e : sup_.Poll(MonotonicSeconds())) {
+    if (e.index == agent_ && e.kind == Kind::kHung) {
+      spdlog::error(
+          "bdrl-agent sent no heartbeat for {:.0f} s: killed as hung (see {}); "
+          "bdrl-launch --resume {} continues from its last checkpoint",
+          sup_.spec(e.index).hang_timeout_s, sup_.spec(e.index).log_path, plan_.run_dir);
+    }
     if (e.index == agent_ || e.index == dash_) continue;
     const ServiceSpec& spec = sup_.spec(e.index);
     if (e.kind == Kind::kHung) {
@@ -343,6 +372,7 @@ void RunController::Pump() {
                    spec.restart_delay_s, spec.log_path);
     } else if (e.kind == Kind::kRestarted) {
       spdlog::warn("restarted {} (restart {}), pid {}", spec.name, e.restarts, sup_.pid(e.index));
+      if (e.index == render_) OnRendererRestarted();
     } else {
       spdlog::error("{} died ({}) and has used its {} restarts: stopping the run", spec.name,
                     DescribeStatus(e.status), spec.max_restarts);

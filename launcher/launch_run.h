@@ -91,7 +91,17 @@ class RunController {
   HeartbeatBook book_;
   HeartbeatGate gate_;
   double gate_logged_s_ = -1e300;
+  // A restart of bdrl-render: the episodes the dead one had not finished are lost with it.
+  void OnRendererRestarted();
+  // Episodes the renderer with this pid has finished (rendered, dropped, failed or found
+  // incomplete), by its newest beat; 0 before any.
+  int64_t RendererDone(int pid) const;
+
   int64_t recorded_ = 0;  // recorded episodes finished by the sims, for the render drain
+  // recorded_ when the running renderer started (what it owes is recorded_ - render_base_), the
+  // pid that beat last as bdrl-render, and the recorded episodes lost with dead renderers.
+  int64_t render_base_ = 0, videos_lost_ = 0;
+  int render_pid_ = 0;
   size_t agent_ = 0, dash_ = SIZE_MAX, render_ = SIZE_MAX;
   int gave_up_ = -1;
 };

@@ -136,7 +136,9 @@ RunPlan MakeRunPlan(const LaunchOptions& o, const RunSettings& s) {
         {Bin(o, "render_service/bdrl-render"), "--out-dir", s.runs_dir, "--run-id", id, "--nice",
          std::to_string(s.render.nice), "--max-queue", std::to_string(s.render.max_queue)}));
   }
-  plan.agent = service("bdrl-agent", "", {Bin(o, "agent_service/bdrl-agent")});
+  // The agent beats from a thread of its own, so a silent agent is a stopped or wedged one:
+  // killed as hung like the services (not restarted; the run resumes from its checkpoint).
+  plan.agent = service("bdrl-agent", "bdrl-agent", {Bin(o, "agent_service/bdrl-agent")});
   for (const auto& a : o.agent_args) plan.agent.argv.push_back(a);
   if (!HasOption(o.agent_args, "--sim-outage")) {
     char wait[32];

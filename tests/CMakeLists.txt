@@ -96,6 +96,7 @@ set(BDRL_LEARNING_TESTS
     integration_auth_netns_test 1200        # 400 + 300 s runs
     integration_sim_outage_netns_test 900   # three short launcher runs with sim outages
     integration_bayes_restart_netns_test 900  # one launcher run, the service killed and restarted
+    integration_fault_matrix_netns_test 900   # four short launcher runs, one fault each
     integration_two_hosts_veth 900)         # a 600 s agent run, then 60 s
 while(BDRL_LEARNING_TESTS)
   list(POP_FRONT BDRL_LEARNING_TESTS name timeout)

@@ -295,8 +295,9 @@ TEST(LauncherRunPlan, RestartBudgetDelayAndHangTimeoutReachEveryService) {
     EXPECT_FALSE(spec.heartbeat_service.empty()) << spec.name;
     EXPECT_EQ(spec.hang_timeout_s, 42.0) << spec.name;
   }
-  EXPECT_FALSE(plan.agent.restart);
-  EXPECT_EQ(plan.agent.hang_timeout_s, 0.0);
+  EXPECT_FALSE(plan.agent.restart);  // killed as hung, never restarted: the run resumes
+  EXPECT_EQ(plan.agent.heartbeat_service, "bdrl-agent");
+  EXPECT_EQ(plan.agent.hang_timeout_s, 42.0);
   EXPECT_FALSE(plan.dashboard.restart);
   EXPECT_EQ(plan.dashboard.hang_timeout_s, 0.0);
 }

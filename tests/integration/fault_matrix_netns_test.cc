@@ -1,0 +1,195 @@
+// The rows of the fault matrix (docs/reliability.md, "The fault matrix") that no other test
+// holds, each a short SAC FetchReach run (40 episodes, 2 envs) under bdrl-launch in a private
+// network namespace, with one fault at episode 6. Each row asserts the run's outcome and that
+// episodes.csv and the event log hold every completed episode exactly once:
+//  - bdrl-sim killed (SIGKILL): restarted by the launcher, the batch it held run again;
+//  - bdrl-uncertainty stopped (SIGSTOP) for 12 s, Bayes on: the agent waits out its lockstep
+//    timeout, acts with the policy meanwhile (counted as degraded steps), and the same service
+//    answers again once continued;
+//  - bdrl-render killed (SIGKILL) while recording: restarted; the episodes the dead one had not
+//    rendered are reported lost, and the new one renders every episode recorded after it came
+//    up (the final evaluation's at least), which is all the run's end waits for;
+//  - bdrl-render stopped and left stopped: killed as hung and restarted, the same way;
+//  - bdrl-agent stopped: killed as hung (the launcher exits 137 and names --resume), and the
+//    resumed run completes from the agent's checkpoint.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "support/launched_run.h"
+
+namespace bdrl {
+namespace {
+
+using testing::LaunchedRun;
+
+const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
+const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
+
+constexpr int kEpisodes = 40;
+constexpr int kEvalEpisodes = 2;                             // the final evaluation only
+constexpr int64_t kRecords = kEpisodes + kEvalEpisodes + 1;  // episodes and the result
+constexpr int kSteps = 50;                                   // FetchReach's horizon
+constexpr int kFaultAt = 6;                                  // training episode of the fault
+
+std::vector<std::string> RunArgs(std::vector<std::string> extra, int episodes = kEpisodes,
+                                 const std::string& updates_per_step = "0.05") {
+  std::vector<std::string> args{"--no-dashboard",
+                                "--progress",
+                                "5",
+                                "--config",
+                                kConfig,
+                                "--episodes",
+                                std::to_string(episodes),
+                                "--set",
+                                "eval_every=0",
+                                "--set",
+                                "eval_episodes=" + std::to_string(kEvalEpisodes),
+                                "--set",
+                                "checkpoint_every=0",
+                                "--set",
+                                "updates_per_step=" + updates_per_step,
+                                "--set",
+                                "batch_size=64"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+class FaultMatrixNetnsTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    BDRL_SKIP_WITHOUT_NETNS();
+    runs_ = ::testing::TempDir() + "/fault_matrix_netns_runs";
+  }
+  std::string runs_;
+};
+
+TEST_F(FaultMatrixNetnsTest, KilledSimIsRestartedAndItsBatchRunAgain) {
+  LaunchedRun run(runs_, "sim_killed");
+  run.Start(kLaunch, RunArgs({"--no-render"}));
+  ASSERT_TRUE(run.WaitForEpisode(kFaultAt));
+  const int sim = run.Pid("bdrl-sim");
+  ASSERT_GT(sim, 0);
+  ASSERT_EQ(kill(sim, SIGKILL), 0);
+  const int rc = run.WaitForExit();
+  EXPECT_EQ(rc, 0) << run.LaunchLog();
+  EXPECT_NE(run.LaunchLog().find("restarted bdrl-sim#0 (restart 1)"), std::string::npos);
+  EXPECT_EQ(run.PidCount("bdrl-sim"), 2u);
+  run.ExpectEveryEpisodeOnce(kEpisodes, kEvalEpisodes, kSteps, kRecords);
+  // The new sim held none of the batch's envs: their partial episodes were discarded and run
+  // again (none when the kill fell between two batches), and the summary counts them.
+  const auto summary = nlohmann::json::parse(testing::ReadFile(run.Dir() + "/summary.json"));
+  EXPECT_GE(summary.at("discarded_episodes").get<int64_t>(), 0);
+  EXPECT_LE(summary.at("discarded_episodes").get<int64_t>(), 2);
+}
+
+TEST_F(FaultMatrixNetnsTest, StoppedUncertaintyServiceDegradesToThePolicyAndAnswersAgain) {
+  LaunchedRun run(runs_, "uncertainty_stopped");
+  run.Start(kLaunch, RunArgs({"--no-render", "--set", "bayes=true"}));
+  ASSERT_TRUE(run.WaitForEpisode(kFaultAt));
+  const int service = run.Pid("bdrl-uncertainty");
+  ASSERT_GT(service, 0);
+  ASSERT_EQ(kill(service, SIGSTOP), 0);
+  // The agent waits bayes_lockstep_timeout_ms (10 s) for the step's reply, then acts with the
+  // policy at bayes_timeout_ms a step: its heartbeat counts the degraded steps.
+  const bool degraded =
+      run.HandleUntil([&] { return run.Counter("bdrl-agent", "bayes_degraded_steps") > 0; }, 60);
+  kill(service, SIGCONT);
+  ASSERT_TRUE(degraded);
+  const int rc = run.WaitForExit();
+  EXPECT_EQ(rc, 0) << run.LaunchLog();
+  EXPECT_EQ(run.PidCount("bdrl-uncertainty"), 1u);  // the same process, never restarted
+  run.ExpectEveryEpisodeOnce(kEpisodes, kEvalEpisodes, kSteps, kRecords);
+  const auto summary = nlohmann::json::parse(testing::ReadFile(run.Dir() + "/summary.json"));
+  EXPECT_EQ(summary.at("discarded_episodes").get<int64_t>(), 0);
+}
+
+// Render rows: a longer run (80 episodes, more updates), so that it goes on well after the
+// restart; every 10th batch of 2 episodes is recorded, and the final evaluation's 2 episodes.
+constexpr int kRenderEpisodes = 80;
+constexpr int64_t kRenderRecords = kRenderEpisodes + kEvalEpisodes + 1;
+
+std::vector<std::string> RenderArgs(std::vector<std::string> extra) {
+  std::vector<std::string> args =
+      RunArgs({"--set", "record_every=10", "--set", "record_eval=true"}, kRenderEpisodes, "0.3");
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+// The launcher's drain line, "bdrl-render: D of N recorded episodes done...": D and N.
+std::pair<int, int> DrainCounts(const std::string& log) {
+  const std::regex line("bdrl-render: (-?[0-9]+) of (-?[0-9]+) recorded episodes done");
+  std::smatch m;
+  if (!std::regex_search(log, m, line)) return {-1, -1};
+  return {std::stoi(m[1]), std::stoi(m[2])};
+}
+
+// The restarted renderer finished every episode recorded since it started (the drain did not
+// wait out its timeout for episodes that died with the old one), at least the evaluation's.
+void ExpectRestartedRendererCaughtUp(LaunchedRun& run) {
+  const auto [done, owed] = DrainCounts(run.LaunchLog());
+  EXPECT_EQ(done, owed) << run.LaunchLog();
+  EXPECT_GE(owed, kEvalEpisodes) << run.LaunchLog();
+  EXPECT_GE(run.Counter("bdrl-render", "episodes_rendered"), kEvalEpisodes);
+}
+
+TEST_F(FaultMatrixNetnsTest, KilledRenderIsRestartedAndTheRunCompletes) {
+  LaunchedRun run(runs_, "render_killed");
+  run.Start(kLaunch, RenderArgs({}));
+  ASSERT_TRUE(run.WaitForEpisode(kFaultAt));
+  const int render = run.Pid("bdrl-render");
+  ASSERT_GT(render, 0);
+  ASSERT_EQ(kill(render, SIGKILL), 0);
+  const int rc = run.WaitForExit();
+  EXPECT_EQ(rc, 0) << run.LaunchLog();
+  EXPECT_NE(run.LaunchLog().find("restarted bdrl-render (restart 1)"), std::string::npos)
+      << run.LaunchLog();
+  EXPECT_EQ(run.PidCount("bdrl-render"), 2u);
+  run.ExpectEveryEpisodeOnce(kRenderEpisodes, kEvalEpisodes, kSteps, kRenderRecords);
+  ExpectRestartedRendererCaughtUp(run);
+}
+
+TEST_F(FaultMatrixNetnsTest, StoppedRenderIsKilledAsHungAndRestarted) {
+  LaunchedRun run(runs_, "render_stopped");
+  run.Start(kLaunch, RenderArgs({"--hang-timeout", "6"}));
+  ASSERT_TRUE(run.WaitForEpisode(kFaultAt));
+  const int render = run.Pid("bdrl-render");
+  ASSERT_GT(render, 0);
+  ASSERT_EQ(kill(render, SIGSTOP), 0);
+  ASSERT_TRUE(run.HandleUntil([&] { return run.PidCount("bdrl-render") == 2; }, 60));
+  const int rc = run.WaitForExit();
+  EXPECT_EQ(rc, 0) << run.LaunchLog();
+  const std::string log = run.LaunchLog();
+  EXPECT_NE(log.find("bdrl-render sent no heartbeat for"), std::string::npos) << log;
+  EXPECT_NE(log.find("killed as hung"), std::string::npos) << log;
+  run.ExpectEveryEpisodeOnce(kRenderEpisodes, kEvalEpisodes, kSteps, kRenderRecords);
+  ExpectRestartedRendererCaughtUp(run);
+}
+
+TEST_F(FaultMatrixNetnsTest, StoppedAgentIsKilledAsHungAndTheRunResumes) {
+  LaunchedRun run(runs_, "agent_stopped");
+  run.Start(kLaunch, RunArgs({"--no-render", "--hang-timeout", "6", "--set", "checkpoint_every=10"},
+                             kEpisodes, "0.3"));
+  ASSERT_TRUE(run.WaitForEpisode(16));  // past the checkpoint at 10
+  const int agent = run.Pid("bdrl-agent");
+  ASSERT_GT(agent, 0);
+  ASSERT_EQ(kill(agent, SIGSTOP), 0);
+  EXPECT_EQ(run.WaitForExit(), 128 + SIGKILL);
+  const std::string log = run.LaunchLog();
+  EXPECT_NE(log.find("bdrl-agent sent no heartbeat for 6 s: killed as hung"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("bdrl-launch --resume " + run.Dir()), std::string::npos) << log;
+  // The resumed run completes from the checkpoint at 10, every episode once.
+  LaunchedRun resumed(runs_, "agent_stopped", /*keep=*/true);
+  resumed.Start(kLaunch, {"--no-dashboard", "--no-render", "--resume", run.Dir()});
+  EXPECT_EQ(resumed.WaitForExit(), 0) << resumed.LaunchLog();
+  resumed.ExpectEveryEpisodeOnce(kEpisodes, kEvalEpisodes, kSteps, kRecords);
+}
+
+}  // namespace
+}  // namespace bdrl

@@ -1,0 +1,144 @@
+// A whole run under bdrl-launch, watched from a multi-process test: the launcher as a child
+// process, an LCM bus that follows the run's heartbeats (every pid of each service, the newest
+// beat of each) and its training episodes, event-driven waits with timeouts, and the check that
+// every episode of the run is in episodes.csv exactly once.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bdrl/episode_summary_t.hpp"
+#include "bdrl/heartbeat_t.hpp"
+#include "common/clock.h"
+#include "common/lcm_bus.h"
+#include "logger/csv_writer.h"
+#include "support/child_process.h"
+#include "support/handle_until.h"
+#include "support/heartbeat_counter.h"
+
+namespace bdrl::testing {
+
+inline std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class LaunchedRun {
+ public:
+  // runs_dir: where the run folder goes (emptied first unless keep: a resume); run: its name.
+  LaunchedRun(std::string runs_dir, std::string run, bool keep = false)
+      : runs_(std::move(runs_dir)), run_(std::move(run)) {
+    if (!keep) std::filesystem::remove_all(runs_ + "/" + run_);
+    bus_ = std::make_unique<LcmBus>();
+    bus_->Subscribe<heartbeat_t>(
+        "HEARTBEAT",
+        [this](const std::string&, const heartbeat_t& b) {
+          if (b.run_id != run_) return;
+          pids_[b.service].insert(b.pid);
+          beats_[b.service] = b;
+        },
+        nullptr, 200);
+    bus_->Subscribe<episode_summary_t>(
+        "AGENT_EPISODE",
+        [this](const std::string&, const episode_summary_t& s) {
+          if (s.run_id == run_ && !s.evaluation) episode_ = std::max(episode_, s.episode);
+        },
+        nullptr, 1000);
+  }
+
+  // Starts bdrl-launch with args after the binary; the run name and runs_dir are added unless
+  // args resume a run (--resume DIR names both).
+  void Start(const std::string& launch, std::vector<std::string> args) {
+    std::vector<std::string> argv{launch};
+    if (std::find(args.begin(), args.end(), "--resume") == args.end()) {
+      argv.insert(argv.end(), {"--run-name", run_, "--set", "runs_dir=" + runs_});
+    }
+    argv.insert(argv.end(), args.begin(), args.end());
+    launcher_ = std::make_unique<ChildProcess>(argv);
+  }
+
+  template <typename Done>
+  bool HandleUntil(Done done, double timeout_s) {
+    return testing::HandleUntil(*bus_, done, timeout_s);
+  }
+  bool WaitForEpisode(int64_t episode, double timeout_s = 300.0) {
+    return HandleUntil([&] { return episode_ >= episode; }, timeout_s);
+  }
+  // The newest pid of a service that has beaten; -1 when none has.
+  int Pid(const std::string& service) const {
+    const auto it = pids_.find(service);
+    return it == pids_.end() || it->second.empty() ? -1 : *it->second.rbegin();
+  }
+  size_t PidCount(const std::string& service) const {
+    const auto it = pids_.find(service);
+    return it == pids_.end() ? 0 : it->second.size();
+  }
+  const heartbeat_t& Beat(const std::string& service) { return beats_[service]; }
+  int64_t Counter(const std::string& service, const std::string& name) {
+    return HeartbeatCounter(beats_[service], name);
+  }
+  // The launcher's exit code (128 + signal when killed); -1 when it did not end in time.
+  int WaitForExit(double timeout_s = 300.0) {
+    if (!HandleUntil([&] { return !launcher_->running(); }, timeout_s)) return -1;
+    const int status = launcher_->Stop();
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+
+  std::string Dir() const { return runs_ + "/" + run_; }
+  std::string LaunchLog() const { return ReadFile(Dir() + "/logs/launch.log"); }
+
+  // Training episodes 0..episodes-1 once each in episodes.csv, eval_episodes evaluation rows,
+  // every row a whole episode of `steps`, and the launcher's records check passed over
+  // `records` records.
+  void ExpectEveryEpisodeOnce(int episodes, int eval_episodes, int steps, int64_t records) {
+    const std::string log = LaunchLog();
+    EXPECT_NE(log.find("complete (summary.json written; " + std::to_string(records) +
+                       " records, each once in the CSVs and the event log"),
+              std::string::npos)
+        << log;
+    const std::vector<logger::CsvRow> rows = logger::ParseCsv(ReadFile(Dir() + "/episodes.csv"));
+    ASSERT_FALSE(rows.empty());
+    const auto& header = rows.front();
+    const auto col = [&](const std::string& name) {
+      return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+    };
+    const size_t episode = col("episode"), evaluation = col("evaluation"), length = col("length");
+    ASSERT_LT(episode, header.size());
+    ASSERT_LT(evaluation, header.size());
+    ASSERT_LT(length, header.size());
+    std::map<int64_t, int> training;
+    int evaluations = 0;
+    for (size_t i = 1; i < rows.size(); ++i) {
+      if (rows[i].at(evaluation) == "1") {
+        ++evaluations;
+      } else {
+        ++training[std::stoll(rows[i].at(episode))];
+      }
+      EXPECT_EQ(rows[i].at(length), std::to_string(steps));
+    }
+    EXPECT_EQ(training.size(), static_cast<size_t>(episodes));
+    for (int64_t k = 0; k < episodes; ++k) EXPECT_EQ(training[k], 1) << "episode " << k;
+    EXPECT_EQ(evaluations, eval_episodes);
+  }
+
+ private:
+  std::string runs_, run_;
+  std::unique_ptr<LcmBus> bus_;
+  std::unique_ptr<ChildProcess> launcher_;
+  std::map<std::string, std::set<int>> pids_;
+  std::map<std::string, heartbeat_t> beats_;
+  int64_t episode_ = -1;
+};
+
+}  // namespace bdrl::testing
