@@ -46,7 +46,10 @@ bool BayesResync::OnServiceBeat(int32_t pid, int64_t held, int64_t checkpointed,
   pid_ = pid;
   // What the service's newest checkpoint holds comes back with any restart: no longer kept.
   // Not while a re-send is under way, whose episodes may lie below it.
-  if (queue_.empty()) {
+  // A count beyond the episodes kept is not of this timeline (a service that loaded the state of
+  // the timeline a resumed agent abandoned, before it rolls back): nothing is dropped for it.
+  const bool stale = !kept_.empty() && checkpointed > kept_.back().episode + 1;
+  if (queue_.empty() && !stale) {
     while (!kept_.empty() && kept_.front().episode < checkpointed) {
       bytes_ -= kept_.front().bytes.size();
       kept_.pop_front();

@@ -27,10 +27,20 @@ HeartbeatGate::Verdict HeartbeatGate::Check(const heartbeat_t& beat, const std::
   } else if (it != last_.end()) {
     const Last& last = it->second;
     bool backwards = beat.seq <= last.seq || !(beat.uptime_s >= last.uptime_s);
+    // A service that rolled its state back (bdrl-uncertainty when the agent resumed from an
+    // older checkpoint) says so by raising this counter; that beat may lower the others.
+    const auto rolled = last.counters.find(kRollBackCounter);
+    bool rolled_back = false;
+    for (size_t i = 0; i < beat.counter_names.size() && i < beat.counter_values.size(); ++i) {
+      if (beat.counter_names[i] == kRollBackCounter) {
+        rolled_back = beat.counter_values[i] > (rolled == last.counters.end() ? 0 : rolled->second);
+      }
+    }
     for (size_t i = 0;
          !backwards && i < beat.counter_names.size() && i < beat.counter_values.size(); ++i) {
       const auto found = last.counters.find(beat.counter_names[i]);
-      backwards = found != last.counters.end() && beat.counter_values[i] < found->second;
+      backwards = found != last.counters.end() && beat.counter_values[i] < found->second &&
+                  (!rolled_back || beat.counter_names[i] == kRollBackCounter);
     }
     if (backwards) verdict = Verdict::kBackwards;
   }

@@ -3,7 +3,8 @@
 // heartbeat service is known, that service, and when nothing in it goes backwards against the
 // last accepted beat of that pid: seq rises, uptime and every named counter do not fall. With
 // message tags off this is all the launcher can check; it stops a forger who guesses or replays
-// a beat, not one who copies the newest beat and raises its seq (docs/reliability.md).
+// a beat, not one who copies the newest beat and raises its seq (docs/reliability.md). A beat
+// that raises rolled_back_episodes may lower other counters: the service rolled back.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +17,10 @@ namespace bdrl::launcher {
 
 class HeartbeatGate {
  public:
+  // A beat that raises this counter may lower the others (a declared rollback); it may not
+  // fall itself.
+  static constexpr const char* kRollBackCounter = "rolled_back_episodes";
+
   enum class Verdict { kAccepted, kWrongRun, kWrongService, kBackwards };
 
   // `service` is what the child's heartbeat must name ("" = any). Accepted beats become the new

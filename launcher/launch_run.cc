@@ -205,7 +205,12 @@ void RunController::OnHeartbeat(const heartbeat_t& b) {
   }
   book_.Add(b);
   sup_.MarkAlive(static_cast<pid_t>(b.pid), MonotonicSeconds());
-  if (child == render_) render_pid_ = b.pid;
+  if (child == render_) {
+    // A new renderer's first beat: it has subscribed, so what is recorded from now on is its
+    // own; what the old one had not finished is lost.
+    if (render_pid_ != 0 && b.pid != render_pid_) OnRendererRestarted(render_pid_);
+    render_pid_ = b.pid;
+  }
 }
 
 int64_t RunController::RendererDone(int pid) const {
@@ -217,8 +222,8 @@ int64_t RunController::RendererDone(int pid) const {
          HeartbeatBook::Counter(*b, "incomplete_episodes");
 }
 
-void RunController::OnRendererRestarted() {
-  const int64_t lost = std::max<int64_t>(0, recorded_ - render_base_ - RendererDone(render_pid_));
+void RunController::OnRendererRestarted(int old_pid) {
+  const int64_t lost = std::max<int64_t>(0, recorded_ - render_base_ - RendererDone(old_pid));
   if (lost > 0) {
     spdlog::warn("bdrl-render restarted: {} recorded episode(s) it had not rendered are lost",
                  lost);
@@ -372,7 +377,6 @@ void RunController::Pump() {
                    spec.restart_delay_s, spec.log_path);
     } else if (e.kind == Kind::kRestarted) {
       spdlog::warn("restarted {} (restart {}), pid {}", spec.name, e.restarts, sup_.pid(e.index));
-      if (e.index == render_) OnRendererRestarted();
     } else {
       spdlog::error("{} died ({}) and has used its {} restarts: stopping the run", spec.name,
                     DescribeStatus(e.status), spec.max_restarts);

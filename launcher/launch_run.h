@@ -91,8 +91,9 @@ class RunController {
   HeartbeatBook book_;
   HeartbeatGate gate_;
   double gate_logged_s_ = -1e300;
-  // A restart of bdrl-render: the episodes the dead one had not finished are lost with it.
-  void OnRendererRestarted();
+  // The first beat of a restarted bdrl-render: the episodes the one with old_pid had not
+  // finished are lost with it (and those recorded before the new one could subscribe).
+  void OnRendererRestarted(int old_pid);
   // Episodes the renderer with this pid has finished (rendered, dropped, failed or found
   // incomplete), by its newest beat; 0 before any.
   int64_t RendererDone(int pid) const;

@@ -87,6 +87,14 @@ void EpisodeReplayBuffer::enable_bonus() {
   bonus_.assign(static_cast<size_t>(capacity_) * static_cast<size_t>(num_steps_), 0.0f);
 }
 
+void EpisodeReplayBuffer::DropNewest(int k) {
+  for (int i = 0; i < k && size_ > 0; ++i) {
+    head_ = (head_ - 1 + capacity_) % capacity_;
+    SetEnergy(head_, 0.0);
+    --size_;
+  }
+}
+
 void EpisodeReplayBuffer::Clear() {
   head_ = size_ = 0;
   std::fill(energy_.begin(), energy_.end(), 0.0);

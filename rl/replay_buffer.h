@@ -102,6 +102,8 @@ class EpisodeReplayBuffer {
   int action_dim() const { return action_dim_; }
   // Stored episode i (0 = oldest kept), for checkpoints and tests.
   Episode GetEpisode(int i) const;
+  // Forgets the k newest episodes (all when k >= num_episodes()): a resumed run's rollback.
+  void DropNewest(int k);
   // Forgets every episode (the storage stays allocated). Storing the episodes of GetEpisode(0..)
   // in order afterwards gives a buffer that samples exactly as the original.
   void Clear();

@@ -33,6 +33,13 @@ BayesianTrainer::BayesianTrainer(BayesianNetwork& net, int obs_dim, int goal_dim
   if (config.batch_size < 1) throw std::invalid_argument("BayesianTrainer: batch_size < 1");
 }
 
+int BayesianTrainer::RollBack(int64_t episodes, int k) {
+  const int dropped = std::clamp(k, 0, replay_.num_episodes());
+  replay_.buffer().DropNewest(dropped);
+  episodes_ = episodes;
+  return dropped;
+}
+
 void BayesianTrainer::AddEpisode(const rl::Episode& e) {
   replay_.Store(e);
   // As the agent: the normalisers learn from a relabelled sample of the episode.

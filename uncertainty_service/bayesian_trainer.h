@@ -56,6 +56,10 @@ class BayesianTrainer {
 
   /// Stores the episode and updates the normalisers. @throws std::invalid_argument on sizes.
   void AddEpisode(const rl::Episode& episode);
+  /// Forgets the k newest episodes of the replay and counts `episodes` episodes from now on (a
+  /// resumed agent went back to its checkpoint). The normalisers keep what they learnt from the
+  /// dropped episodes, and the weights what they were trained on. Returns the episodes dropped.
+  int RollBack(int64_t episodes, int k);
   /// One Adam step on a HER batch from the replay (requires an episode).
   TrainStats Update();
   /// One Adam step on given rows: x = [s, a_prev] (B x in), executed actions (B x k), returns G.

@@ -141,7 +141,22 @@ void UncertaintyEndpoint::OnRequest(const uncertainty_request_t& request) {
 
 void UncertaintyEndpoint::OnEpisode(const episode_data_t& episode) {
   const std::string& run = server_.config().run_id;
-  if (run.empty() || episode.run_id == run) regained_.OnLive(episode.episode);
+  if (run.empty() || episode.run_id == run) {
+    // The first live episode below the count held: the agent resumed from a checkpoint older
+    // than this service's state, which holds the abandoned timeline's episodes from there on.
+    if (!live_seen_ && episode.episode < server_.episodes()) {
+      const int64_t held = server_.episodes();
+      const int dropped = server_.RollBackTo(episode.episode);
+      spdlog::warn(
+          "bdrl-uncertainty: the agent resumed at episode {} while {} were held: dropped the {} "
+          "newest from the replay (the abandoned timeline's)",
+          episode.episode, held, dropped);
+      // The checkpoint loaded held them too: a restart would bring back only the episodes below.
+      checkpointed_ = std::min<int64_t>(checkpointed_.load(), server_.episodes());
+    }
+    live_seen_ = true;
+    regained_.OnLive(episode.episode);
+  }
   if (lockstep_) {
     lockstep_->Offer(episode);
   } else {

@@ -82,6 +82,7 @@ class UncertaintyEndpoint {
   std::atomic<bool> stop_{false};
   std::thread training_;
   RegainedEpisodes regained_;             // serving thread
+  bool live_seen_ = false;                // serving thread: a live episode of the run came
   std::atomic<int64_t> checkpointed_{0};  // episodes in the newest checkpoint (saved or loaded)
   int held_counter_ = 0, checkpointed_counter_ = 0, regained_counter_ = 0;
   int64_t regained_logged_ = 0;  // regained_.taken() at the last log line

@@ -105,6 +105,7 @@ UncertaintyServer::UncertaintyServer(const UncertaintyServerConfig& config)
   ids_.mc_fallback = counters_.Register("mc_fallback");
   ids_.executed_fallback = counters_.Register("executed_fallback");
   ids_.bad_network_action = counters_.Register("bad_network_action");
+  ids_.rolled_back = counters_.Register("rolled_back_episodes");
 }
 
 bool UncertaintyServer::warm() const {
@@ -315,6 +316,16 @@ void UncertaintyServer::Answer(const uncertainty_request_t& request, bool active
     reply->mean_action[i].assign(mean, mean + k);
     reply->mean_advantage[i] = active ? est.mean_advantage : 0.0f;
   }
+}
+
+int UncertaintyServer::RollBackTo(int64_t first) {
+  std::lock_guard<std::mutex> lock(train_mutex_);
+  if (first < 0 || first >= episodes_) return 0;
+  // The replay holds the newest episodes in order; the ones from `first` on are its last ones.
+  const int dropped = trainer_.RollBack(first, static_cast<int>(episodes_ - first));
+  episodes_ = trainer_.episodes();
+  counters_.Add(ids_.rolled_back, dropped);
+  return dropped;
 }
 
 bool UncertaintyServer::AddEpisode(const episode_data_t& d, std::string* error) {

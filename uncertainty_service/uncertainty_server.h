@@ -118,6 +118,10 @@ class UncertaintyServer {
   CounterSet counters() const;
   int64_t requests() const { return counters().Get(ids_.requests); }
   int64_t episodes() const { return episodes_; }
+  /// The agent resumed at episode `first` below the episodes held: the replay forgets the
+  /// episodes from `first` on (those of the timeline it abandoned), counted as
+  /// rolled_back_episodes. Returns how many were dropped (0 when first >= episodes()).
+  int RollBackTo(int64_t first);
   int replay_episodes() const { return trainer_.replay().num_episodes(); }
   int64_t updates() const { return updates_done_; }
   const UncertaintyServerConfig& config() const { return config_; }
@@ -156,7 +160,7 @@ class UncertaintyServer {
   struct CounterIds {
     int requests, replies, duplicates, bad_request, decode_error, episodes_seen, updates,
         bad_episode, foreign, snapshots, bad_snapshot, stale_snapshot, foreign_snapshot,
-        mc_fallback, executed_fallback, bad_network_action;
+        mc_fallback, executed_fallback, bad_network_action, rolled_back;
   };
 
   void Answer(const uncertainty_request_t& request, bool active, uint64_t mask_stream,

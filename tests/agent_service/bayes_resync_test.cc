@@ -115,5 +115,16 @@ TEST(BayesResyncTest, TheByteBudgetDropsTheOldestAndCountsThem) {
   EXPECT_EQ(Indices(r.TakeResend(0.0)), (std::vector<int64_t>{2, 3, 4}));
 }
 
+// After a resume from episode 100 the service may still report the checkpoint of the timeline the
+// agent abandoned (111) until it rolls back: a count beyond the episodes kept drops nothing.
+TEST(BayesResyncTest, ACheckpointCountBeyondTheKeptEpisodesIsStale) {
+  BayesResync r;
+  for (int64_t e = 100; e < 104; ++e) r.Keep(e, Bytes(e), static_cast<double>(e));
+  EXPECT_FALSE(r.OnServiceBeat(100, 111, 111, 0.0));
+  EXPECT_EQ(r.kept(), 4u);  // 100-103 are in no checkpoint of this timeline
+  EXPECT_FALSE(r.OnServiceBeat(100, 104, 102, 0.0));  // rolled back, then checkpointed at 102
+  EXPECT_EQ(r.kept(), 2u);
+}
+
 }  // namespace
 }  // namespace bdrl::agent

@@ -11,7 +11,9 @@
 //    up (the final evaluation's at least), which is all the run's end waits for;
 //  - bdrl-render stopped and left stopped: killed as hung and restarted, the same way;
 //  - bdrl-agent stopped: killed as hung (the launcher exits 137 and names --resume), and the
-//    resumed run completes from the agent's checkpoint.
+//    resumed run completes from the agent's checkpoint;
+//  - bdrl-agent killed with Bayes on, then resumed: bdrl-uncertainty drops the abandoned
+//    timeline's episodes from its replay.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -133,7 +135,7 @@ std::pair<int, int> DrainCounts(const std::string& log) {
 // wait out its timeout for episodes that died with the old one), at least the evaluation's.
 void ExpectRestartedRendererCaughtUp(LaunchedRun& run) {
   const auto [done, owed] = DrainCounts(run.LaunchLog());
-  EXPECT_EQ(done, owed) << run.LaunchLog();
+  EXPECT_GE(done, owed) << run.LaunchLog();  // more when one came in before its first beat
   EXPECT_GE(owed, kEvalEpisodes) << run.LaunchLog();
   EXPECT_GE(run.Counter("bdrl-render", "episodes_rendered"), kEvalEpisodes);
 }
@@ -189,6 +191,44 @@ TEST_F(FaultMatrixNetnsTest, StoppedAgentIsKilledAsHungAndTheRunResumes) {
   resumed.Start(kLaunch, {"--no-dashboard", "--no-render", "--resume", run.Dir()});
   EXPECT_EQ(resumed.WaitForExit(), 0) << resumed.LaunchLog();
   resumed.ExpectEveryEpisodeOnce(kEpisodes, kEvalEpisodes, kSteps, kRecords);
+}
+
+// The agent killed with Bayes on, then resumed from its checkpoint at episode 10: bdrl-uncertainty
+// saved its state at the end of the killed run, with the episodes past 10 that the agent then
+// abandoned; at the resumed agent's first episode it drops them from its replay, so at the end it
+// holds the resumed timeline's episodes, not those plus the abandoned ones.
+TEST_F(FaultMatrixNetnsTest, KilledBayesAgentResumesAndTheServiceRollsBack) {
+  LaunchedRun run(runs_, "bayes_resumed");
+  run.Start(kLaunch, RunArgs({"--no-render", "--set", "bayes=true", "--set", "checkpoint_every=10"},
+                             kEpisodes, "0.3"));
+  ASSERT_TRUE(run.WaitForEpisode(16));  // past the checkpoint at 10
+  const int agent = run.Pid("bdrl-agent");
+  ASSERT_GT(agent, 0);
+  ASSERT_EQ(kill(agent, SIGKILL), 0);
+  EXPECT_EQ(run.WaitForExit(), 128 + SIGKILL);
+  const int64_t held = run.Counter("bdrl-uncertainty", "episodes_held");
+  ASSERT_GT(held, 10) << "the service held no episode past the checkpoint";
+  LaunchedRun resumed(runs_, "bayes_resumed", /*keep=*/true);
+  resumed.Start(kLaunch, {"--no-dashboard", "--no-render", "--resume", run.Dir()});
+  EXPECT_EQ(resumed.WaitForExit(), 0) << resumed.LaunchLog();
+  resumed.ExpectEveryEpisodeOnce(kEpisodes, kEvalEpisodes, kSteps, kRecords);
+  // The service saved at the end of the killed run, at least what its last beat showed.
+  const std::string log = testing::ReadFile(run.Dir() + "/logs/bdrl-uncertainty.log");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      log, m,
+      std::regex("the agent resumed at episode 10 while ([0-9]+) were held: dropped the ([0-9]+) "
+                 "newest")))
+      << log;
+  const int64_t saved = std::stoll(m[1]);
+  EXPECT_GE(saved, held);
+  EXPECT_EQ(std::stoll(m[2]), saved - 10);
+  EXPECT_EQ(resumed.Counter("bdrl-uncertainty", "rolled_back_episodes"), saved - 10);
+  // Every training episode of the resumed timeline at most once: 10 from the checkpoint, the
+  // rest live (the last batch may be cut by the run's end).
+  const int64_t end_held = resumed.Counter("bdrl-uncertainty", "episodes_held");
+  EXPECT_LE(end_held, kEpisodes);
+  EXPECT_GE(end_held, kEpisodes - 2);
 }
 
 }  // namespace

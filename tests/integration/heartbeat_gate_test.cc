@@ -56,5 +56,25 @@ TEST(HeartbeatGateTest, ARestartedChildStartsAfresh) {
   EXPECT_EQ(gate.Check(Beat(0, 0.0, 0), "run", "bdrl-sim"), Verdict::kAccepted);
 }
 
+// bdrl-uncertainty rolls its state back when the agent resumed from an older checkpoint: the beat
+// that raises rolled_back_episodes may lower its other counters; no other beat may, and the
+// rollback count itself never falls.
+TEST(HeartbeatGateTest, ADeclaredRollBackMayLowerCounters) {
+  const auto beat = [](int64_t seq, int64_t held, int64_t rolled) {
+    heartbeat_t b = Beat(seq, static_cast<double>(seq), held);
+    b.counter_names = {"episodes_held", "rolled_back_episodes"};
+    b.counter_values = {held, rolled};
+    b.num_counters = 2;
+    return b;
+  };
+  HeartbeatGate gate;
+  EXPECT_EQ(gate.Check(beat(1, 111, 0), "run", "bdrl-sim"), Verdict::kAccepted);
+  EXPECT_EQ(gate.Check(beat(2, 100, 0), "run", "bdrl-sim"), Verdict::kBackwards);  // undeclared
+  EXPECT_EQ(gate.Check(beat(3, 100, 11), "run", "bdrl-sim"), Verdict::kAccepted);
+  EXPECT_EQ(gate.Check(beat(4, 102, 11), "run", "bdrl-sim"), Verdict::kAccepted);
+  EXPECT_EQ(gate.Check(beat(5, 90, 11), "run", "bdrl-sim"), Verdict::kBackwards);
+  EXPECT_EQ(gate.Check(beat(6, 102, 5), "run", "bdrl-sim"), Verdict::kBackwards);  // count fell
+}
+
 }  // namespace
 }  // namespace bdrl::launcher

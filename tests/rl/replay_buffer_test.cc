@@ -274,5 +274,24 @@ TEST(ReplayBufferTest, BonusRaisesFailingRewardsOnlyAndScaleZeroChangesNothing) 
   EXPECT_THROW(bonus.enable_bonus(), std::logic_error);  // only before the first Store
 }
 
+TEST(ReplayBufferTest, DropNewestForgetsTheLatestEpisodesOnly) {
+  EpisodeReplayBuffer buffer(4 * kT, kT, 2, 3, 4);               // room for 4 episodes
+  for (int id = 0; id < 6; ++id) buffer.Store(LineEpisode(id));  // 2-5 kept
+  buffer.DropNewest(2);
+  ASSERT_EQ(buffer.num_episodes(), 2);
+  EXPECT_EQ(buffer.GetEpisode(0).obs[1], 102.0f);
+  EXPECT_EQ(buffer.GetEpisode(1).obs[1], 103.0f);
+  buffer.Store(LineEpisode(7));  // stored where episode 4 was
+  EXPECT_EQ(buffer.GetEpisode(2).obs[1], 107.0f);
+  std::mt19937_64 rng(1);
+  TransitionBatch batch;
+  buffer.Sample(512, 0.0, rng, &batch);
+  std::set<float> ids;
+  for (int i = 0; i < 512; ++i) ids.insert(batch.obs[static_cast<size_t>(2 * i + 1)]);
+  EXPECT_EQ(ids, (std::set<float>{102.0f, 103.0f, 107.0f}));
+  buffer.DropNewest(10);
+  EXPECT_EQ(buffer.num_episodes(), 0);
+}
+
 }  // namespace
 }  // namespace bdrl::rl

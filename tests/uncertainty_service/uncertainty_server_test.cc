@@ -120,6 +120,23 @@ TEST(UncertaintyServerTest, HugeStatesGiveFiniteActionsAndUncertainties) {
   EXPECT_EQ(server.counters().Get("bad_network_action"), 0);
 }
 
+// The agent resumed at episode 7 while the service held 10: the replay forgets 7-9, the count
+// restarts at 7 and the next episodes are taken as usual.
+TEST(UncertaintyServerTest, RollBackForgetsTheAbandonedTimelinesEpisodes) {
+  UncertaintyServer server(SmallConfig());
+  Feed(server, 10, 0);
+  ASSERT_EQ(server.episodes(), 10);
+  ASSERT_EQ(server.replay_episodes(), 10);
+  EXPECT_EQ(server.RollBackTo(12), 0);  // ahead of what is held: nothing to drop
+  EXPECT_EQ(server.RollBackTo(7), 3);
+  EXPECT_EQ(server.episodes(), 7);
+  EXPECT_EQ(server.replay_episodes(), 7);
+  EXPECT_EQ(server.counters().Get("rolled_back_episodes"), 3);
+  Feed(server, 2, 1);
+  EXPECT_EQ(server.episodes(), 9);
+  EXPECT_EQ(server.replay_episodes(), 9);
+}
+
 TEST(UncertaintyServerTest, WarmUpReturnsThePolicyActionThenTheSelectorActs) {
   // A permissive selector (no margin, hot chain), so that the barely trained network's
   // proposals are sometimes executed; the default is conservative (docs/method.md).
