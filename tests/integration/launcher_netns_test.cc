@@ -2,7 +2,8 @@
 // a complete run folder; a service killed mid-run is restarted (a new heartbeat pid and a
 // launch.log line), and a restarted bdrl-uncertainty goes on from its checkpoint, replay
 // included; summary.json names the run (task, algorithm, Bayes, seed, config hash, revision) and
-// config.yaml holds bdrl-uncertainty's section; SIGTERM to the launcher stops every child.
+// config.yaml holds bdrl-uncertainty's section; SIGTERM to the launcher stops every child, and
+// the checkpoint the agent writes then loads (an evaluation resumed from it).
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -15,6 +16,7 @@
 #include <set>
 #include <sstream>
 
+#include "bdrl/evaluation_result_t.hpp"
 #include "bdrl/heartbeat_t.hpp"
 #include "common/clock.h"
 #include "common/lcm_bus.h"
@@ -194,15 +196,37 @@ TEST_F(LauncherNetnsTest, SigtermStopsEveryChild) {
     return true;
   };
   ASSERT_TRUE(HandleUntil(all_beat, 120.0)) << "not every service sent a heartbeat";
+  // A few training episodes, so that the checkpoint the agent writes on SIGTERM holds them.
+  auto& agent = counters_["stopped bdrl-agent"];
+  ASSERT_TRUE(HandleUntil([&] { return agent["episodes"] >= 3; }, 120.0));
+  const int64_t trained = agent["episodes"];
   const int status = launcher->Stop(SIGTERM, 120.0);
   ASSERT_TRUE(WIFEXITED(status)) << "launcher did not exit on SIGTERM";
   EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
   for (const auto& [service, pids] : pids_) {
     for (int pid : pids) EXPECT_NE(kill(pid, 0), 0) << service << " pid " << pid << " left";
   }
-  EXPECT_TRUE(std::filesystem::exists(runs_ + "/stopped/checkpoint.bnn"));
   EXPECT_TRUE(std::filesystem::exists(runs_ + "/stopped/config.yaml"));
   EXPECT_FALSE(std::filesystem::exists(runs_ + "/stopped/summary.json"));
+  // The checkpoint written on the way out loads: the run evaluated from it starts from at least
+  // the training episodes done when the signal came (the periodic one, every 8, may hold fewer).
+  ASSERT_TRUE(std::filesystem::exists(runs_ + "/stopped/checkpoint.bnn"));
+  std::vector<evaluation_result_t> evals;
+  bus_->Subscribe<evaluation_result_t>(
+      "AGENT_EVAL",
+      [&](const std::string&, const evaluation_result_t& r) {
+        if (r.run_id.rfind("stopped", 0) == 0) evals.push_back(r);
+      },
+      nullptr, 100);
+  testing::ChildProcess eval(
+      {kLaunch, "--no-dashboard", "--no-render", "--resume", runs_ + "/stopped", "--eval", "2"});
+  ASSERT_TRUE(HandleUntil([&] { return !eval.running(); }, 300.0)) << "the evaluation hung";
+  const int eval_status = eval.Stop();
+  ASSERT_TRUE(WIFEXITED(eval_status));
+  EXPECT_EQ(WEXITSTATUS(eval_status), 0);
+  ASSERT_EQ(evals.size(), 1u);
+  EXPECT_EQ(evals[0].num_episodes, 2);
+  EXPECT_GE(evals[0].episode, trained);
 }
 
 }  // namespace
