@@ -154,11 +154,24 @@ class HeartbeatThread {
           if (b.service == "bdrl-uncertainty" && b.run_id == run_id) OnServiceBeat(b);
         },
         nullptr, 200);
+    // The beat's rate: env steps per second since the last beat, by the newest episode's count.
+    int64_t steps_at_beat = -1;
+    double beat_at = MonotonicSeconds();
     while (!done_) {
       const double now = MonotonicSeconds();
       if (beat.Due(now)) {
         Update(&beat, &counters);
-        beat.Tick(bus, now, counters, 0.0);
+        int64_t steps = 0;
+        {
+          std::lock_guard<std::mutex> lock(observer_.mutex);
+          steps = observer_.last.env_steps;
+        }
+        const double rate = steps_at_beat >= 0 && now > beat_at
+                                ? static_cast<double>(steps - steps_at_beat) / (now - beat_at)
+                                : 0.0;
+        steps_at_beat = steps;
+        beat_at = now;
+        beat.Tick(bus, now, counters, std::max(rate, 0.0));
       }
       Resend(bus, now);
       bus.Handle(50);  // acknowledgements; returns at the latest after the beat cadence

@@ -60,6 +60,24 @@ const char* StateName(int8_t state) {
   }
 }
 
+// text cut to `width` characters with "~" in the middle, so that both ends stay readable.
+std::string Fit(const std::string& text, int width) {
+  if (width <= 0) return "";
+  if (static_cast<int>(text.size()) <= width) return text;
+  if (width < 5) return text.substr(0, static_cast<size_t>(width));
+  const size_t head = static_cast<size_t>((width - 1) / 2);
+  const size_t tail = static_cast<size_t>(width - 1) - head;
+  return text.substr(0, head) + "~" + text.substr(text.size() - tail);
+}
+
+// A video's path from its run folder on ("<run>/videos/<file>"), else the file name.
+std::string VideoName(const std::string& path, const std::string& run_id) {
+  const size_t at = path.rfind("/" + run_id + "/");
+  if (at != std::string::npos) return path.substr(at + 1);
+  const size_t slash = path.rfind('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
 std::string Percent(std::optional<double> fraction) {
   return fraction ? Format("%.0f%%", 100.0 * *fraction) : std::string("-");
 }
@@ -73,7 +91,7 @@ void AddRunLines(const DashboardModel& model, const RunState& run, int width,
   add(Format("episode %lld  env steps %lld  steps/s %.0f  elapsed %s  ETA %s",
              static_cast<long long>(run.episodes), static_cast<long long>(run.env_steps),
              model.EnvStepsPerSecond(run), FormatDuration(run.wall_time_s).c_str(),
-             eta ? FormatDuration(*eta).c_str() : ""));
+             eta ? FormatDuration(*eta).c_str() : "-"));
   std::string eval = "eval -";
   if (run.last_eval) {
     eval = Format("eval %.0f%% ret %.1f @ep %lld", 100.0 * run.last_eval->success_rate,
@@ -93,13 +111,19 @@ void AddRunLines(const DashboardModel& model, const RunState& run, int width,
                     run.agent_train->critic_loss, run.agent_train->mean_q);
   }
   if (run.bayes_train) {
-    losses += Format(" | bayes action %.3g return %.3g", run.bayes_train->bayes_action_loss,
+    // B_phi's losses: the action head's Gaussian NLL and the return head's cross-entropy.
+    losses += Format(" | B_phi NLL %.3g CE %.3g", run.bayes_train->bayes_action_loss,
                      run.bayes_train->bayes_return_loss);
   }
   add(losses);
-  add(run.last_video ? Format("video ep %lld: %s", static_cast<long long>(run.last_video->episode),
-                              run.last_video->path.c_str())
-                     : std::string("video -"));
+  if (run.last_video) {
+    const std::string head =
+        Format("video ep %lld: ", static_cast<long long>(run.last_video->episode));
+    add(head +
+        Fit(VideoName(run.last_video->path, run.run_id), width - static_cast<int>(head.size())));
+  } else {
+    add("video -");
+  }
   const int spark_width = std::max(width - kLabelWidth, 1);
   add(Format("%-9s|", "return") + Sparkline(run.returns, spark_width));
   add(Format("%-9s|", "u_model") + Sparkline(run.u_model, spark_width));
@@ -107,9 +131,12 @@ void AddRunLines(const DashboardModel& model, const RunState& run, int width,
   add(Format("%-9s|", "u_reward") + Sparkline(run.u_reward, spark_width));
 }
 
-void AddServiceLines(const std::vector<ServiceHealth>& services, int rows,
+void AddServiceLines(const std::vector<ServiceHealth>& services, int rows, int width,
                      std::vector<ScreenLine>* lines) {
-  lines->push_back({Format("%-16s %-18s %-7s %7s %6s %5s %s", "SERVICE", "INSTANCE", "STATE",
+  // INSTANCE takes what the other columns and 12 of MESSAGE leave, 18 to 40 characters.
+  constexpr int kOtherColumns = 16 + 1 + 1 + 7 + 1 + 7 + 1 + 6 + 1 + 5 + 1;
+  const int inst = std::clamp(width - kOtherColumns - 12, 18, 40);
+  lines->push_back({Format("%-16s %-*s %-7s %7s %6s %5s %s", "SERVICE", inst, "INSTANCE", "STATE",
                            "RATE/s", "SEEN", "ERR", "MESSAGE"),
                     LineStyle::kHeader});
   const int shown = static_cast<int>(services.size()) > rows ? rows - 1 : rows;
@@ -131,9 +158,9 @@ void AddServiceLines(const std::vector<ServiceHealth>& services, int rows,
       style = LineStyle::kError;
     }
     if (s.stale) style = LineStyle::kStale;
-    lines->push_back({Format("%-16.16s %-18.18s %-7s %7.1f %5.1fs %5lld %s", s.service.c_str(),
-                             s.instance.c_str(), s.stale ? "STALE" : StateName(s.state), s.rate_hz,
-                             s.age_s, static_cast<long long>(s.errors), note.c_str()),
+    lines->push_back({Format("%-16.16s %-*s %-7s %7.1f %5.1fs %5lld %s", s.service.c_str(), inst,
+                             Fit(s.instance, inst).c_str(), s.stale ? "STALE" : StateName(s.state),
+                             s.rate_hz, s.age_s, static_cast<long long>(s.errors), note.c_str()),
                       style});
   }
   if (shown < static_cast<int>(services.size())) {
@@ -164,7 +191,9 @@ std::string Sparkline(const std::vector<double>& values, int width) {
   return line;
 }
 
-std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width, int height) {
+std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width, int height,
+                                   const std::vector<std::pair<int64_t, double>>& marks,
+                                   int64_t episodes) {
   const int plot_width = std::max(width - kPlotLabelWidth, 1);
   const std::vector<double> points = Resample(values, plot_width);
   std::vector<std::string> grid(static_cast<size_t>(std::max(height, 1)),
@@ -174,11 +203,25 @@ std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width,
     lo = *std::min_element(points.begin(), points.end());
     hi = *std::max_element(points.begin(), points.end());
   }
+  // The marks share the scale, and stand at their episode's column.
+  for (const auto& [episode, value] : marks) {
+    if (!std::isfinite(value)) continue;
+    if (points.empty()) lo = hi = value;
+    lo = std::min(lo, value);
+    hi = std::max(hi, value);
+  }
   const int rows = static_cast<int>(grid.size());
-  for (size_t c = 0; c < points.size(); ++c) {
-    const double t = Span(lo, hi) > 0 ? (hi - points[c]) / (hi - lo) : 0.5;
-    const int row = std::clamp(static_cast<int>(std::lround(t * (rows - 1))), 0, rows - 1);
-    grid[static_cast<size_t>(row)][c] = '*';
+  const auto row_of = [&](double v) {
+    const double t = Span(lo, hi) > 0 ? (hi - v) / (hi - lo) : 0.5;
+    return std::clamp(static_cast<int>(std::lround(t * (rows - 1))), 0, rows - 1);
+  };
+  for (size_t c = 0; c < points.size(); ++c) grid[static_cast<size_t>(row_of(points[c]))][c] = '*';
+  const int columns = points.empty() ? plot_width : static_cast<int>(points.size());
+  for (const auto& [episode, value] : marks) {
+    if (!std::isfinite(value)) continue;
+    const int64_t span = std::max<int64_t>(episodes, 1);
+    const int c = std::clamp(static_cast<int>(episode * columns / span) - 1, 0, columns - 1);
+    grid[static_cast<size_t>(row_of(value))][static_cast<size_t>(c)] = 'o';
   }
   std::vector<std::string> out;
   for (int r = 0; r < rows; ++r) {
@@ -195,9 +238,17 @@ std::vector<ScreenLine> LayoutDashboard(const DashboardModel& model, double now_
   std::vector<ScreenLine> lines;
   const RunState* run = model.current_run();
   const auto& runs = model.run_ids();
-  lines.push_back({Format("BDRL dashboard  run %d/%zu %s  [%s]  q quit, r/Tab run",
-                          model.current_run_index() + 1, runs.size(),
-                          run ? run->run_id.c_str() : "(none yet)", source.c_str()),
+  // The key hint always; the run id and the source cut in the middle to what the width leaves
+  // (the run id is on the plot's title too).
+  const std::string head =
+      Format("BDRL dashboard  run %d/%zu ", model.current_run_index() + 1, runs.size());
+  const std::string hint = "  q quit, r/Tab run";
+  const std::string run_id = run ? run->run_id : "(none yet)";
+  const int room = width - static_cast<int>(head.size() + hint.size());
+  const int run_width = std::min(static_cast<int>(run_id.size()), std::max(room - 16, 12));
+  const int source_width = room - run_width - 4;  // "  [" and "]"
+  lines.push_back({head + Fit(run_id, run_width) + hint +
+                       (source_width >= 8 ? "  [" + Fit(source, source_width) + "]" : ""),
                    LineStyle::kTitle});
   if (run != nullptr) {
     AddRunLines(model, *run, width, &lines);
@@ -208,15 +259,19 @@ std::vector<ScreenLine> LayoutDashboard(const DashboardModel& model, double now_
   const int fixed = static_cast<int>(lines.size()) + 1;  // + service table header
   const int plot_rows = height - fixed - static_cast<int>(services.size()) - 2;
   if (run != nullptr && plot_rows >= kMinPlotRows) {
-    lines.push_back({Format("smoothed return (moving average of %d), %zu episodes",
-                            model.options().moving_average_window, run->returns.size()),
-                     LineStyle::kHeader});
-    for (auto& row : AsciiPlot(MovingAverage(run->returns, model.options().moving_average_window),
-                               width, plot_rows)) {
+    const std::string what =
+        Format(": return, moving average of %d (*), evaluations (o), %zu episodes",
+               model.options().moving_average_window, run->returns.size());
+    lines.push_back(
+        {Fit(run->run_id, width - static_cast<int>(what.size())) + what, LineStyle::kHeader});
+    for (auto& row :
+         AsciiPlot(MovingAverage(run->returns, model.options().moving_average_window), width,
+                   plot_rows, run->evals, static_cast<int64_t>(run->returns.size()))) {
       lines.push_back({std::move(row), LineStyle::kNormal});
     }
   }
-  AddServiceLines(services, std::max(height - static_cast<int>(lines.size()) - 1, 1), &lines);
+  AddServiceLines(services, std::max(height - static_cast<int>(lines.size()) - 1, 1), width,
+                  &lines);
   if (static_cast<int>(lines.size()) > height)
     lines.resize(static_cast<size_t>(std::max(height, 0)));
   for (auto& line : lines) {

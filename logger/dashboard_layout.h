@@ -9,7 +9,9 @@
 //   [plot of the smoothed return] | service table (one row per service).
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "logger/dashboard_model.h"
@@ -30,8 +32,11 @@ std::vector<ScreenLine> LayoutDashboard(const DashboardModel& model, double now_
 // `values` squeezed (bucket means) or stretched into `width` ASCII levels " .:-=+*#%@",
 // scaled between their min and max.
 std::string Sparkline(const std::vector<double>& values, int width);
-// A `height` x `width` plot with a y-axis label column (part of `width`).
-std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width, int height);
+// A `height` x `width` plot with a y-axis label column (part of `width`): `values` as '*', and
+// `marks` (x in [0, episodes], y on the same scale) as 'o' (the evaluations' returns).
+std::vector<std::string> AsciiPlot(const std::vector<double>& values, int width, int height,
+                                   const std::vector<std::pair<int64_t, double>>& marks = {},
+                                   int64_t episodes = 0);
 // "1:02:03" (h:mm:ss); "" for a negative value.
 std::string FormatDuration(double seconds);
 

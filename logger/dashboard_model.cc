@@ -135,7 +135,11 @@ void DashboardModel::OnTraining(const std::string& channel, const training_stats
 }
 
 void DashboardModel::OnEvaluation(const evaluation_result_t& evaluation) {
-  if (RunState* run = RunFor(evaluation.run_id)) run->last_eval = evaluation;
+  if (RunState* run = RunFor(evaluation.run_id)) {
+    run->last_eval = evaluation;
+    if (run->evals.size() >= kMaxSeries) run->evals.erase(run->evals.begin());
+    run->evals.emplace_back(evaluation.episode, evaluation.mean_return);
+  }
 }
 
 void DashboardModel::OnVideo(const video_t& video) {

@@ -61,6 +61,8 @@ struct RunState {
   std::vector<double> actor_loss, critic_loss, bayes_action_loss, bayes_return_loss;
   std::optional<training_stats_t> agent_train, bayes_train;
   std::optional<evaluation_result_t> last_eval;
+  // (training episodes done, mean return) of every evaluation, for the plot's points.
+  std::vector<std::pair<int64_t, double>> evals;
   std::optional<video_t> last_video;
   // (timeline, record) of the numbered episodes counted: the agent re-sends a record a logger
   // lacks on the same channel, and the dashboard must not count it twice.

@@ -31,7 +31,7 @@ int Run(const bdrl::sim::RenderWorkerOptions& options, const std::string& url,
         const std::string& run_id) {
   bdrl::LcmBus bus(url);
   bdrl::sim::RenderWorker worker(options);
-  bdrl::Heartbeat heartbeat("bdrl-render", "out " + options.out_dir, run_id);
+  bdrl::Heartbeat heartbeat("bdrl-render", "videos", run_id);
   bdrl::sim::RenderEndpoint endpoint(worker, bus, run_id);
 
   worker.Start();

@@ -3,6 +3,7 @@
 // text layout at 80x24 and on a bigger screen.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 
 #include "logger/dashboard_layout.h"
@@ -15,6 +16,9 @@ namespace {
 
 using testing::Beat;
 using testing::Episode;
+using testing::Evaluation;
+using testing::Training;
+using testing::Video;
 
 std::string Screen(const std::vector<ScreenLine>& lines) {
   std::string text;
@@ -214,19 +218,66 @@ TEST(DashboardLayoutTest, FitsEightyByTwentyFourAndGrowsWithTheTerminal) {
   EXPECT_NE(text.find("bdrl-sim"), std::string::npos) << text;
   EXPECT_NE(text.find("bad_action=4"), std::string::npos) << text;
   EXPECT_NE(text.find("success100 50%"), std::string::npos) << text;
-  EXPECT_NE(text.find("smoothed return"), std::string::npos);  // 5 service rows leave room
+  EXPECT_NE(text.find("moving average of"), std::string::npos);  // 5 service rows leave room
 
   for (int s = 5; s < 12; ++s) model.OnHeartbeat(Beat("bdrl-x", std::to_string(s), "", 0), 0.0);
   const std::string crowded = Screen(LayoutDashboard(model, 1.0, 80, 24, "log test"));
-  EXPECT_EQ(crowded.find("smoothed return"), std::string::npos) << crowded;  // no room left
+  EXPECT_EQ(crowded.find("moving average of"), std::string::npos) << crowded;  // no room left
   EXPECT_NE(crowded.find("bdrl-x           9"), std::string::npos) << crowded;
 
   const auto big = LayoutDashboard(model, 1.0, 160, 50, "log test");
   EXPECT_LE(big.size(), 50u);
   EXPECT_GT(big.size(), small.size());
-  EXPECT_NE(Screen(big).find("smoothed return"), std::string::npos) << Screen(big);
+  EXPECT_NE(Screen(big).find("moving average of"), std::string::npos) << Screen(big);
   const auto tiny = LayoutDashboard(model, 1.0, 40, 8, "log test");
   EXPECT_LE(tiny.size(), 8u);
+}
+
+// What a person reads at 80 and 120 columns: the key hint and the source's ends in the header,
+// an ETA placeholder without a target, the video by its place in the run folder, whole instance
+// names where they fit (cut in the middle where not), B_phi's losses named as losses, and the
+// evaluations as points on the titled plot.
+TEST(DashboardLayoutTest, ReadsRightAtEightyAndOneHundredTwentyColumns) {
+  const std::string run = "FetchReach__sac_bayes__1__20261218T021500";
+  DashboardModel model;
+  for (int i = 0; i < 200; ++i) model.OnEpisode(Episode(run, i));
+  model.OnEvaluation(Evaluation(run, 100));
+  model.OnEvaluation(Evaluation(run, 200));
+  model.OnTraining("BAYES_TRAIN", Training(run, "uncertainty", 200));
+  model.OnVideo(Video(run, 200, "/home/user/bdrl/runs/" + run + "/videos/eval002_ep01.mp4"));
+  model.OnHeartbeat(Beat("bdrl-sim", "FetchReach envs 0-1", run, 0), 0.0);
+  model.OnHeartbeat(Beat("bdrl-logger", run, run, 0), 0.0);
+  const std::string source = "live udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+  for (const int width : {80, 120}) {
+    const auto lines = LayoutDashboard(model, 1.0, width, width == 80 ? 24 : 40, source);
+    const std::string text = Screen(lines);
+    for (const auto& line : lines) EXPECT_LE(line.text.size(), static_cast<size_t>(width));
+    EXPECT_NE(lines[0].text.find("q quit, r/Tab run"), std::string::npos) << lines[0].text;
+    EXPECT_EQ(lines[0].text.back(), ']') << lines[0].text;     // the source's end is kept
+    EXPECT_NE(text.find("ETA -"), std::string::npos) << text;  // no target episodes given
+    EXPECT_NE(text.find("video ep 200: " + run.substr(0, 10)), std::string::npos) << text;
+    EXPECT_NE(text.find("eval002_ep01.mp4"), std::string::npos) << text;
+    EXPECT_NE(text.find("B_phi NLL 0.75 CE"), std::string::npos) << text;
+    EXPECT_NE(text.find("FetchReach envs 0-1 "), std::string::npos) << text;  // whole
+    EXPECT_NE(text.find(": return, moving average of 20 (*), evaluations (o), 200 episodes"),
+              std::string::npos)
+        << text;
+    // The two evaluations (mean return -20, above every training return) as points.
+    size_t marks = 0;
+    for (const auto& line : lines) {
+      if (line.text.find('|') != std::string::npos &&
+          line.text.find("SERVICE") == std::string::npos) {
+        marks += static_cast<size_t>(std::count(line.text.begin(), line.text.end(), 'o'));
+      }
+    }
+    EXPECT_GE(marks, 2u) << text;
+  }
+  // At 80 columns the logger's instance (the run name, 41 characters) is cut in the middle; at
+  // 120 it is whole.
+  EXPECT_NE(Screen(LayoutDashboard(model, 1.0, 80, 24, source)).find("FetchReach~"),
+            std::string::npos);
+  EXPECT_NE(Screen(LayoutDashboard(model, 1.0, 120, 40, source)).find(run + " "),
+            std::string::npos);
 }
 
 TEST(DashboardLayoutTest, SparklineAndPlotScaleToWidth) {

@@ -55,14 +55,19 @@ TEST(DashboardTmuxTest, ShowsLogQuitsAndResizes) {
   EXPECT_NE(screen.find("return -9.00"), std::string::npos) << screen;  // episode 41
   EXPECT_NE(screen.find("bad_action=2"), std::string::npos) << screen;
   EXPECT_NE(screen.find("ETA 0:00:29"), std::string::npos) << screen;  // 58 more at 0.5 s
+  // At 80 columns the key hint and whole instance names still fit.
+  EXPECT_NE(screen.find("q quit, r/Tab run"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("FetchPush envs 0-3 "), std::string::npos) << screen;
 
   tmux.Resize(120, 40);
   screen = tmux.WaitForScreen(
       [](const std::string& s) {
-        return testing::LongestLine(s) > 80 && s.find("smoothed return") != std::string::npos;
+        return testing::LongestLine(s) > 80 && s.find("moving average of") != std::string::npos;
       },
       10.0);
-  EXPECT_NE(screen.find("smoothed return"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("alpha: return, moving average of 20 (*)"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("q quit, r/Tab run"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("FetchPush envs 0-3 "), std::string::npos) << screen;
 
   tmux.SendKeys("r");
   screen = tmux.WaitForTexts({"run 2/2 beta", "episode 3 "}, 10.0);
