@@ -63,6 +63,8 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("eval_episodes", &t.eval_episodes, "deterministic episodes per evaluation");
   s.Add("record_every", &t.record_every, "record every Nth episode batch for video (0: none)");
   s.Add("record_eval", &t.record_eval, "record every evaluation episode for video");
+  s.Add("record_eval_episodes", &t.record_eval_episodes,
+        "with record_eval: the first N episodes of each evaluation only (0: all)");
   s.Add("stats_every", &t.stats_every, "episode batches between training stats");
   s.Add("critic_gate", &t.critic_gate,
         "execute a Bayesian action only if the critic rates it >= the policy's: off, eval, all");
@@ -157,6 +159,7 @@ void ValidateAgentOptions(const AgentOptions& o) {
           "energy_priority", "must be in [0, 1]");
   require(o.trainer.energy_priority.clip > 0, "energy_clip", "must be > 0");
   require(o.trainer.eval_episodes >= 1, "eval_episodes", "must be >= 1");
+  require(o.trainer.record_eval_episodes >= 0, "record_eval_episodes", "must be >= 0");
   const std::string& gate = o.trainer.critic_gate;
   require(gate == "off" || gate == "eval" || gate == "all", "critic_gate",
           "'" + gate + "' is not off, eval or all");

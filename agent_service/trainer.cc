@@ -134,7 +134,8 @@ void Trainer::ResetEnvs(bool evaluation, EpisodeBatch* b) {
                                     (evaluation ? kEvalSeedOffset + batches_ * n : 0);
   }
   const bool record =
-      evaluation ? config_.record_eval
+      evaluation ? config_.record_eval && (config_.record_eval_episodes <= 0 ||
+                                           eval_episode_ < config_.record_eval_episodes)
                  : config_.record_every > 0 && (episodes_done_ / n) % config_.record_every == 0;
   const bool any_grasped =
       std::any_of(b->grasped.begin(), b->grasped.end(), [](uint8_t g) { return g != 0; });

@@ -73,9 +73,12 @@ struct TrainerConfig {
   int eval_episodes = 10;    // deterministic episodes per evaluation
   int record_every = 0;      // record every Nth training episode batch for video (0: none)
   bool record_eval = false;  // record every evaluation episode for video
-  int stats_every = 1;       // publish training stats every N episode batches
-  bool eval_data = false;    // also hand evaluation episodes' data to the observer
-                             // (diagnostics only: the uncertainty service never sees it)
+  // With record_eval: the first N episodes of each evaluation (batches of num_envs, so whole
+  // batches up to N); 0: all of them.
+  int record_eval_episodes = 0;
+  int stats_every = 1;     // publish training stats every N episode batches
+  bool eval_data = false;  // also hand evaluation episodes' data to the observer
+                           // (diagnostics only: the uncertainty service never sees it)
   // Training episodes between policy_snapshot_t messages (the networks of the algorithm's own
   // target, for bdrl-uncertainty's return_target critic / action_target policy), and one after
   // the first update; 0: none.

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -317,14 +318,29 @@ int RunController::RunAgent() {
 // when stopped).
 void RunController::DrainRenderer(int rc) {
   if (render_ == SIZE_MAX || rc != 0 || !settings_.record || !sup_.running(render_)) return;
-  const double until = MonotonicSeconds() + options_.drain_timeout_s;
+  const double start = MonotonicSeconds(), until = start + options_.drain_timeout_s;
   int64_t done = 0;
   // What the running renderer owes: the episodes recorded since it started.
   const auto owed = [this] { return recorded_ - render_base_; };
+  done = RendererDone(sup_.pid(render_));
+  const int64_t done_at_start = done;
+  double shown = start;
   while (MonotonicSeconds() < until && !StopRequested()) {
     Pump();
     done = RendererDone(sup_.pid(render_));
     if (done >= owed()) break;
+    // The drain in the open, every 5 s: what is done, and the time left at the drain's own rate.
+    const double now = MonotonicSeconds();
+    if (now - shown >= 5.0) {
+      const double rate = static_cast<double>(done - done_at_start) / (now - start);
+      const std::string left = rate > 0 ? ", about " +
+                                              std::to_string(static_cast<int>(std::ceil(
+                                                  static_cast<double>(owed() - done) / rate))) +
+                                              " s left"
+                                        : "";
+      spdlog::info("bdrl-render: finishing the videos, {} of {} done{}", done, owed(), left);
+      shown = now;
+    }
   }
   const std::string lost = videos_lost_ > 0
                                ? "; " + std::to_string(videos_lost_) +

@@ -50,7 +50,9 @@ cd "$root"
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
 # Defaults, each only where the arguments do not give it (bdrl-agent takes a shortcut once).
-defaults=(--set record_every=10 --set record_eval=true)
+# Two videos of each evaluation, not all ten: the renderer keeps up with training, so the run
+# ends a few seconds after the agent (docs/performance.md, "The end of the main job").
+defaults=(--set record_every=10 --set record_eval=true --set record_eval_episodes=2)
 for opt in --config --bayes --episodes; do
   case " $* " in *" $opt "*) ;; *)
     case $opt in
@@ -85,6 +87,6 @@ if [ -s "$run_dir/episodes.csv" ] && command -v gnuplot > /dev/null; then
 fi
 echo "log:     $run_dir/log.lcmlog.00  (lcm-logplayer, or build/logger/bdrl-dashboard --log)"
 echo "CSVs:    $run_dir/{episodes,training,evaluation,uncertainty}.csv"
-echo "videos:  $run_dir/videos/ ($(ls "$run_dir/videos" 2> /dev/null | wc -l) MP4 files)"
+echo "videos:  $run_dir/videos/ ($(find "$run_dir/videos" -maxdepth 1 -name "*.mp4" 2> /dev/null | wc -l) MP4 files, listed in videos/index.csv)"
 echo "config:  $run_dir/config.yaml, checkpoint $run_dir/checkpoint.bnn, services' logs $run_dir/logs/"
 exit "$rc"

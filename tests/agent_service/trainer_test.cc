@@ -454,6 +454,23 @@ TEST(TrainerTest, RecordedEpisodesCarryDistinctVideoLabels) {
   EXPECT_EQ(env.bayes_, config.bayes);
 }
 
+// record_eval_episodes: only the first batches of each evaluation, up to N episodes, are recorded.
+TEST(TrainerTest, RecordEvalEpisodesRecordsTheFirstOfEachEvaluationOnly) {
+  TrainerConfig config = SmallConfig();
+  config.episodes = 40;
+  config.record_eval = true;
+  config.record_eval_episodes = 2;
+  config.eval_every = 20;
+  config.eval_episodes = 6;
+  LabelRecordingEnv env;
+  auto trainer = MakeTrainer(env, nullptr, config);
+  trainer->Train();
+  const int n = env.spec().num_envs;
+  const int per_eval = (config.record_eval_episodes + n - 1) / n * n;
+  ASSERT_EQ(static_cast<int>(env.recorded.size()), 2 * per_eval);  // two evaluations, no training
+  for (const auto& label : env.recorded) EXPECT_LT(label[1], per_eval);  // episodes 0.. of each
+}
+
 TEST(TrainerTest, GraspStartFlagsTrainingEpisodesOnlyAndKeepsTheirReturnsApart) {
   TrainerConfig config = SmallConfig();
   config.episodes = 60;
