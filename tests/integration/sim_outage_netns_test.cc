@@ -29,6 +29,7 @@
 #include "sim_service/sim_protocol.h"
 #include "support/child_process.h"
 #include "support/heartbeat_counter.h"
+#include "support/launched_run.h"
 
 namespace bdrl {
 namespace {
@@ -149,33 +150,7 @@ class SimOutageNetnsTest : public ::testing::Test {
   // launcher's records check passed.
   void ExpectEveryEpisodeOnce(int rc) {
     EXPECT_EQ(rc, 0);
-    EXPECT_NE(Read(Dir() + "/logs/launch.log")
-                  .find("complete (summary.json written; " + std::to_string(kRecords) +
-                        " records, each once in the CSVs and the event log"),
-              std::string::npos)
-        << Read(Dir() + "/logs/launch.log");
-    const std::vector<logger::CsvRow> rows = logger::ParseCsv(Read(Dir() + "/episodes.csv"));
-    ASSERT_FALSE(rows.empty());
-    const auto& header = rows.front();
-    const auto col = [&](const std::string& name) {
-      return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-    };
-    const size_t episode = col("episode"), evaluation = col("evaluation"), length = col("length");
-    ASSERT_LT(evaluation, header.size());
-    ASSERT_LT(length, header.size());
-    std::map<int64_t, int> training;
-    int evaluations = 0;
-    for (size_t i = 1; i < rows.size(); ++i) {
-      if (rows[i].at(evaluation) == "1") {
-        ++evaluations;
-      } else {
-        ++training[std::stoll(rows[i].at(episode))];
-      }
-      EXPECT_EQ(rows[i].at(length), std::to_string(kSteps));  // whole episodes only
-    }
-    EXPECT_EQ(training.size(), static_cast<size_t>(kEpisodes));
-    for (int64_t k = 0; k < kEpisodes; ++k) EXPECT_EQ(training[k], 1) << "episode " << k;
-    EXPECT_EQ(evaluations, kEvalEpisodes);
+    testing::ExpectEveryEpisodeOnce(Dir(), kEpisodes, kEvalEpisodes, kSteps, kRecords);
   }
 
   int64_t SummaryDiscarded() {

@@ -34,6 +34,41 @@ inline std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
+// In run folder `dir`: training episodes 0..episodes-1 once each in episodes.csv, eval_episodes
+// evaluation rows, every row a whole episode of `steps`, and the launcher's records check passed
+// over `records` records.
+inline void ExpectEveryEpisodeOnce(const std::string& dir, int episodes, int eval_episodes,
+                                   int steps, int64_t records) {
+  const std::string log = ReadFile(dir + "/logs/launch.log");
+  EXPECT_NE(log.find("complete (summary.json written; " + std::to_string(records) +
+                     " records, each once in the CSVs and the event log"),
+            std::string::npos)
+      << log;
+  const std::vector<logger::CsvRow> rows = logger::ParseCsv(ReadFile(dir + "/episodes.csv"));
+  ASSERT_FALSE(rows.empty());
+  const auto& header = rows.front();
+  const auto col = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t episode = col("episode"), evaluation = col("evaluation"), length = col("length");
+  ASSERT_LT(episode, header.size());
+  ASSERT_LT(evaluation, header.size());
+  ASSERT_LT(length, header.size());
+  std::map<int64_t, int> training;
+  int evaluations = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    if (rows[i].at(evaluation) == "1") {
+      ++evaluations;
+    } else {
+      ++training[std::stoll(rows[i].at(episode))];
+    }
+    EXPECT_EQ(rows[i].at(length), std::to_string(steps));
+  }
+  EXPECT_EQ(training.size(), static_cast<size_t>(episodes));
+  for (int64_t k = 0; k < episodes; ++k) EXPECT_EQ(training[k], 1) << "episode " << k;
+  EXPECT_EQ(evaluations, eval_episodes);
+}
+
 class LaunchedRun {
  public:
   // runs_dir: where the run folder goes (emptied first unless keep: a resume); run: its name.
@@ -98,38 +133,9 @@ class LaunchedRun {
   std::string Dir() const { return runs_ + "/" + run_; }
   std::string LaunchLog() const { return ReadFile(Dir() + "/logs/launch.log"); }
 
-  // Training episodes 0..episodes-1 once each in episodes.csv, eval_episodes evaluation rows,
-  // every row a whole episode of `steps`, and the launcher's records check passed over
-  // `records` records.
+  // ExpectEveryEpisodeOnce (below) on this run's folder.
   void ExpectEveryEpisodeOnce(int episodes, int eval_episodes, int steps, int64_t records) {
-    const std::string log = LaunchLog();
-    EXPECT_NE(log.find("complete (summary.json written; " + std::to_string(records) +
-                       " records, each once in the CSVs and the event log"),
-              std::string::npos)
-        << log;
-    const std::vector<logger::CsvRow> rows = logger::ParseCsv(ReadFile(Dir() + "/episodes.csv"));
-    ASSERT_FALSE(rows.empty());
-    const auto& header = rows.front();
-    const auto col = [&](const std::string& name) {
-      return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-    };
-    const size_t episode = col("episode"), evaluation = col("evaluation"), length = col("length");
-    ASSERT_LT(episode, header.size());
-    ASSERT_LT(evaluation, header.size());
-    ASSERT_LT(length, header.size());
-    std::map<int64_t, int> training;
-    int evaluations = 0;
-    for (size_t i = 1; i < rows.size(); ++i) {
-      if (rows[i].at(evaluation) == "1") {
-        ++evaluations;
-      } else {
-        ++training[std::stoll(rows[i].at(episode))];
-      }
-      EXPECT_EQ(rows[i].at(length), std::to_string(steps));
-    }
-    EXPECT_EQ(training.size(), static_cast<size_t>(episodes));
-    for (int64_t k = 0; k < episodes; ++k) EXPECT_EQ(training[k], 1) << "episode " << k;
-    EXPECT_EQ(evaluations, eval_episodes);
+    testing::ExpectEveryEpisodeOnce(Dir(), episodes, eval_episodes, steps, records);
   }
 
  private:
