@@ -206,10 +206,22 @@ int UncertaintyEndpoint::Run() {
   StopTraining();
   SaveCheckpoint(server_, options_.checkpoint, &checkpointed_);
   heartbeat_->SetState(heartbeat_t::STATE_STOPPED, "stopped");
-  heartbeat_->Tick(*bus_, MonotonicSeconds(), server_.counters(), 0.0);
+  heartbeat_->Tick(*bus_, MonotonicSeconds(), BeatCounters(), 0.0);  // the final counts
   spdlog::info("bdrl-uncertainty: stopped after {} requests, {} updates", server_.requests(),
                server_.updates());
   return 0;
+}
+
+CounterSet UncertaintyEndpoint::BeatCounters() {
+  CounterSet counters = server_.counters();
+  // What the agent needs to know to re-send what a restart loses (both only rise).
+  const auto set = [&](int id, const char* name, int64_t value) {
+    server_.Count(id, value - counters.Get(name));
+    counters.Add(name, value - counters.Get(name));
+  };
+  set(held_counter_, "episodes_held", server_.episodes());
+  set(checkpointed_counter_, "checkpoint_episodes", checkpointed_.load());
+  return counters;
 }
 
 void UncertaintyEndpoint::Beat(double now) {
@@ -224,14 +236,7 @@ void UncertaintyEndpoint::Beat(double now) {
                            ? "serving"
                            : "warming up (" + std::to_string(server_.episodes()) + "/" +
                                  std::to_string(server_.config().warmup_episodes) + " episodes)");
-  CounterSet counters = server_.counters();
-  // What the agent needs to know to re-send what a restart loses (both only rise).
-  const auto set = [&](int id, const char* name, int64_t value) {
-    server_.Count(id, value - counters.Get(name));
-    counters.Add(name, value - counters.Get(name));
-  };
-  set(held_counter_, "episodes_held", server_.episodes());
-  set(checkpointed_counter_, "checkpoint_episodes", checkpointed_.load());
+  const CounterSet counters = BeatCounters();
   const int64_t replies = counters.Get("replies");
   heartbeat_->Tick(
       *bus_, now, counters,

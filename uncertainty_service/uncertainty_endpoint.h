@@ -68,6 +68,9 @@ class UncertaintyEndpoint {
   void OnResentEpisode(const episode_data_t& episode);
   void SaveState();  // the checkpoint, and checkpointed_
   void Beat(double now);
+  // The server's counters with the replay's and the checkpoint's episode counts brought up to
+  // date: what every beat carries, the final one too.
+  CounterSet BeatCounters();
   void StopTraining();
   void PinTrainingThread() const;
   void TrainLoop();     // asynchronous: ingest queued episodes, train within the budget

@@ -17,6 +17,7 @@
 #include "common/clock.h"
 #include "common/lcm_bus.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 
 namespace bdrl {
 namespace {
@@ -54,7 +55,9 @@ class AgentNetnsTest : public ::testing::Test {
       if (MonotonicSeconds() > deadline) return -1;
       bus_->Handle(50);
     }
-    return child.Stop();
+    const int status = child.Stop();
+    testing::HandleQueued(*bus_);  // what it sent last
+    return status;
   }
 
   std::string runs_;

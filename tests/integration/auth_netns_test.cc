@@ -31,6 +31,7 @@
 #include "launcher/supervisor.h"
 #include "sim_service/sim_protocol.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 
 namespace bdrl {
 namespace {
@@ -183,6 +184,7 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
   forged_commands += ForgeResets();
   ASSERT_TRUE(HandleUntil([&] { return !launcher->running(); }, 400.0)) << "run did not end";
   const int status = launcher->Stop();
+  testing::HandleQueued(*bus_);  // the services' final beats
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
 
@@ -242,6 +244,7 @@ TEST_F(AuthNetnsTest, UntaggedRunDropsTheForgedResetBySeqAndRejectsAGuessedBeat)
       << "the forged RESETs were not counted as seq_jump";
   ASSERT_TRUE(HandleUntil([&] { return !launcher->running(); }, 300.0)) << "run did not end";
   const int status = launcher->Stop();
+  testing::HandleQueued(*bus_);  // the services' final beats
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << "the forged RESET stopped the run";
   const std::string dir = runs_ + "/auth_off";

@@ -14,6 +14,7 @@
 #include "common/clock.h"
 #include "common/lcm_bus.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 
 namespace bdrl {
 namespace {
@@ -49,6 +50,7 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   const double deadline = MonotonicSeconds() + 900.0;
   while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
   const int status = agent.Stop();
+  testing::HandleQueued(bus);  // the last summaries
   ASSERT_TRUE(WIFEXITED(status)) << "agent did not finish";
   EXPECT_EQ(WEXITSTATUS(status), 0);
   ASSERT_EQ(episodes.size(), 120u);
@@ -123,7 +125,7 @@ std::vector<episode_summary_t> LockstepRun(const std::string& runs, int episodes
   while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
   const int status = agent.Stop();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "agent did not finish cleanly";
-  bus.Handle(200);  // the last summaries
+  testing::HandleQueued(bus);  // the last summaries
   *degraded = agent_stats.degraded_steps;
   return summaries;
 }

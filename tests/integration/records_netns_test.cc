@@ -30,6 +30,7 @@
 #include "logger/csv_writer.h"
 #include "logger/record_ledger.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 
 namespace bdrl {
 namespace {
@@ -159,9 +160,7 @@ class RecordsNetnsTest : public ::testing::Test {
 
   // The launcher's exit status after it ended by itself (-1 when it did not within 300 s).
   int WaitForExit(testing::ChildProcess& launcher) {
-    if (!HandleUntil([&] { return !launcher.running(); }, 300.0)) return -1;
-    const int status = launcher.Stop();
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return testing::HandleUntilExit(*bus_, launcher, 300.0);
   }
 
   std::string Dir() const { return runs_ + "/" + run_; }

@@ -28,6 +28,7 @@
 #include "logger/csv_writer.h"
 #include "sim_service/sim_protocol.h"
 #include "support/child_process.h"
+#include "support/handle_until.h"
 #include "support/heartbeat_counter.h"
 #include "support/launched_run.h"
 
@@ -139,9 +140,7 @@ class SimOutageNetnsTest : public ::testing::Test {
   }
 
   int WaitForExit(testing::ChildProcess& launcher) {
-    if (!HandleUntil([&] { return !launcher.running(); }, 300.0)) return -1;
-    const int status = launcher.Stop();
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return testing::HandleUntilExit(*bus_, launcher, 300.0);
   }
 
   std::string Dir() const { return runs_ + "/" + run_; }

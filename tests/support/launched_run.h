@@ -11,9 +11,9 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <set>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bdrl/episode_summary_t.hpp"
@@ -80,8 +80,10 @@ class LaunchedRun {
         "HEARTBEAT",
         [this](const std::string&, const heartbeat_t& b) {
           if (b.run_id != run_) return;
-          pids_[b.service].insert(b.pid);
+          std::vector<int>& pids = pids_[b.service];
+          if (std::find(pids.begin(), pids.end(), b.pid) == pids.end()) pids.push_back(b.pid);
           beats_[b.service] = b;
+          pid_beats_[{b.service, b.pid}] = b;
         },
         nullptr, 200);
     bus_->Subscribe<episode_summary_t>(
@@ -113,7 +115,16 @@ class LaunchedRun {
   // The newest pid of a service that has beaten; -1 when none has.
   int Pid(const std::string& service) const {
     const auto it = pids_.find(service);
-    return it == pids_.end() || it->second.empty() ? -1 : *it->second.rbegin();
+    return it == pids_.end() || it->second.empty() ? -1 : it->second.back();
+  }
+  // Every pid of a service that has beaten, in the order they were first heard.
+  std::vector<int> Pids(const std::string& service) const {
+    const auto it = pids_.find(service);
+    return it == pids_.end() ? std::vector<int>{} : it->second;
+  }
+  // A counter on the newest beat heard from one process of a service.
+  int64_t Counter(const std::string& service, int pid, const std::string& name) {
+    return HeartbeatCounter(pid_beats_[{service, pid}], name);
   }
   size_t PidCount(const std::string& service) const {
     const auto it = pids_.find(service);
@@ -125,9 +136,7 @@ class LaunchedRun {
   }
   // The launcher's exit code (128 + signal when killed); -1 when it did not end in time.
   int WaitForExit(double timeout_s = 300.0) {
-    if (!HandleUntil([&] { return !launcher_->running(); }, timeout_s)) return -1;
-    const int status = launcher_->Stop();
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return HandleUntilExit(*bus_, *launcher_, timeout_s);
   }
 
   std::string Dir() const { return runs_ + "/" + run_; }
@@ -142,8 +151,9 @@ class LaunchedRun {
   std::string runs_, run_;
   std::unique_ptr<LcmBus> bus_;
   std::unique_ptr<ChildProcess> launcher_;
-  std::map<std::string, std::set<int>> pids_;
-  std::map<std::string, heartbeat_t> beats_;
+  std::map<std::string, std::vector<int>> pids_;                  // in the order first heard
+  std::map<std::string, heartbeat_t> beats_;                      // the newest per service
+  std::map<std::pair<std::string, int>, heartbeat_t> pid_beats_;  // the newest per process
   int64_t episode_ = -1;
 };
 
