@@ -11,6 +11,33 @@ option(BDRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BDRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(BDRL_FUZZ "Build the libFuzzer harnesses (clang; ASan + UBSan on every target)" OFF)
 
+option(BDRL_CCACHE "Compile through ccache when it is installed and its cache is writable" ON)
+
+# ccache with the source tree as its base directory: paths inside it are hashed relative, so a
+# second checkout elsewhere (a CI clone) reuses this one's objects. A launcher given on the
+# command line wins.
+if(BDRL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(BDRL_CCACHE_PROGRAM ccache)
+  if(BDRL_CCACHE_PROGRAM)
+    execute_process(COMMAND "${BDRL_CCACHE_PROGRAM}" -k cache_dir
+                    OUTPUT_VARIABLE bdrl_ccache_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE bdrl_ccache_rc)
+    if(bdrl_ccache_rc EQUAL 0)
+      execute_process(COMMAND sh -c "mkdir -p \"$1\" && test -w \"$1\"" sh "${bdrl_ccache_dir}"
+                      RESULT_VARIABLE bdrl_ccache_rc)
+    endif()
+    if(bdrl_ccache_rc EQUAL 0)
+      set(bdrl_launcher "${CMAKE_COMMAND}" -E env "CCACHE_BASEDIR=${CMAKE_SOURCE_DIR}"
+                        CCACHE_NOHASHDIR=true "${BDRL_CCACHE_PROGRAM}")
+      set(CMAKE_C_COMPILER_LAUNCHER ${bdrl_launcher})
+      set(CMAKE_CXX_COMPILER_LAUNCHER ${bdrl_launcher})
+      message(STATUS "ccache: ${BDRL_CCACHE_PROGRAM}, cache ${bdrl_ccache_dir}")
+    else()
+      message(STATUS "ccache: its cache '${bdrl_ccache_dir}' is not writable; compiling without")
+    endif()
+  endif()
+endif()
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

@@ -10,7 +10,7 @@ PACKAGES=(
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg zlib1g-dev
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  iproute2 util-linux tmux gnuplot-nox clang-format python3 clang libclang-rt-14-dev
+  iproute2 util-linux tmux gnuplot-nox clang-format python3 clang libclang-rt-14-dev ccache
 )
 
 SUDO=""
