@@ -396,7 +396,8 @@ void Trainer::Train(int max_batches) {
     ++done;
     MaybePublishSnapshot();
     if (config_.stats_every > 0 && batches_ % config_.stats_every == 0) PublishStats();
-    if (config_.eval_every > 0 &&
+    // Not after the last batch: the final evaluation every run ends with measures that policy.
+    if (config_.eval_every > 0 && episodes_done_ < config_.episodes &&
         (episodes_done_ / batch_->n) % std::max<int64_t>(1, config_.eval_every / batch_->n) == 0) {
       Evaluate(config_.eval_episodes);
     }

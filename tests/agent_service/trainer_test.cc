@@ -173,7 +173,8 @@ struct DiscardRecorder : Recorder {
 TEST(TrainerTest, LostEpisodesAreDiscardedAndRunAgain) {
   // 20 steps per batch: call 25 is step 5 of the second batch (episodes 2 and 3), which then
   // runs again as calls 26-45; the other three batches take calls up to 85, so call 90 is
-  // step 4 of the evaluation's batch after 8 episodes.
+  // step 4 of the final evaluation's batch after 8 episodes (eval_every 8 adds none after the
+  // last batch).
   TrainerConfig config = SmallConfig();
   config.episodes = 8;
   config.eval_every = 8;
@@ -184,6 +185,8 @@ TEST(TrainerTest, LostEpisodesAreDiscardedAndRunAgain) {
   Trainer trainer(config, env, std::make_unique<Sac>(in, env.spec().action_dim, SmallSac(), 3),
                   nullptr, &rec);
   trainer.Train();
+  EXPECT_TRUE(rec.evals.empty()) << "an evaluation after the last batch, before the final one";
+  trainer.Evaluate(config.eval_episodes);
   EXPECT_EQ(trainer.episodes_done(), 8);
   EXPECT_EQ(trainer.discarded_episodes(), 4);  // the two envs of two batches
   ASSERT_EQ(rec.discards.size(), 2u);
@@ -437,19 +440,25 @@ TEST(TrainerTest, RecordedEpisodesCarryDistinctVideoLabels) {
   LabelRecordingEnv env;
   auto trainer = MakeTrainer(env, nullptr, config);
   trainer->Train();
-  trainer->Evaluate(config.eval_episodes);  // the final one, after the last periodic one
+  trainer->Evaluate(config.eval_episodes);  // the final one; the periodic one at 40 is left out
   const int n = env.spec().num_envs;
   const int per_eval = (config.eval_episodes + n - 1) / n * n;
   const int training = static_cast<int>((config.episodes / n + 2) / 3) * n;
-  ASSERT_EQ(static_cast<int>(env.recorded.size()), training + 3 * per_eval);
+  ASSERT_EQ(static_cast<int>(env.recorded.size()), training + 2 * per_eval);
   std::set<std::array<int64_t, 4>> distinct(env.recorded.begin(), env.recorded.end());
   EXPECT_EQ(distinct.size(), env.recorded.size());
-  // The last two evaluations follow the same training count and differ by their number.
+  // The periodic evaluation after 20 episodes is the first, the final one after 40 the second.
   const auto& last = env.recorded.back();
-  EXPECT_EQ(last[0], 3);
+  EXPECT_EQ(last[0], 2);
   EXPECT_EQ(last[1], per_eval - 1);
   EXPECT_EQ(last[2], config.episodes);
-  EXPECT_EQ(env.recorded[env.recorded.size() - static_cast<size_t>(per_eval) - 1][0], 2);
+  int periodic = 0;
+  for (const auto& label : env.recorded) {
+    if (label[0] != 1) continue;
+    ++periodic;
+    EXPECT_EQ(label[2], config.eval_every);
+  }
+  EXPECT_EQ(periodic, per_eval);
   EXPECT_EQ(env.algorithm_, config.algorithm);
   EXPECT_EQ(env.bayes_, config.bayes);
 }
@@ -464,7 +473,8 @@ TEST(TrainerTest, RecordEvalEpisodesRecordsTheFirstOfEachEvaluationOnly) {
   config.eval_episodes = 6;
   LabelRecordingEnv env;
   auto trainer = MakeTrainer(env, nullptr, config);
-  trainer->Train();
+  trainer->Train();                          // one periodic evaluation, after 20 episodes
+  trainer->Evaluate(config.eval_episodes);  // the final one
   const int n = env.spec().num_envs;
   const int per_eval = (config.record_eval_episodes + n - 1) / n * n;
   ASSERT_EQ(static_cast<int>(env.recorded.size()), 2 * per_eval);  // two evaluations, no training

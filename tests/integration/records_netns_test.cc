@@ -39,9 +39,9 @@ const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
 const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
 
 constexpr int kEpisodes = 150;
-// Evaluations at 50, 100 and 150 (eval_every) and the final one, 10 episodes each; a record per
-// episode and one per evaluation result.
-constexpr int kEvaluations = 4;
+// Evaluations at 50 and 100 (eval_every; none after the last batch) and the final one, 10
+// episodes each; a record per episode and one per evaluation result.
+constexpr int kEvaluations = 3;
 constexpr int kEvalEpisodes = 10;
 constexpr int64_t kRecords = kEpisodes + kEvaluations * (kEvalEpisodes + 1);
 constexpr int kRecordsShortExit = 4;  // launcher/launch_run.h

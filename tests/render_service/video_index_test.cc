@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 // The identities a run records, following Trainer's schedule: training batches of `envs`
 // episodes recorded every `record_every` batches, an evaluation of `eval_episodes` after every
-// `eval_every` training episodes, and the final evaluation after the last batch.
+// `eval_every` training episodes but the last, and the final evaluation after the last batch.
 std::vector<VideoIdentity> RunIdentities(int envs, int episodes, int record_every, int eval_every,
                                          int eval_episodes) {
   std::vector<VideoIdentity> ids;
@@ -35,9 +35,9 @@ std::vector<VideoIdentity> RunIdentities(int envs, int episodes, int record_ever
     if ((done / envs) % record_every == 0) {
       for (int i = 0; i < envs; ++i) ids.push_back({0, 0, done, i});
     }
-    if ((done + envs) % eval_every == 0) evaluate(done + envs);
+    if ((done + envs) % eval_every == 0 && done + envs < episodes) evaluate(done + envs);
   }
-  evaluate(episodes);  // the final one, after the same training count as the last periodic one
+  evaluate(episodes);  // the final one
   return ids;
 }
 
@@ -48,8 +48,11 @@ TEST(VideoFileNameTest, NamesSayTheKind) {
 }
 
 TEST(VideoFileNameTest, EveryRecordedEpisodeOfARunHasItsOwnFile) {
-  const std::vector<VideoIdentity> ids = RunIdentities(2, 200, 5, 100, 10);
-  // 20 recorded training batches of 2, 3 evaluations (100, 200, final 200) of 10.
+  // Evaluations 1-2 after episodes 100 and 200 (the final one), and a third after the same
+  // training count as the second, as an evaluation of the finished run (--resume --eval) adds.
+  std::vector<VideoIdentity> ids = RunIdentities(2, 200, 5, 100, 10);
+  for (int i = 0; i < 10; ++i) ids.push_back({3, i, 200, i % 2});
+  // 20 recorded training batches of 2, 3 evaluations of 10.
   ASSERT_EQ(ids.size(), 2u * 20 + 3 * 10);
   std::map<std::string, VideoIdentity> owner;
   for (const VideoIdentity& id : ids) {
