@@ -69,7 +69,7 @@ struct TrainerConfig {
   // policy alone, the selector not asked).
   std::string bayes_eval = "selector";
   int learning_starts = 1;   // episodes in the buffer before the first update
-  int eval_every = 0;  // evaluate every N training episodes (0: never), not after the last batch
+  int eval_every = 0;        // evaluate after every N training episodes but the last (0: never)
   int eval_episodes = 10;    // deterministic episodes per evaluation
   int record_every = 0;      // record every Nth training episode batch for video (0: none)
   bool record_eval = false;  // record every evaluation episode for video

@@ -473,7 +473,7 @@ TEST(TrainerTest, RecordEvalEpisodesRecordsTheFirstOfEachEvaluationOnly) {
   config.eval_episodes = 6;
   LabelRecordingEnv env;
   auto trainer = MakeTrainer(env, nullptr, config);
-  trainer->Train();                          // one periodic evaluation, after 20 episodes
+  trainer->Train();                         // one periodic evaluation, after 20 episodes
   trainer->Evaluate(config.eval_episodes);  // the final one
   const int n = env.spec().num_envs;
   const int per_eval = (config.record_eval_episodes + n - 1) / n * n;
