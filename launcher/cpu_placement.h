@@ -31,4 +31,10 @@ struct CpuPlacement {
 // none is left). Throws std::invalid_argument for a bad list or a CPU outside `allowed`.
 CpuPlacement PlaceCpus(const std::string& mode, int sims, const std::vector<int>& allowed);
 
+// Every thread of process `pid` at nice 0, on `cpus` (empty: affinity left as it is): for
+// bdrl-render finishing its queue after the agent has ended, when nothing of the run competes
+// with it any more. Lowering a nice value needs CAP_SYS_NICE; false, with *error saying what the
+// kernel refused, when a thread could not be changed.
+bool PromoteProcess(int pid, const std::vector<int>& cpus, std::string* error);
+
 }  // namespace bdrl::launcher

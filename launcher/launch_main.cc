@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
                  "seconds to wait for the services' first heartbeats")
       ->check(CLI::PositiveNumber);
   app.add_option("--drain-timeout", cli.drain_timeout_s,
-                 "seconds bdrl-render may take for the last videos")
+                 "seconds bdrl-render may go without finishing one of the last videos")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--progress", cli.progress_s, "seconds between progress lines (no dashboard)")
       ->check(CLI::PositiveNumber);

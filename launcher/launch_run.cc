@@ -18,11 +18,13 @@
 
 #include "bdrl/sim_state_t.hpp"
 #include "common/clock.h"
+#include "common/cpu_list.h"
 #include "common/heartbeat.h"
 #include "common/lcm_bus.h"
 #include "common/message_tag.h"
 #include "common/run_identity.h"
 #include "common/signals.h"
+#include "launcher/cpu_placement.h"
 #include "logger/record_ledger.h"
 #include "sim_service/sim_protocol.h"
 
@@ -318,8 +320,15 @@ int RunController::RunAgent() {
 // when stopped).
 void RunController::DrainRenderer(int rc) {
   if (render_ == SIZE_MAX || rc != 0 || !settings_.record || !sup_.running(render_)) return;
-  const double start = MonotonicSeconds(), until = start + options_.drain_timeout_s;
+  const double start = MonotonicSeconds();
+  // Given up only when no video is finished for drain_timeout_s: a loaded machine renders
+  // slower, and every video it still finishes is one the user keeps.
+  double until = start + options_.drain_timeout_s;
   int64_t done = 0;
+  std::string error;
+  if (!PromoteProcess(sup_.pid(render_), AllowedCpus(), &error)) {
+    spdlog::info("bdrl-render keeps its nice value and CPUs for the last videos ({})", error);
+  }
   // What the running renderer owes: the episodes recorded since it started.
   const auto owed = [this] { return recorded_ - render_base_; };
   done = RendererDone(sup_.pid(render_));
@@ -327,8 +336,10 @@ void RunController::DrainRenderer(int rc) {
   double shown = start;
   while (MonotonicSeconds() < until && !StopRequested()) {
     Pump();
+    const int64_t before = done;
     done = RendererDone(sup_.pid(render_));
     if (done >= owed()) break;
+    if (done > before) until = MonotonicSeconds() + options_.drain_timeout_s;
     // The drain in the open, every 5 s: what is done, and the time left at the drain's own rate.
     const double now = MonotonicSeconds();
     if (now - shown >= 5.0) {

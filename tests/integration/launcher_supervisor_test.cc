@@ -7,10 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -512,6 +516,70 @@ TEST(LauncherSupervisor, ChildRunsWithTheAffinityItsSpecNames) {
   EXPECT_EQ(value, std::to_string(allowed.back()));
   std::remove(path.c_str());
   EXPECT_EQ(AllowedCpus(), allowed);  // the parent keeps its own affinity
+}
+
+// A renderer-like process: two threads at nice 10 on one CPU, as bdrl-render's render thread
+// puts itself. PromoteProcess gives both nice 0 and every allowed CPU.
+TEST(PromoteProcessTest, EveryThreadGetsNiceZeroAndTheCpus) {
+  const std::vector<int> allowed = AllowedCpus();
+  int ready[2], release[2];
+  ASSERT_EQ(pipe(ready), 0);
+  ASSERT_EQ(pipe(release), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const auto lower = [&] {
+      setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10);
+      PinThisThread({allowed.front()});
+      const char c = 'r';
+      if (write(ready[1], &c, 1) != 1) _exit(2);
+      char x;
+      while (read(release[0], &x, 1) < 0) {
+      }
+    };
+    std::thread other(lower);
+    lower();
+    other.join();
+    _exit(0);
+  }
+  char buf[2];
+  size_t got = 0;
+  while (got < 2) {
+    const ssize_t n = read(ready[0], buf + got, 2 - got);
+    ASSERT_GT(n, 0);
+    got += static_cast<size_t>(n);
+  }
+  std::string error;
+  const bool ok = PromoteProcess(child, allowed, &error);
+  std::vector<int> tids;
+  for (const auto& t :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(child) + "/task")) {
+    tids.push_back(std::stoi(t.path().filename().string()));
+  }
+  std::vector<int> nice, cpus;
+  for (int tid : tids) {
+    errno = 0;
+    nice.push_back(getpriority(PRIO_PROCESS, static_cast<id_t>(tid)));
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    cpus.push_back(sched_getaffinity(tid, sizeof(set), &set) == 0 ? CPU_COUNT(&set) : -1);
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  for (int fd : {ready[0], ready[1], release[0], release[1]}) close(fd);
+  ASSERT_EQ(tids.size(), 2u);
+  if (geteuid() != 0) {  // lowering a nice value needs CAP_SYS_NICE
+    EXPECT_FALSE(ok);
+    EXPECT_NE(error.find("setpriority"), std::string::npos) << error;
+    return;
+  }
+  EXPECT_TRUE(ok) << error;
+  for (size_t i = 0; i < tids.size(); ++i) {
+    EXPECT_EQ(nice[i], 0) << "thread " << tids[i];
+    EXPECT_EQ(cpus[i], static_cast<int>(allowed.size())) << "thread " << tids[i];
+  }
+  EXPECT_FALSE(PromoteProcess(child, allowed, &error)) << "a process that is gone";
 }
 
 }  // namespace
