@@ -13,6 +13,7 @@ constexpr int kNumLevels = sizeof(kLevels) - 1;
 constexpr int kLabelWidth = 10;     // "u_model  |" before a sparkline
 constexpr int kPlotLabelWidth = 9;  // "-12.345 |" before the plot
 constexpr int kMinPlotRows = 5;
+constexpr double kQuietS = 5.0;  // silence shown on the episode line from this long on
 
 __attribute__((format(printf, 1, 2))) std::string Format(const char* format, ...) {
   char text[512];
@@ -82,16 +83,21 @@ std::string Percent(std::optional<double> fraction) {
   return fraction ? Format("%.0f%%", 100.0 * *fraction) : std::string("-");
 }
 
-void AddRunLines(const DashboardModel& model, const RunState& run, int width,
+void AddRunLines(const DashboardModel& model, const RunState& run, double now_s, int width,
                  std::vector<ScreenLine>* lines) {
   auto add = [lines](std::string text) { lines->push_back({std::move(text), LineStyle::kNormal}); };
   add(Format("task %s  algo %s  bayes %s  seed %lld", run.task.c_str(), run.algorithm.c_str(),
              run.bayes ? "on" : "off", static_cast<long long>(run.seed)));
-  const auto eta = model.EtaSeconds(run);
-  add(Format("episode %lld  env steps %lld  steps/s %.0f  elapsed %s  ETA %s",
+  const auto eta = model.EtaSeconds(run, now_s);
+  // A stall in the open: the clock goes on, and how long no episode has come.
+  const auto silence = model.SilenceSeconds(run, now_s);
+  const std::string quiet = silence && *silence >= kQuietS
+                                ? "  no episode for " + FormatDuration(*silence)
+                                : std::string();
+  add(Format("episode %lld  env steps %lld  steps/s %.0f  elapsed %s  ETA %s%s",
              static_cast<long long>(run.episodes), static_cast<long long>(run.env_steps),
-             model.EnvStepsPerSecond(run), FormatDuration(run.wall_time_s).c_str(),
-             eta ? FormatDuration(*eta).c_str() : "-"));
+             model.EnvStepsPerSecond(run), FormatDuration(model.ElapsedSeconds(run, now_s)).c_str(),
+             eta ? FormatDuration(*eta).c_str() : "-", quiet.c_str()));
   std::string eval = "eval -";
   if (run.last_eval) {
     eval = Format("eval %.0f%% ret %.1f @ep %lld", 100.0 * run.last_eval->success_rate,
@@ -251,7 +257,7 @@ std::vector<ScreenLine> LayoutDashboard(const DashboardModel& model, double now_
                        (source_width >= 8 ? "  [" + Fit(source, source_width) + "]" : ""),
                    LineStyle::kTitle});
   if (run != nullptr) {
-    AddRunLines(model, *run, width, &lines);
+    AddRunLines(model, *run, now_s, width, &lines);
   } else {
     lines.push_back({"waiting for AGENT_EPISODE, HEARTBEAT ...", LineStyle::kNormal});
   }

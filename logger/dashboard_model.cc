@@ -98,10 +98,11 @@ void DashboardModel::OnHeartbeat(const heartbeat_t& beat, double now_s) {
   }
 }
 
-void DashboardModel::OnEpisode(const episode_summary_t& e) {
+void DashboardModel::OnEpisode(const episode_summary_t& e, double now_s) {
   RunState* run = RunFor(e.run_id);
   if (run == nullptr) return;
   if (e.timeline != 0 && !run->records_seen.insert({e.timeline, e.record}).second) return;
+  run->episode_seen_s = now_s;
   run->task = e.task;
   run->algorithm = e.algorithm;
   run->bayes = e.bayes;
@@ -153,7 +154,7 @@ bool DashboardModel::Feed(const std::string& channel, const void* data, size_t s
     if ((ok = Decode(data, size, &beat))) OnHeartbeat(beat, now_s);
   } else if (channel == kEpisodeChannel) {
     episode_summary_t episode;
-    if ((ok = Decode(data, size, &episode))) OnEpisode(episode);
+    if ((ok = Decode(data, size, &episode))) OnEpisode(episode, now_s);
   } else if (channel == kAgentTrainChannel || channel == kBayesTrainChannel) {
     training_stats_t stats;
     if ((ok = Decode(data, size, &stats))) OnTraining(channel, stats);
@@ -221,12 +222,26 @@ double DashboardModel::EnvStepsPerSecond(const RunState& run) const {
   return run.wall_time_s > 0 ? static_cast<double>(run.env_steps) / run.wall_time_s : 0.0;
 }
 
-std::optional<double> DashboardModel::EtaSeconds(const RunState& run) const {
-  if (options_.target_episodes <= 0 || run.episodes <= 0 || run.wall_time_s <= 0) {
-    return std::nullopt;
+std::optional<double> DashboardModel::SilenceSeconds(const RunState& run, double now_s) const {
+  if (run.episode_seen_s < 0) return std::nullopt;
+  for (const auto& [key, health] : services_) {
+    if (health.service == "bdrl-agent" && health.run_id == run.run_id &&
+        health.state != heartbeat_t::STATE_STOPPED) {
+      return std::max(now_s - run.episode_seen_s, 0.0);
+    }
   }
+  return std::nullopt;
+}
+
+double DashboardModel::ElapsedSeconds(const RunState& run, double now_s) const {
+  return run.wall_time_s + SilenceSeconds(run, now_s).value_or(0.0);
+}
+
+std::optional<double> DashboardModel::EtaSeconds(const RunState& run, double now_s) const {
+  const double elapsed = ElapsedSeconds(run, now_s);
+  if (options_.target_episodes <= 0 || run.episodes <= 0 || elapsed <= 0) return std::nullopt;
   const int64_t left = std::max<int64_t>(options_.target_episodes - run.episodes, 0);
-  return static_cast<double>(left) * run.wall_time_s / static_cast<double>(run.episodes);
+  return static_cast<double>(left) * elapsed / static_cast<double>(run.episodes);
 }
 
 }  // namespace bdrl::logger

@@ -55,6 +55,7 @@ struct RunState {
   int64_t episodes = 0;  // highest training episode index + 1
   int64_t env_steps = 0;
   double wall_time_s = 0;       // seconds since the run started (latest episode)
+  double episode_seen_s = -1;   // the model's clock when the latest episode came (-1: none)
   std::vector<double> returns;  // training episodes, in arrival order
   std::vector<bool> successes;
   std::vector<double> u_model, u_aleatoric, u_reward, bayes_fraction;
@@ -81,7 +82,7 @@ class DashboardModel {
   explicit DashboardModel(DashboardOptions options = {});
 
   void OnHeartbeat(const heartbeat_t& beat, double now_s);
-  void OnEpisode(const episode_summary_t& episode);
+  void OnEpisode(const episode_summary_t& episode, double now_s = 0.0);
   void OnTraining(const std::string& channel, const training_stats_t& stats);
   void OnEvaluation(const evaluation_result_t& evaluation);
   void OnVideo(const video_t& video);
@@ -103,8 +104,14 @@ class DashboardModel {
   double SmoothedReturn(const RunState& run) const;
   // env steps per second (agent's figure, else env_steps / wall time).
   double EnvStepsPerSecond(const RunState& run) const;
-  // Seconds left to target_episodes at the run's average pace; nullopt when unknown.
-  std::optional<double> EtaSeconds(const RunState& run) const;
+  // Seconds since the run's latest episode while its bdrl-agent beats and has not stopped: the
+  // time a stall has lasted so far. nullopt for a run without a live agent.
+  std::optional<double> SilenceSeconds(const RunState& run, double now_s) const;
+  // The run's time so far: the latest episode's, plus the silence since while its agent lives.
+  double ElapsedSeconds(const RunState& run, double now_s) const;
+  // Seconds left to target_episodes at the run's average pace (over ElapsedSeconds, so it grows
+  // during a stall); nullopt when unknown.
+  std::optional<double> EtaSeconds(const RunState& run, double now_s) const;
 
   const DashboardOptions& options() const { return options_; }
   int64_t decode_errors() const { return decode_errors_; }

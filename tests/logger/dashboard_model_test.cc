@@ -146,7 +146,7 @@ TEST(DashboardModelTest, RunInfoEtaLossesVideoAndEvaluationEpisodes) {
   EXPECT_EQ(run.task, "FetchPush");
   EXPECT_EQ(run.env_steps, 500);
   EXPECT_DOUBLE_EQ(model.EnvStepsPerSecond(run), 100.0);  // 500 steps in 5 s
-  EXPECT_DOUBLE_EQ(*model.EtaSeconds(run), 15.0);         // 30 more at 0.5 s each
+  EXPECT_DOUBLE_EQ(*model.EtaSeconds(run, 0.0), 15.0);    // 30 more at 0.5 s each
   model.OnTraining(kAgentTrainChannel, testing::Training("run", "agent", 10));
   model.OnTraining(kBayesTrainChannel, testing::Training("run", "uncertainty", 10));
   model.OnVideo(testing::Video("run", 8, "/runs/run/videos/ep8.mp4"));
@@ -156,7 +156,40 @@ TEST(DashboardModelTest, RunInfoEtaLossesVideoAndEvaluationEpisodes) {
   EXPECT_EQ(run.last_video->path, "/runs/run/videos/ep8.mp4");
   DashboardModel unknown_target;
   unknown_target.OnEpisode(Episode("run", 0));
-  EXPECT_FALSE(unknown_target.EtaSeconds(*unknown_target.current_run()));
+  EXPECT_FALSE(unknown_target.EtaSeconds(*unknown_target.current_run(), 0.0));
+}
+
+// A 30 s stall (the lockstep core stopped): no episode comes, the agent still beats. The
+// elapsed time and the ETA go on, and the episode line says how long no episode has come; once
+// the agent has stopped the run's time is its last episode's.
+TEST(DashboardModelTest, AStallKeepsTheClockGoingAndSaysSo) {
+  DashboardOptions options;
+  options.target_episodes = 40;
+  DashboardModel model(options);
+  model.OnHeartbeat(Beat("bdrl-agent", "FetchPush sac", "run", 0), 0.0);
+  for (int i = 0; i < 10; ++i) model.OnEpisode(Episode("run", i), 0.5 * (i + 1));  // to 5 s
+  const RunState& run = *model.current_run();
+  EXPECT_DOUBLE_EQ(*model.SilenceSeconds(run, 5.0), 0.0);
+  model.OnHeartbeat(Beat("bdrl-agent", "FetchPush sac", "run", 30), 35.0);
+  EXPECT_DOUBLE_EQ(*model.SilenceSeconds(run, 35.0), 30.0);
+  EXPECT_DOUBLE_EQ(model.ElapsedSeconds(run, 35.0), 35.0);
+  EXPECT_DOUBLE_EQ(*model.EtaSeconds(run, 35.0), 105.0);  // 30 more at 3.5 s each so far
+  bool said = false;
+  for (const auto& line : LayoutDashboard(model, 35.0, 120, 40, "udpm")) {
+    if (line.text.find("elapsed 0:00:35") != std::string::npos &&
+        line.text.find("no episode for 0:00:30") != std::string::npos) {
+      said = true;
+    }
+  }
+  EXPECT_TRUE(said);
+  for (const auto& line : LayoutDashboard(model, 7.0, 120, 40, "udpm")) {
+    EXPECT_EQ(line.text.find("no episode for"), std::string::npos) << "2 s is not a stall";
+  }
+  auto stopped = Beat("bdrl-agent", "FetchPush sac", "run", 31);
+  stopped.state = heartbeat_t::STATE_STOPPED;
+  model.OnHeartbeat(stopped, 36.0);
+  EXPECT_FALSE(model.SilenceSeconds(run, 100.0));
+  EXPECT_DOUBLE_EQ(model.ElapsedSeconds(run, 100.0), 5.0);
 }
 
 TEST(DashboardModelTest, RunsSwitchAndServicesFollowTheRun) {
