@@ -16,21 +16,14 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 
-#include "bdrl/episode_summary_t.hpp"
-#include "bdrl/heartbeat_t.hpp"
-#include "common/clock.h"
-#include "common/lcm_bus.h"
 #include "logger/csv_writer.h"
 #include "logger/record_ledger.h"
-#include "support/child_process.h"
-#include "support/handle_until.h"
+#include "support/launched_run.h"
 
 namespace bdrl {
 namespace {
@@ -51,11 +44,10 @@ struct Row {
   bool evaluation = false;
 };
 
+using testing::ReadFile;
+
 std::vector<Row> ReadRows(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::vector<logger::CsvRow> rows = logger::ParseCsv(text.str());
+  std::vector<logger::CsvRow> rows = logger::ParseCsv(ReadFile(path));
   std::vector<Row> out;
   if (rows.empty()) return out;
   const auto& header = rows.front();
@@ -78,94 +70,43 @@ std::vector<Row> ReadRows(const std::string& path) {
   return out;
 }
 
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 class RecordsNetnsTest : public ::testing::Test {
  protected:
   void SetUp() override {
     BDRL_SKIP_WITHOUT_NETNS();
     runs_ = ::testing::TempDir() + "/records_netns_runs";
     std::filesystem::remove_all(runs_);
-    bus_ = std::make_unique<LcmBus>();
-    bus_->Subscribe<heartbeat_t>(
-        "HEARTBEAT",
-        [this](const std::string&, const heartbeat_t& b) {
-          if (b.run_id == run_) pids_[b.service].insert(b.pid);
-        },
-        nullptr, 200);
-    bus_->Subscribe<episode_summary_t>(
-        "AGENT_EPISODE",
-        [this](const std::string&, const episode_summary_t& s) {
-          if (s.run_id == run_ && !s.evaluation) episode_ = std::max(episode_, s.episode);
-        },
-        nullptr, 1000);
   }
 
   // bdrl-launch on a 150-episode run with a small update budget (a few seconds of training on an
   // idle machine), checkpoints every 50 episodes; `extra` goes on the command line.
-  std::unique_ptr<testing::ChildProcess> Launch(const std::string& run,
-                                                const std::vector<std::string>& extra) {
+  testing::LaunchedRun& Launch(const std::string& run, const std::vector<std::string>& extra) {
     run_ = run;
-    std::vector<std::string> argv{kLaunch,
-                                  "--no-dashboard",
-                                  "--no-render",
-                                  "--run-name",
-                                  run,
-                                  "--progress",
-                                  "5",
-                                  "--config",
-                                  kConfig,
-                                  "--episodes",
-                                  std::to_string(kEpisodes),
-                                  "--set",
-                                  "runs_dir=" + runs_,
-                                  "--set",
-                                  "eval_every=50",
-                                  "--set",
-                                  "eval_episodes=" + std::to_string(kEvalEpisodes),
-                                  "--set",
-                                  "checkpoint_every=50",
-                                  "--set",
-                                  "updates_per_step=0.05",
-                                  "--set",
-                                  "batch_size=64"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    return std::make_unique<testing::ChildProcess>(argv);
+    launched_ = std::make_unique<testing::LaunchedRun>(runs_, run);
+    std::vector<std::string> args{
+        "--no-dashboard", "--no-render",
+        "--progress",     "5",
+        "--config",       kConfig,
+        "--episodes",     std::to_string(kEpisodes),
+        "--set",          "eval_every=50",
+        "--set",          "eval_episodes=" + std::to_string(kEvalEpisodes),
+        "--set",          "checkpoint_every=50",
+        "--set",          "updates_per_step=0.05",
+        "--set",          "batch_size=64"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    launched_->Start(kLaunch, args);
+    return *launched_;
   }
 
-  template <typename Done>
-  bool HandleUntil(Done done, double timeout_s) {
-    const double deadline = MonotonicSeconds() + timeout_s;
-    while (!done()) {
-      if (MonotonicSeconds() > deadline) return false;
-      bus_->Handle(50);
-    }
-    return true;
-  }
-
-  // Waits for training episode `episode` to be published; false on timeout.
-  bool WaitForEpisode(int64_t episode) {
-    return HandleUntil([&] { return episode_ >= episode; }, 300.0);
-  }
-
+  // The only pid of a service of the launched run (-1 before it beat).
   int Pid(const std::string& service) {
-    EXPECT_EQ(pids_[service].size(), 1u) << service;
-    return pids_[service].empty() ? -1 : *pids_[service].begin();
-  }
-
-  // The launcher's exit status after it ended by itself (-1 when it did not within 300 s).
-  int WaitForExit(testing::ChildProcess& launcher) {
-    return testing::HandleUntilExit(*bus_, launcher, 300.0);
+    EXPECT_EQ(launched_->PidCount(service), 1u) << service;
+    return launched_->Pid(service);
   }
 
   std::string Dir() const { return runs_ + "/" + run_; }
 
-  nlohmann::json RecordsJson() { return nlohmann::json::parse(Read(Dir() + "/records.json")); }
+  nlohmann::json RecordsJson() { return nlohmann::json::parse(ReadFile(Dir() + "/records.json")); }
 
   // Every training episode and every evaluation episode once in episodes.csv, every evaluation
   // result once in evaluation.csv, every record once among them and once in the event log.
@@ -220,58 +161,54 @@ class RecordsNetnsTest : public ::testing::Test {
 
   void ExpectComplete(int rc) {
     EXPECT_EQ(rc, 0);
-    EXPECT_NE(Read(Dir() + "/logs/launch.log")
+    EXPECT_NE(ReadFile(Dir() + "/logs/launch.log")
                   .find("complete (summary.json written; " + std::to_string(kRecords) +
                         " records, each once in the CSVs and the event log"),
               std::string::npos)
-        << Read(Dir() + "/logs/launch.log");
+        << ReadFile(Dir() + "/logs/launch.log");
   }
 
   std::string runs_, run_;
-  std::unique_ptr<LcmBus> bus_;
-  std::map<std::string, std::set<int>> pids_;
-  int64_t episode_ = -1;
+  std::unique_ptr<testing::LaunchedRun> launched_;
   int64_t log_abandoned_ = 0;  // records of abandoned timelines in the event log
 };
 
 TEST_F(RecordsNetnsTest, StoppedLoggerCatchesUpAfterSigcont) {
   // Hang detection off for this long a pause: the same logger process is to come back.
-  auto launcher = Launch("paused", {"--hang-timeout", "300"});
-  ASSERT_TRUE(WaitForEpisode(10)) << "the run did not reach episode 10";
+  testing::LaunchedRun& run = Launch("paused", {"--hang-timeout", "300"});
+  ASSERT_TRUE(run.WaitForEpisode(10)) << "the run did not reach episode 10";
   const int logger = Pid("bdrl-logger");
   ASSERT_EQ(kill(logger, SIGSTOP), 0);
   // Most of the run, and two evaluations, while the logger is stopped: more traffic than its
   // socket buffer holds (without the re-sending, episodes.csv lacks about 40 episodes).
-  const bool reached = WaitForEpisode(140);
+  const bool reached = run.WaitForEpisode(140);
   ASSERT_EQ(kill(logger, SIGCONT), 0);
   ASSERT_TRUE(reached) << "the run did not reach episode 140";
-  const int rc = WaitForExit(*launcher);
-  ExpectComplete(rc);
+  ExpectComplete(run.WaitForExit());
   ExpectEveryRecordOnce();
   EXPECT_EQ(log_abandoned_, 0);
-  EXPECT_EQ(pids_["bdrl-logger"].size(), 1u) << "the logger was restarted";
+  EXPECT_EQ(run.PidCount("bdrl-logger"), 1u) << "the logger was restarted";
   EXPECT_GT(RecordsJson().at("resent"), 0) << "nothing was missing: the pause proved nothing";
 }
 
 TEST_F(RecordsNetnsTest, KilledLoggerLosesNothing) {
-  auto launcher = Launch("killed_logger", {"--restart-delay", "3"});
-  ASSERT_TRUE(WaitForEpisode(60));
+  testing::LaunchedRun& run = Launch("killed_logger", {"--restart-delay", "3"});
+  ASSERT_TRUE(run.WaitForEpisode(60));
   ASSERT_EQ(kill(Pid("bdrl-logger"), SIGKILL), 0);
-  ASSERT_TRUE(HandleUntil([&] { return pids_["bdrl-logger"].size() >= 2; }, 60.0))
+  ASSERT_TRUE(run.HandleUntil([&] { return run.PidCount("bdrl-logger") >= 2; }, 60.0))
       << "bdrl-logger was not restarted";
-  const int rc = WaitForExit(*launcher);
-  ExpectComplete(rc);
+  ExpectComplete(run.WaitForExit());
   ExpectEveryRecordOnce();
-  EXPECT_NE(Read(Dir() + "/logs/launch.log").find("restarted bdrl-logger"), std::string::npos);
+  EXPECT_NE(ReadFile(Dir() + "/logs/launch.log").find("restarted bdrl-logger"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(Dir() + "/log.lcmlog.01"));  // the second logger's file
   EXPECT_GT(RecordsJson().at("resent"), 0);
 }
 
 TEST_F(RecordsNetnsTest, ResumeAfterAKilledAgentLeavesNoUnmarkedDuplicates) {
-  auto launcher = Launch("resumed", {});
-  ASSERT_TRUE(WaitForEpisode(60));  // past the checkpoint at 50
+  testing::LaunchedRun& run = Launch("resumed", {});
+  ASSERT_TRUE(run.WaitForEpisode(60));  // past the checkpoint at 50
   ASSERT_EQ(kill(Pid("bdrl-agent"), SIGKILL), 0);
-  EXPECT_EQ(WaitForExit(*launcher), 128 + SIGKILL);
+  EXPECT_EQ(run.WaitForExit(), 128 + SIGKILL);
   const std::vector<Row> before = ReadRows(Dir() + "/episodes.csv");
   ASSERT_FALSE(before.empty());
   const int64_t killed_timeline = before.front().timeline;
@@ -281,10 +218,9 @@ TEST_F(RecordsNetnsTest, ResumeAfterAKilledAgentLeavesNoUnmarkedDuplicates) {
   }
   ASSERT_GE(last_before, 52) << "nothing published after the checkpoint at 50";
 
-  episode_ = -1;
-  testing::ChildProcess resumed({kLaunch, "--no-dashboard", "--no-render", "--resume", Dir()});
-  const int rc = WaitForExit(resumed);
-  ExpectComplete(rc);
+  testing::LaunchedRun resumed(runs_, run_, /*keep=*/true);
+  resumed.Start(kLaunch, {"--no-dashboard", "--no-render", "--resume", Dir()});
+  ExpectComplete(resumed.WaitForExit());
   ExpectEveryRecordOnce();
   // The killed agent's episodes from its checkpoint on are marked: moved to
   // abandoned_episodes.csv with its timeline, all of them.
@@ -306,18 +242,17 @@ TEST_F(RecordsNetnsTest, ResumeAfterAKilledAgentLeavesNoUnmarkedDuplicates) {
   for (const Row& r : ReadRows(Dir() + "/episodes.csv")) {
     EXPECT_EQ(r.timeline, r.record < 61 ? killed_timeline : count.at("timeline").get<int64_t>());
   }
-  EXPECT_NE(Read(Dir() + "/logs/launch.log").find("rows of abandoned timelines"),
+  EXPECT_NE(ReadFile(Dir() + "/logs/launch.log").find("rows of abandoned timelines"),
             std::string::npos);
 }
 
 TEST_F(RecordsNetnsTest, LoggerStoppedToTheEndIsNotComplete) {
   // Hang detection off, so no restart rescues the logger; a short wait for its acknowledgements.
-  auto launcher = Launch("short", {"--hang-timeout", "0", "--record-drain", "3"});
-  ASSERT_TRUE(WaitForEpisode(40));
+  testing::LaunchedRun& run = Launch("short", {"--hang-timeout", "0", "--record-drain", "3"});
+  ASSERT_TRUE(run.WaitForEpisode(40));
   ASSERT_EQ(kill(Pid("bdrl-logger"), SIGSTOP), 0);
-  const int rc = WaitForExit(*launcher);
-  EXPECT_EQ(rc, kRecordsShortExit);
-  const std::string log = Read(Dir() + "/logs/launch.log");
+  EXPECT_EQ(run.WaitForExit(), kRecordsShortExit);
+  const std::string log = ReadFile(Dir() + "/logs/launch.log");
   EXPECT_TRUE(std::filesystem::exists(Dir() + "/summary.json"));  // the agent finished
   EXPECT_EQ(log.find("complete (summary.json"), std::string::npos) << log;
   EXPECT_NE(log.find("NOT complete: records short: episodes.csv holds"), std::string::npos) << log;
