@@ -140,6 +140,9 @@ class LaunchedRun {
   }
 
   std::string Dir() const { return runs_ + "/" + run_; }
+  const std::string& name() const { return run_; }
+  // For a test's own subscriptions beside the run's heartbeats and episodes.
+  LcmBus& bus() { return *bus_; }
   std::string LaunchLog() const { return ReadFile(Dir() + "/logs/launch.log"); }
 
   // ExpectEveryEpisodeOnce (below) on this run's folder.
