@@ -34,9 +34,8 @@ inline void HandleQueued(LcmBus& bus, double quiet_s = 0.25) {
 // Handles messages until `child` exited, then the ones still on their way (HandleQueued).
 // Returns its exit code, 128 + the signal that ended it, or -1 when it ran past timeout_s.
 inline int HandleUntilExit(LcmBus& bus, ChildProcess& child, double timeout_s) {
-  if (!HandleUntil(
-          bus, [&] { return !child.running(); }, timeout_s))
-    return -1;
+  const auto exited = [&] { return !child.running(); };
+  if (!HandleUntil(bus, exited, timeout_s)) return -1;
   const int status = child.Stop();
   HandleQueued(bus);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);

@@ -4,8 +4,6 @@
 // every episode of the run is in episodes.csv exactly once.
 #pragma once
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -140,7 +138,6 @@ class LaunchedRun {
   }
 
   std::string Dir() const { return runs_ + "/" + run_; }
-  const std::string& name() const { return run_; }
   // For a test's own subscriptions beside the run's heartbeats and episodes.
   LcmBus& bus() { return *bus_; }
   std::string LaunchLog() const { return ReadFile(Dir() + "/logs/launch.log"); }
