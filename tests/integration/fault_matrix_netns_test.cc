@@ -41,25 +41,7 @@ constexpr int kFaultAt = 6;                                  // training episode
 
 std::vector<std::string> RunArgs(std::vector<std::string> extra, int episodes = kEpisodes,
                                  const std::string& updates_per_step = "0.05") {
-  std::vector<std::string> args{"--no-dashboard",
-                                "--progress",
-                                "5",
-                                "--config",
-                                kConfig,
-                                "--episodes",
-                                std::to_string(episodes),
-                                "--set",
-                                "eval_every=0",
-                                "--set",
-                                "eval_episodes=" + std::to_string(kEvalEpisodes),
-                                "--set",
-                                "checkpoint_every=0",
-                                "--set",
-                                "updates_per_step=" + updates_per_step,
-                                "--set",
-                                "batch_size=64"};
-  args.insert(args.end(), extra.begin(), extra.end());
-  return args;
+  return testing::ShortRunArgs(kConfig, episodes, 0, kEvalEpisodes, 0, updates_per_step, extra);
 }
 
 class FaultMatrixNetnsTest : public ::testing::Test {

@@ -83,17 +83,9 @@ class RecordsNetnsTest : public ::testing::Test {
   testing::LaunchedRun& Launch(const std::string& run, const std::vector<std::string>& extra) {
     run_ = run;
     launched_ = std::make_unique<testing::LaunchedRun>(runs_, run);
-    std::vector<std::string> args{
-        "--no-dashboard", "--no-render",
-        "--progress",     "5",
-        "--config",       kConfig,
-        "--episodes",     std::to_string(kEpisodes),
-        "--set",          "eval_every=50",
-        "--set",          "eval_episodes=" + std::to_string(kEvalEpisodes),
-        "--set",          "checkpoint_every=50",
-        "--set",          "updates_per_step=0.05",
-        "--set",          "batch_size=64"};
+    std::vector<std::string> args{"--no-render"};
     args.insert(args.end(), extra.begin(), extra.end());
+    args = testing::ShortRunArgs(kConfig, kEpisodes, 50, kEvalEpisodes, 50, "0.05", args);
     launched_->Start(kLaunch, args);
     return *launched_;
   }

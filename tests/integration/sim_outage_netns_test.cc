@@ -52,17 +52,9 @@ class SimOutageNetnsTest : public ::testing::Test {
           if (r.run_id == run && r.num_observations > 0) last_step_ = r.observations[0].step;
         },
         nullptr, 1000);
-    std::vector<std::string> args{
-        "--no-dashboard", "--no-render",
-        "--progress",     "5",
-        "--config",       kConfig,
-        "--episodes",     std::to_string(kEpisodes),
-        "--set",          "eval_every=0",
-        "--set",          "eval_episodes=" + std::to_string(kEvalEpisodes),
-        "--set",          "checkpoint_every=0",
-        "--set",          "updates_per_step=0.05",
-        "--set",          "batch_size=64"};
+    std::vector<std::string> args{"--no-render"};
     args.insert(args.end(), extra.begin(), extra.end());
+    args = testing::ShortRunArgs(kConfig, kEpisodes, 0, kEvalEpisodes, 0, "0.05", args);
     run_->Start(kLaunch, args);
     return *run_;
   }

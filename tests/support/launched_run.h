@@ -67,6 +67,34 @@ inline void ExpectEveryEpisodeOnce(const std::string& dir, int episodes, int eva
   EXPECT_EQ(evaluations, eval_episodes);
 }
 
+// bdrl-launch's arguments for a short run of a multi-process test: no dashboard, a progress
+// line every 5 s, a small update budget (batch 64); `extra` follows.
+inline std::vector<std::string> ShortRunArgs(const std::string& config, int episodes,
+                                             int eval_every, int eval_episodes,
+                                             int checkpoint_every,
+                                             const std::string& updates_per_step,
+                                             const std::vector<std::string>& extra) {
+  std::vector<std::string> args{"--no-dashboard",
+                                "--progress",
+                                "5",
+                                "--config",
+                                config,
+                                "--episodes",
+                                std::to_string(episodes),
+                                "--set",
+                                "eval_every=" + std::to_string(eval_every),
+                                "--set",
+                                "eval_episodes=" + std::to_string(eval_episodes),
+                                "--set",
+                                "checkpoint_every=" + std::to_string(checkpoint_every),
+                                "--set",
+                                "updates_per_step=" + updates_per_step,
+                                "--set",
+                                "batch_size=64"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
 class LaunchedRun {
  public:
   // runs_dir: where the run folder goes (emptied first unless keep: a resume); run: its name.
