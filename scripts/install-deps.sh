@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs every build, test and run dependency of BDRL from Debian bookworm's archive.
 # Idempotent: packages already present are skipped; uses sudo when not root.
+#   install-deps.sh [--tests]   --tests adds what only the test suite needs: a single-node Slurm
+#   (slurmctld, slurmd, slurm-client, munge) that the Slurm grid test starts in a temporary
+#   folder. Debian enables their system services at install; none is configured by BDRL.
 set -euo pipefail
 
 PACKAGES=(
@@ -12,6 +15,10 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2 util-linux tmux gnuplot-nox clang-format python3 clang libclang-rt-14-dev ccache
 )
+
+if [ "${1:-}" = --tests ]; then
+  PACKAGES+=(slurmctld slurmd slurm-client munge)
+fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

@@ -11,6 +11,11 @@
 #     [--episodes 3000] [--eval-episodes 300] [--eval-algos sac] [--jobs N]
 #     [--config configs/learning_ebp.yaml] [--out runs/reproduce] [--results results]
 #     [--set key=value ...] [--no-build] [--report-only]
+# On a Slurm cluster: --slurm [--partition P] [--time-limit T] [--cpus-per-run N] [--wait]
+# submits the unfinished runs as one job array (one bdrl-launch per array task, each on its own
+# LCM port with ttl=0) and the report as a job that starts when the array has ended; --jobs N
+# then caps how many array tasks run at once, and --wait waits for the report (README "The grid
+# on a Slurm cluster").
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BDRL_BUILD_DIR:-$root/build}"
@@ -18,6 +23,8 @@ algos="ddpg td3 sac ppo"; variants="plain bayes"; seeds="1 2 3"; episodes=3000
 tasks="FetchReach FetchPush FetchPickAndPlace FetchSlide"; eval_episodes=300; eval_algos="sac"
 jobs=$(nproc); config="$root/configs/learning_ebp.yaml"; out="$root/runs/reproduce"
 results="$root/results"; extra=(); do_build=1; report_only=0; port=${BDRL_PORT_BASE:-7800}
+slurm=0; partition=""; time_limit=""; cpus_per_run=2; wait_slurm=0; throttle=""
+slurm_task=""; grid_file=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --algos) algos="$2"; shift 2 ;;
@@ -27,23 +34,32 @@ while [ $# -gt 0 ]; do
     --episodes) episodes="$2"; shift 2 ;;
     --eval-episodes) eval_episodes="$2"; shift 2 ;;
     --eval-algos) eval_algos="$2"; shift 2 ;;
-    --jobs) jobs="$2"; shift 2 ;;
+    --jobs) jobs="$2"; throttle="$2"; shift 2 ;;
     --config) config="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --results) results="$2"; shift 2 ;;
     --set) extra+=(--set "$2"); shift 2 ;;
     --no-build) do_build=0; shift ;;
     --report-only) report_only=1; shift ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    --slurm) slurm=1; shift ;;
+    --partition) partition="$2"; shift 2 ;;
+    --time-limit) time_limit="$2"; shift 2 ;;
+    --cpus-per-run) cpus_per_run="$2"; shift 2 ;;
+    --wait) wait_slurm=1; shift ;;
+    --slurm-task) slurm_task="$2"; shift 2 ;;  # internal: the array task's index in --grid-file
+    --grid-file) grid_file="$2"; shift 2 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
 if [ "$do_build" = 1 ]; then "$root/scripts/build.sh" > /dev/null; fi
-if ! ip route get 239.255.76.67 > /dev/null 2>&1; then
-  echo "reproduce.sh: LCM needs a multicast route: sudo ip route add 224.0.0.0/4 dev lo" >&2
-  echo "  (or run it in a namespace: unshare -n sh -c 'ip link set lo up; ip route add 224.0.0.0/4 dev lo; $0 ...')" >&2
-  exit 1
-fi
+need_multicast() {  # where runs start: LCM's udpm provider needs a route for its group
+  if ! ip route get 239.255.76.67 > /dev/null 2>&1; then
+    echo "reproduce.sh: LCM needs a multicast route on $(hostname): sudo ip route add 224.0.0.0/4 dev lo" >&2
+    echo "  (or run it in a namespace: unshare -n sh -c 'ip link set lo up; ip route add 224.0.0.0/4 dev lo; $0 ...')" >&2
+    exit 1
+  fi
+}
 mkdir -p "$out" "$results"
 # shellcheck source=cpu_slots.sh
 source "$root/scripts/cpu_slots.sh"
@@ -86,29 +102,68 @@ run_one() {  # name task algo variant seed port cpu (the run's agent and sim)
       --cpus "$cpus" --progress 60 "${start[@]}" >> "$log" 2>&1 || {
         echo "FAILED $name (see $log)"; return 0; }
   fi
-  case " $eval_algos " in *" $algo "*) ;; *) return 0 ;; esac
-  local eval_args=(--resume "$dir" --eval "$eval_episodes" --set runs_dir="$out") eval_name
-  eval_name=$("$launch" --print-run-name --run-tag "eval$eval_episodes" "${eval_args[@]}") || {
-    echo "FAILED evaluation of $name: no run name (see $log)"; return 0; }
-  test_once "$eval_name" "${eval_args[@]}"
-  # A Bayes run is also tested by its policy alone (the selector not asked): both are reported.
-  if [ "$4" = bayes ]; then
-    eval_args+=(--set bayes_eval=policy)
-    eval_name=$("$launch" --print-run-name --run-tag "eval${eval_episodes}policy" "${eval_args[@]}") || {
-      echo "FAILED evaluation of $name: no run name (see $log)"; return 0; }
+  local k
+  for k in $(tests_of "$algo" "$4"); do
+    eval_run "$name" "$k" || { echo "FAILED evaluation of $name: no run name (see $log)"; return 0; }
     test_once "$eval_name" "${eval_args[@]}"
-  fi
+  done
+}
+
+# A run's test evaluations: none unless its algorithm is in --eval-algos; 0, through the
+# selector (plain runs: the policy); for a Bayes run also 1, its policy alone (the selector not
+# asked). Both are reported.
+tests_of() {  # algo variant
+  case " $eval_algos " in *" $1 "*) ;; *) return 0 ;; esac
+  if [ "$2" = bayes ]; then echo "0 1"; else echo 0; fi
+}
+
+eval_run() {  # run-name k -> eval_name and eval_args of the run's k-th test evaluation
+  eval_args=(--resume "$out/$1" --eval "$eval_episodes" --set runs_dir="$out")
+  local tag="eval$eval_episodes"
+  if [ "$2" = 1 ]; then eval_args+=(--set bayes_eval=policy); tag+=policy; fi
+  eval_name=$("$launch" --print-run-name --run-tag "$tag" "${eval_args[@]}" 2> /dev/null)
+}
+
+tested() {  # eval-run-name: its evaluation.csv holds a result
+  [ -s "$out/$1/evaluation.csv" ] && [ "$(wc -l < "$out/$1/evaluation.csv")" -ge 2 ]
+}
+
+finished() {  # run-name algo variant: trained, and every test evaluation of it done
+  [ -f "$out/$1/summary.json" ] || return 1
+  local k
+  for k in $(tests_of "$2" "$3"); do
+    eval_run "$1" "$k" && tested "$eval_name" || return 1
+  done
 }
 
 test_once() {  # eval-run-name launch-args...: one test evaluation, unless it is there already
   local eval_name=$1; shift
-  if [ ! -s "$out/$eval_name/evaluation.csv" ] || [ "$(wc -l < "$out/$eval_name/evaluation.csv")" -lt 2 ]; then
+  if ! tested "$eval_name"; then
     rm -rf "${out:?}/$eval_name"
     "$launch" --no-dashboard --no-render --lcm-url "$(url "$p")" --run-name "$eval_name" \
       --cpus "$cpus" --progress 60 "$@" >> "$log" 2>&1 ||
       echo "FAILED evaluation of $name (see $log)"
   fi
 }
+
+# One array task of a --slurm grid: the cell on line K+1 of the grid file, then its evaluations.
+# Exits non-zero when the run did not finish, so Slurm records the task as failed.
+if [ -n "$slurm_task" ]; then
+  need_multicast
+  line=$(sed -n "$((slurm_task + 1))p" "$grid_file")
+  read -r task algo v seed p <<< "$line"
+  if [ -z "${p:-}" ]; then
+    echo "reproduce.sh: --slurm-task $slurm_task: no such line in $grid_file" >&2; exit 2
+  fi
+  jobs=1
+  name=$(run_name_of "$task" "$algo" "$v" "$seed")
+  echo "reproduce.sh: array task $slurm_task on $(hostname): $name, LCM port $p"
+  run_one "$name" "$task" "$algo" "$v" "$seed" "$p" ""
+  if [ ! -f "$out/$name/summary.json" ]; then
+    echo "reproduce.sh: $name did not finish (see $out/$name.log)" >&2; exit 1
+  fi
+  exit 0
+fi
 
 grid=()
 names=()
@@ -144,7 +199,71 @@ progress() {  # prints done/total, the running runs' latest episode, an estimate
   echo "[$(date +%H:%M:%S)] $done of $total runs done, ETA $eta;${line:- starting}"
 }
 
+# --slurm: the unfinished cells go to a job array, the report to a job that waits for it.
+if [ "$slurm" = 1 ] && [ "$report_only" = 0 ]; then
+  if ! command -v sbatch > /dev/null; then
+    echo "reproduce.sh: --slurm needs Slurm's sbatch on PATH (Debian: slurm-client)" >&2; exit 2
+  fi
+  sdir="$out/slurm"
+  mkdir -p "$sdir"
+  stamp=$(date +%Y%m%d-%H%M%S)-$$
+  grid_file="$sdir/grid-$stamp.txt"
+  : > "$grid_file"
+  pending=()
+  for i in "${!grid[@]}"; do
+    read -r _ algo v _ <<< "${grid[$i]}"
+    if ! finished "${names[$i]}" "$algo" "$v"; then
+      echo "${grid[$i]} $((port + i))" >> "$grid_file"
+      pending+=("${names[$i]}")
+    fi
+  done
+  # What every array task and the report share: the run settings, not the grid's axes.
+  common=(--no-build --config "$config" --episodes "$episodes" --eval-episodes "$eval_episodes"
+          --eval-algos "$eval_algos" --out "$out" --results "$results" "${extra[@]}")
+  {
+    echo '#!/usr/bin/env bash'
+    printf 'exec %q --slurm-task "$SLURM_ARRAY_TASK_ID"' "$0"
+    printf ' %q' --grid-file "$grid_file" "${common[@]}"
+    echo
+  } > "$sdir/grid-$stamp.sh"
+  {
+    echo '#!/usr/bin/env bash'
+    printf 'exec %q' "$0"
+    printf ' %q' --report-only "${common[@]}"
+    echo
+  } > "$sdir/report-$stamp.sh"
+  sb=(sbatch --parsable ${partition:+--partition="$partition"} ${time_limit:+--time="$time_limit"})
+  array_id=""
+  if [ ${#pending[@]} -gt 0 ]; then
+    array_id=$("${sb[@]}" --job-name=bdrl-grid --array="0-$((${#pending[@]} - 1))${throttle:+%$throttle}" \
+      --cpus-per-task="$cpus_per_run" --output="$sdir/%x-%A_%a.out" "$sdir/grid-$stamp.sh")
+    array_id=${array_id%%;*}
+  fi
+  report_id=$("${sb[@]}" --job-name=bdrl-report ${array_id:+--dependency=afterany:$array_id} \
+    --cpus-per-task=1 --output="$sdir/%x-%j.out" "$sdir/report-$stamp.sh")
+  report_id=${report_id%%;*}
+  echo "reproduce.sh: $total runs, ${#pending[@]} to run (grid $grid_file)"
+  if [ -n "$array_id" ]; then echo "reproduce.sh: job array $array_id (bdrl-grid), logs in $sdir"; fi
+  echo "reproduce.sh: report job $report_id (bdrl-report) writes $results/table2.md; squeue -j ${array_id:+$array_id,}$report_id"
+  if [ "$wait_slurm" = 0 ]; then exit 0; fi
+  skipped=$((total - ${#pending[@]}))
+  last=0
+  while [ -n "$(squeue -h -o %i -j "${array_id:+$array_id,}$report_id" 2> /dev/null)" ]; do
+    sleep 5
+    if [ $(( $(date +%s) - last )) -ge 30 ]; then progress; last=$(date +%s); fi
+  done
+  progress
+  failed=0
+  for n in "${names[@]}"; do
+    if [ ! -f "$out/$n/summary.json" ]; then echo "FAILED $n (see $out/$n.log)"; failed=$((failed + 1)); fi
+  done
+  cat "$sdir/bdrl-report-$report_id.out" 2> /dev/null || true
+  if [ "$failed" -gt 0 ] || [ ! -f "$results/table2.md" ]; then exit 1; fi
+  exit 0
+fi
+
 if [ "$report_only" = 0 ]; then
+  need_multicast
   skipped=0
   for n in "${names[@]}"; do
     if [ -f "$out/$n/summary.json" ]; then skipped=$((skipped + 1)); fi

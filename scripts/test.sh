@@ -19,6 +19,7 @@ if ! err=$(unshare -n true 2>&1); then
   echo "test.sh: no network namespace (${err}); BDRL_ALLOW_NO_NETNS=1: the multi-process" \
     "tests will be skipped." >&2
 fi
+"$root/scripts/install-deps.sh" --tests
 "$root/scripts/build.sh"
 cd "$build"
 status=0

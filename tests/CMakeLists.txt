@@ -80,6 +80,14 @@ add_test(NAME integration_two_hosts_veth
                  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
 set_tests_properties(integration_two_hosts_veth PROPERTIES TIMEOUT 700 SKIP_RETURN_CODE 77
                      LABELS "netns;multiprocess")
+# scripts/reproduce.sh --slurm on a single-node Slurm cluster that the test starts itself
+# (munge, slurmctld, slurmd in a temporary folder). Skipped (77) without Slurm, root or netns.
+add_test(NAME integration_slurm_grid
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/integration/slurm_grid_test.sh"
+                 "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
+set_tests_properties(integration_slurm_grid PROPERTIES SKIP_RETURN_CODE 77
+                     LABELS "netns;multiprocess")
 # Load rules. The learning tests train agents (or run whole launcher runs) for minutes: each
 # takes the lock "learning", so no two of them overlap and each has at least one core (the
 # short unit tests run beside it), and every deadline they set themselves holds on a loaded
@@ -97,7 +105,8 @@ set(BDRL_LEARNING_TESTS
     integration_sim_outage_netns_test 900   # three short launcher runs with sim outages
     integration_bayes_restart_netns_test 900  # one launcher run, the service killed and restarted
     integration_fault_matrix_netns_test 900   # four short launcher runs, one fault each
-    integration_two_hosts_veth 900)         # a 600 s agent run, then 60 s
+    integration_two_hosts_veth 900          # a 600 s agent run, then 60 s
+    integration_slurm_grid 1200)            # two submissions of 600 + 300 s and a local run
 while(BDRL_LEARNING_TESTS)
   list(POP_FRONT BDRL_LEARNING_TESTS name timeout)
   set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} RESOURCE_LOCK learning)
