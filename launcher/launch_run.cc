@@ -111,6 +111,7 @@ int RunController::Run() {
                    ? std::string("off (--no-auth): messages are not authenticated")
                    : "on: HMAC-SHA256 with the key in " + plan_.key_file);
   book_.run_id = plan_.run_name;
+  videos_at_start_ = IndexedVideos();
   Subscribe();
   AddServices();
   if (!StartServices()) {
@@ -118,8 +119,9 @@ int RunController::Run() {
     return 1;
   }
   rc = RunAgent();
-  DrainRenderer(rc);
+  const bool rendered = DrainRenderer(rc);
   for (const auto& name : sup_.StopAll()) spdlog::info("stopped {}", name);
+  if (rc == 0) ReportVideos(rendered);
   const bool summary = std::filesystem::exists(plan_.run_dir + "/summary.json");
   std::string records;
   if (rc == 0 && !CheckRecords(&records)) {
@@ -228,8 +230,10 @@ int64_t RunController::RendererDone(int pid) const {
 void RunController::OnRendererRestarted(int old_pid) {
   const int64_t lost = std::max<int64_t>(0, recorded_ - render_base_ - RendererDone(old_pid));
   if (lost > 0) {
-    spdlog::warn("bdrl-render restarted: {} recorded episode(s) it had not rendered are lost",
-                 lost);
+    spdlog::warn(
+        "bdrl-render restarted: {} recorded episode(s) it had not rendered are left "
+        "for the run's LCM log",
+        lost);
   }
   videos_lost_ += lost;
   render_base_ = recorded_;
@@ -318,8 +322,9 @@ int RunController::RunAgent() {
 
 // After a successful run (rc 0), lets bdrl-render finish the queued videos (it drops its queue
 // when stopped).
-void RunController::DrainRenderer(int rc) {
-  if (render_ == SIZE_MAX || rc != 0 || !settings_.record || !sup_.running(render_)) return;
+bool RunController::DrainRenderer(int rc) {
+  if (render_ == SIZE_MAX || rc != 0 || !settings_.record) return true;
+  if (!sup_.running(render_)) return recorded_ == 0;
   const double start = MonotonicSeconds();
   // Given up only when no video is finished for drain_timeout_s: a loaded machine renders
   // slower, and every video it still finishes is one the user keeps.
@@ -353,11 +358,61 @@ void RunController::DrainRenderer(int rc) {
       shown = now;
     }
   }
-  const std::string lost = videos_lost_ > 0
-                               ? "; " + std::to_string(videos_lost_) +
-                                     " recorded before a restart of bdrl-render were lost with it"
-                               : "";
+  const std::string lost =
+      videos_lost_ > 0
+          ? "; " + std::to_string(videos_lost_) +
+                " recorded before a restart of bdrl-render are left for the run's LCM log"
+          : "";
   spdlog::info("bdrl-render: {} of {} recorded episodes done{}", done, owed(), lost);
+  // Dropped, failed or incomplete episodes count as done above but have no video.
+  return NewVideos() >= recorded_;
+}
+
+int64_t RunController::IndexedVideos() const {
+  std::ifstream in(plan_.run_dir + "/videos/index.csv");
+  int64_t rows = -1;  // the header
+  for (std::string line; std::getline(in, line);) rows += line.empty() ? 0 : 1;
+  return std::max<int64_t>(rows, 0);
+}
+
+int64_t RunController::RemakeVideos() {
+  const int64_t before = NewVideos();
+  spdlog::info(
+      "bdrl-render: {} of {} recorded episodes have a video; making the others from the "
+      "run's LCM log",
+      before, recorded_);
+  // At nice 0: nothing of the run competes any more.
+  std::vector<std::string> argv{sup_.spec(render_).argv.front(),
+                                "--from-log",
+                                plan_.run_dir,
+                                "--out-dir",
+                                settings_.runs_dir,
+                                "--run-id",
+                                plan_.run_name,
+                                "--nice",
+                                "0"};
+  std::string out;
+  const int status = RunCapture(
+      argv, &out, [](const std::string& line) { spdlog::info("bdrl-render: {}", line); });
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    spdlog::warn("bdrl-render --from-log ended with wait status {}", status);
+  }
+  return NewVideos() - before;
+}
+
+void RunController::ReportVideos(bool rendered) {
+  if (render_ == SIZE_MAX || !settings_.record) return;
+  const int64_t made = rendered ? 0 : RemakeVideos();
+  const int64_t have = NewVideos();
+  const std::string from_log =
+      made > 0 ? " (" + std::to_string(made) + " made from the run's LCM log)" : "";
+  if (have < recorded_) {
+    spdlog::warn("bdrl-render: {} of {} recorded episodes have a video{}; the others are lost",
+                 have, recorded_, from_log);
+  } else {
+    spdlog::info("bdrl-render: {} of {} recorded episodes have a video{}", have, recorded_,
+                 from_log);
+  }
 }
 
 bool RunController::CheckRecords(std::string* verdict) {

@@ -73,7 +73,17 @@ class RunController {
   void AddServices();
   bool StartServices();  // false: a service sent no heartbeat in time
   int RunAgent();
-  void DrainRenderer(int rc);
+  // Returns true when every episode recorded has been rendered by a renderer of the run.
+  bool DrainRenderer(int rc);
+  // With every service stopped: unless `rendered`, bdrl-render --from-log makes the videos that
+  // no renderer finished (lost with a killed one, dropped, or not done when the drain gave up)
+  // from the run's LCM log (RemakeVideos: how many it made); then the launch log says how many
+  // of the recorded episodes have a video.
+  void ReportVideos(bool rendered);
+  int64_t RemakeVideos();
+  // Rows of the run's videos/index.csv, and those added since this launch began.
+  int64_t IndexedVideos() const;
+  int64_t NewVideos() const { return IndexedVideos() - videos_at_start_; }
   // After a successful agent and every service stopped: false (with the shortfall in the launch
   // log) when the folder's records do not match the agent's records.json.
   bool CheckRecords(std::string* verdict);
@@ -92,7 +102,7 @@ class RunController {
   HeartbeatGate gate_;
   double gate_logged_s_ = -1e300;
   // The first beat of a restarted bdrl-render: the episodes the one with old_pid had not
-  // finished are lost with it (and those recorded before the new one could subscribe).
+  // finished are left for RemakeVideos (and those recorded before the new one could subscribe).
   void OnRendererRestarted(int old_pid);
   // Episodes the renderer with this pid has finished (rendered, dropped, failed or found
   // incomplete), by its newest beat; 0 before any.
@@ -100,8 +110,8 @@ class RunController {
 
   int64_t recorded_ = 0;  // recorded episodes finished by the sims, for the render drain
   // recorded_ when the running renderer started (what it owes is recorded_ - render_base_), the
-  // pid that beat last as bdrl-render, and the recorded episodes lost with dead renderers.
-  int64_t render_base_ = 0, videos_lost_ = 0;
+  // pid that beat last as bdrl-render, and the recorded episodes dead renderers left unrendered.
+  int64_t render_base_ = 0, videos_lost_ = 0, videos_at_start_ = 0;
   int render_pid_ = 0;
   size_t agent_ = 0, dash_ = SIZE_MAX, render_ = SIZE_MAX;
   int gave_up_ = -1;

@@ -192,7 +192,8 @@ std::vector<std::string> Supervisor::StopAll() {
   return order;
 }
 
-int RunCapture(const std::vector<std::string>& argv, std::string* out) {
+int RunCapture(const std::vector<std::string>& argv, std::string* out,
+               const std::function<void(const std::string&)>& on_line) {
   int fds[2];
   if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
   std::vector<char*> args = CArgs(argv);
@@ -212,7 +213,15 @@ int RunCapture(const std::vector<std::string>& argv, std::string* out) {
       if (errno == EINTR) continue;
       break;
     }
+    const size_t start = out->size();
     out->append(buffer, static_cast<size_t>(n));
+    if (!on_line) continue;
+    // Lines completed by this read: from the last newline before it on.
+    size_t from = start == 0 ? std::string::npos : out->rfind('\n', start - 1);
+    from = from == std::string::npos ? 0 : from + 1;
+    for (size_t nl; (nl = out->find('\n', from)) != std::string::npos; from = nl + 1) {
+      on_line(out->substr(from, nl - from));
+    }
   }
   close(fds[0]);
   int status = 0;

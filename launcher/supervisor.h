@@ -9,6 +9,7 @@
 
 #include <sys/types.h>
 
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -89,6 +90,8 @@ class Supervisor {
 };
 
 // Runs argv to completion with stdout captured (stderr inherited); returns the wait status.
-int RunCapture(const std::vector<std::string>& argv, std::string* out);
+// on_line, when given, gets each line of stdout (without its newline) as soon as it is read.
+int RunCapture(const std::vector<std::string>& argv, std::string* out,
+               const std::function<void(const std::string&)>& on_line = nullptr);
 
 }  // namespace bdrl::launcher

@@ -14,6 +14,12 @@ add_library(bdrl_render_endpoint render_endpoint.cc)
 target_link_libraries(bdrl_render_endpoint PUBLIC bdrl_render bdrl_sim_protocol bdrl_transport
                       PRIVATE bdrl_warnings)
 
+# bdrl_render_replay: the videos a run's renderer did not finish, made again from its LCM log
+# (no LCM library: the log is read as bytes).
+add_library(bdrl_render_replay log_replay.cc)
+target_link_libraries(bdrl_render_replay PUBLIC bdrl_render
+                      PRIVATE bdrl_logger bdrl_sim_protocol bdrl_transport bdrl_warnings)
+
 # The render.* keys of a run's config.yaml, for bdrl-agent (which writes them) and bdrl-launch
 # (which passes them to bdrl-render); no rendering code.
 add_library(bdrl_render_options render_options.cc)
@@ -21,4 +27,5 @@ target_include_directories(bdrl_render_options PUBLIC "${CMAKE_SOURCE_DIR}")
 target_link_libraries(bdrl_render_options PUBLIC bdrl_config PRIVATE bdrl_warnings)
 
 add_executable(bdrl-render render_main.cc)
-target_link_libraries(bdrl-render PRIVATE bdrl_render_endpoint CLI11::CLI11 bdrl_warnings)
+target_link_libraries(bdrl-render PRIVATE bdrl_render_endpoint bdrl_render_replay CLI11::CLI11
+                      bdrl_warnings)

@@ -66,6 +66,11 @@ void RenderWorker::Stop() {
   if (thread_.joinable()) thread_.join();
 }
 
+void RenderWorker::Finish() {
+  queue_.Close();
+  if (thread_.joinable()) thread_.join();
+}
+
 std::deque<video_t> RenderWorker::TakeVideos(CounterSet* counters) {
   std::lock_guard<std::mutex> lock(mutex_);
   *counters = counters_;

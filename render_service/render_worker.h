@@ -58,6 +58,8 @@ class RenderWorker {
   void Count(const std::string& name, int64_t amount = 1);
   // Drops the queued episodes (counted), lets the one being rendered finish, joins the thread.
   void Stop();
+  // Refuses further episodes, renders every queued one, joins the thread.
+  void Finish();
 
   // Hands over the videos finished since the last call and copies the counters into *counters:
   // episodes_rendered, frames, episodes_dropped, incomplete_episodes, decode_error, bad_state,

@@ -13,7 +13,7 @@ endif()
 set(BDRL_TEST_LIBS_lcmtypes bdrl_lcmtypes)
 set(BDRL_TEST_LIBS_rl bdrl_rl)
 set(BDRL_TEST_LIBS_sim_service bdrl_sim_env bdrl_sim_server bdrl_sim_endpoint bdrl_sim_client)
-set(BDRL_TEST_LIBS_render_service bdrl_render bdrl_render_endpoint)
+set(BDRL_TEST_LIBS_render_service bdrl_render bdrl_render_endpoint bdrl_render_replay bdrl_logger)
 set(BDRL_TEST_LIBS_agent_service bdrl_agent bdrl_agent_envs bdrl_experiment
     nlohmann_json::nlohmann_json)
 set(BDRL_TEST_LIBS_integration bdrl_sim_server bdrl_sim_client bdrl_agent_envs bdrl_uncertainty

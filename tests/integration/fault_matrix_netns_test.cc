@@ -6,9 +6,10 @@
 //  - bdrl-uncertainty stopped (SIGSTOP) for 12 s, Bayes on: the agent waits out its lockstep
 //    timeout, acts with the policy meanwhile (counted as degraded steps), and the same service
 //    answers again once continued;
-//  - bdrl-render killed (SIGKILL) while recording: restarted; the episodes the dead one had not
-//    rendered are reported lost, and the new one renders every episode recorded after it came
-//    up (the final evaluation's at least), which is all the run's end waits for;
+//  - bdrl-render killed (SIGKILL) while recording: restarted; the new one renders every episode
+//    recorded after it came up (the final evaluation's at least), which is all the drain waits
+//    for, and the episodes the dead one had not rendered are made from the run's LCM log at the
+//    end, so every recorded episode has its video;
 //  - bdrl-render stopped and left stopped: killed as hung and restarted, the same way;
 //  - bdrl-agent stopped: killed as hung (the launcher exits 137 and names --resume), and the
 //    resumed run completes from the agent's checkpoint;
@@ -17,12 +18,17 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "bdrl/sim_state_t.hpp"
+#include "lcmtypes/lcm_validate.h"
+#include "logger/event_log.h"
+#include "sim_service/sim_protocol.h"
 #include "support/launched_run.h"
 
 namespace bdrl {
@@ -122,6 +128,34 @@ void ExpectRestartedRendererCaughtUp(LaunchedRun& run) {
   EXPECT_GE(run.Counter("bdrl-render", "episodes_rendered"), kEvalEpisodes);
 }
 
+// Every recorded episode of the run (an episode whose last SIM_STATE its LCM log holds) has its
+// row in videos/index.csv and its file, and the launch log says so.
+void ExpectEveryRecordedEpisodeHasAVideo(LaunchedRun& run) {
+  int64_t recorded = 0;
+  for (const std::string& path : logger::ListRotatedLogs(run.Dir() + "/log.lcmlog")) {
+    for (const logger::LogEvent& e : logger::ReadEventLog(path)) {
+      sim_state_t state;
+      if (e.channel == sim::kSimStateChannel &&
+          DecodeLcm(e.data.data(), e.data.size(), &state).ok() && state.last) {
+        ++recorded;
+      }
+    }
+  }
+  EXPECT_GE(recorded, kEvalEpisodes + 8);  // every 10th of 80 episodes, 2 envs, the evaluation
+  const std::vector<logger::CsvRow> rows =
+      logger::ParseCsv(testing::ReadFile(run.Dir() + "/videos/index.csv"));
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(static_cast<int64_t>(rows.size()) - 1, recorded);
+  for (size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_TRUE(std::filesystem::exists(run.Dir() + "/videos/" + rows[i].at(0))) << rows[i].at(0);
+  }
+  const std::string n = std::to_string(recorded);
+  EXPECT_NE(
+      run.LaunchLog().find("bdrl-render: " + n + " of " + n + " recorded episodes have a video"),
+      std::string::npos)
+      << run.LaunchLog();
+}
+
 TEST_F(FaultMatrixNetnsTest, KilledRenderIsRestartedAndTheRunCompletes) {
   LaunchedRun run(runs_, "render_killed");
   run.Start(kLaunch, RenderArgs({}));
@@ -136,6 +170,7 @@ TEST_F(FaultMatrixNetnsTest, KilledRenderIsRestartedAndTheRunCompletes) {
   EXPECT_EQ(run.PidCount("bdrl-render"), 2u);
   run.ExpectEveryEpisodeOnce(kRenderEpisodes, kEvalEpisodes, kSteps, kRenderRecords);
   ExpectRestartedRendererCaughtUp(run);
+  ExpectEveryRecordedEpisodeHasAVideo(run);
 }
 
 TEST_F(FaultMatrixNetnsTest, StoppedRenderIsKilledAsHungAndRestarted) {
@@ -153,6 +188,7 @@ TEST_F(FaultMatrixNetnsTest, StoppedRenderIsKilledAsHungAndRestarted) {
   EXPECT_NE(log.find("killed as hung"), std::string::npos) << log;
   run.ExpectEveryEpisodeOnce(kRenderEpisodes, kEvalEpisodes, kSteps, kRenderRecords);
   ExpectRestartedRendererCaughtUp(run);
+  ExpectEveryRecordedEpisodeHasAVideo(run);
 }
 
 TEST_F(FaultMatrixNetnsTest, StoppedAgentIsKilledAsHungAndTheRunResumes) {

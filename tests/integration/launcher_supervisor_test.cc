@@ -230,6 +230,19 @@ TEST(LauncherSupervisor, FailedExecShowsAsExit127) {
 
 // Over several hangs of one service: each hang kills it exactly once (one kHung, then one
 // exit by SIGKILL of that pid) and restarts it with a new pid, in that order every time.
+TEST(LauncherSupervisor, RunCaptureHandsOverEachLineAsItIsRead) {
+  std::string out;
+  std::vector<std::string> lines;
+  // The second line arrives in two writes a moment apart; the last has no newline.
+  const int status = launcher::RunCapture(
+      {"/bin/sh", "-c", "echo first; printf 'sec'; sleep 0.2; echo ond; printf tail"}, &out,
+      [&](const std::string& line) { lines.push_back(line); });
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(out, "first\nsecond\ntail");
+  EXPECT_EQ(lines, (std::vector<std::string>{"first", "second"}));
+}
+
 TEST(LauncherSupervisor, EachHangKillsTheServiceExactlyOnce) {
   Supervisor sup;
   ServiceSpec hung = Shell("hung", "exec sleep 30");
