@@ -33,9 +33,10 @@ if [ -f Testing/Temporary/LastTest.log ]; then
   fi
 fi
 # The libFuzzer harnesses (clang, ASan + UBSan): the earlier findings, then a fixed-seed run of a
-# fixed number of inputs each, so a verdict is the same on every run of one commit.
-# BDRL_FUZZ_SECONDS=0 skips them (and ctest arguments, which select a part of the suite, do too).
+# fixed number of inputs each, so a verdict is the same on every run of one commit; then, in the
+# same sanitized build, the unit and multi-process tests of the receiving paths (fuzz.sh --tests).
+# BDRL_FUZZ_SECONDS=0 skips both (and ctest arguments, which select a part of the suite, do too).
 if [ "${BDRL_FUZZ_SECONDS:-}" != 0 ] && [ $# -eq 0 ]; then
-  "$root/scripts/fuzz.sh" --ci || status=1
+  "$root/scripts/fuzz.sh" --ci --tests || status=1
 fi
 exit "$status"
