@@ -4,9 +4,9 @@
 # $BDRL_FUZZ_BUILD_DIR), and runs each for a bounded time from its seed corpus (valid messages
 # of every type and the hostile ones of docs/reliability.md). Any crash, sanitizer report,
 # leak, timeout or out-of-memory is a finding: the script names the input file and exits 1.
-# With --tests it also builds, in the same ASan + UBSan build, the unit and multi-process tests of
-# the receiving paths (the validators, the LCM wrapper and tags, sim, uncertainty, logger) and
-# runs them with ctest.
+# With --tests it also builds, in the same ASan + UBSan build, the libraries' unit tests and the
+# single-service multi-process tests (the list below says which are left out and why) and runs
+# them with ctest.
 # With --ci the run is reproducible: libFuzzer's seed is fixed and each harness executes a fixed
 # number of inputs (about 10 s each on an idle 2-core machine), so the same commit gives the same
 # verdict every time; without it each harness runs for --seconds from a random seed, which is for
@@ -21,11 +21,32 @@ seconds=15
 ci=0
 tests=0
 fuzzers=()
-sanitized_tests=(lcmtypes_lcm_validate_test common_lcm_bus_test common_message_tag_test
-  sim_service_sim_protocol_test sim_service_sim_server_test sim_service_sim_batch_test
-  uncertainty_service_uncertainty_server_test uncertainty_service_uncertainty_netns_test
-  logger_log_recorder_test logger_record_ledger_test logger_dashboard_model_test
-  logger_logger_netns_test)
+# --tests: every unit test of the libraries and the multi-process tests of single services, but
+# not the allocation counters (they replace operator new, which ASan owns, and skip under it),
+# the renderers and the dashboard on a terminal (Mesa and ncurses keep allocations that
+# LeakSanitizer reports), the tests that train networks to a statistical target (minutes under
+# ASan, thresholds set for the gcc build; the layers and optimisers they use are tested in
+# common_nn_*) and lcm-spy's (Java).
+sanitized_tests=(support_gtest_main_test common_lcm_bus_test common_lcm_fragment_netns_test
+  common_message_tag_test common_nn_layers_test common_nn_loss_test common_nn_mlp_test
+  common_nn_optim_test common_nn_serialize_test common_nn_tanh_gaussian_test
+  common_run_identity_test common_work_queue_test lcmtypes_gen_lcm_layouts_test
+  lcmtypes_lcm_validate_test lcmtypes_lcmtypes_test rl_goal_reward_test rl_replay_buffer_test
+  rl_task_dims_test sim_service_fetch_env_physics_test sim_service_fetch_env_scripted_physics_test
+  sim_service_fetch_env_test sim_service_sim_batch_test sim_service_sim_protocol_test
+  sim_service_sim_server_test agent_service_bayes_resync_test agent_service_bayes_routing_test
+  agent_service_dense_reward_env_test agent_service_episode_messages_test
+  agent_service_experiment_diagnostics_test agent_service_learner_test
+  agent_service_point_mass_env_test agent_service_record_outbox_test agent_service_run_schema_test
+  agent_service_run_summary_test agent_service_td3_test agent_service_trainer_test
+  uncertainty_service_bayes_client_test uncertainty_service_hindsight_return_replay_test
+  uncertainty_service_lockstep_test uncertainty_service_metropolis_hastings_selector_test
+  uncertainty_service_policy_targets_test uncertainty_service_reference_tracker_test
+  uncertainty_service_regained_episodes_test uncertainty_service_reply_cache_test
+  uncertainty_service_uncertainty_netns_test uncertainty_service_uncertainty_options_test
+  uncertainty_service_uncertainty_server_test logger_dashboard_model_test
+  logger_dashboard_source_test logger_event_log_test logger_log_recorder_test
+  logger_logger_netns_test logger_record_ledger_test)
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
