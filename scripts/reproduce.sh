@@ -147,7 +147,7 @@ test_once() {  # eval-run-name launch-args...: one test evaluation, unless it is
 }
 
 # One array task of a --slurm grid: the cell on line K+1 of the grid file, then its evaluations.
-# Exits non-zero when the run did not finish, so Slurm records the task as failed.
+# Exits non-zero when the run or one of its tests did not finish, so Slurm records it as failed.
 if [ -n "$slurm_task" ]; then
   need_multicast
   line=$(sed -n "$((slurm_task + 1))p" "$grid_file")
@@ -159,8 +159,8 @@ if [ -n "$slurm_task" ]; then
   name=$(run_name_of "$task" "$algo" "$v" "$seed")
   echo "reproduce.sh: array task $slurm_task on $(hostname): $name, LCM port $p"
   run_one "$name" "$task" "$algo" "$v" "$seed" "$p" ""
-  if [ ! -f "$out/$name/summary.json" ]; then
-    echo "reproduce.sh: $name did not finish (see $out/$name.log)" >&2; exit 1
+  if ! finished "$name" "$algo" "$v"; then
+    echo "reproduce.sh: $name or its tests did not finish (see $out/$name.log)" >&2; exit 1
   fi
   exit 0
 fi
