@@ -63,6 +63,9 @@ struct LcmBus::Impl {
     // Handlers are called through LCM's C frames: never let an exception escape.
     try {
       sub->channel.assign(channel);
+      // liblcm's own start-up probe (udpm): untagged by design and no message of a run, so a
+      // keyed bus drops it without counting it as a forgery.
+      if (sub->bus->tagger_ != nullptr && sub->channel == kLcmSelfTestChannel) return;
       if (!Authentic(sub, rbuf)) return;
       sub->handler(sub->channel, rbuf->data, static_cast<int>(rbuf->data_size));
     } catch (const std::exception& e) {

@@ -219,6 +219,20 @@ TEST(KeyedLcmBusTest, DropsAndCountsUntaggedAndWronglyTaggedMessages) {
 }
 
 // A keyed service's heartbeat carries the bus's drops as bad_tag; an unkeyed one has none.
+TEST(KeyedLcmBusTest, LcmsOwnSelfTestIsDroppedUncounted) {
+  LcmBus bus("memq://");
+  std::vector<std::string> channels;
+  bus.SubscribeRaw(".*", [&](const std::string& c, const void*, int) { channels.push_back(c); });
+  const std::string probe = "self test";
+  bus.PublishRaw(kLcmSelfTestChannel, probe.data(), static_cast<int>(probe.size()));  // untagged
+  bus.UseKey(Key(4));
+  bus.PublishRaw("OTHER", probe.data(), static_cast<int>(probe.size()));  // tagged by the bus
+  bus.Handle(100);
+  bus.Handle(100);
+  EXPECT_EQ(channels, std::vector<std::string>{"OTHER"});
+  EXPECT_EQ(bus.bad_tag(), 0);
+}
+
 TEST(KeyedLcmBusTest, HeartbeatCarriesBadTag) {
   LcmBus bus("memq://");
   std::vector<heartbeat_t> beats;
