@@ -65,7 +65,7 @@ struct LcmBus::Impl {
       sub->channel.assign(channel);
       // liblcm's own start-up probe (udpm): untagged by design and no message of a run, so a
       // keyed bus drops it without counting it as a forgery.
-      if (sub->bus->tagger_ != nullptr && sub->channel == kLcmSelfTestChannel) return;
+      if (sub->bus->tagger_ != nullptr && sub->channel == lcm_wire::kSelfTestChannel) return;
       if (!Authentic(sub, rbuf)) return;
       sub->handler(sub->channel, rbuf->data, static_cast<int>(rbuf->data_size));
     } catch (const std::exception& e) {

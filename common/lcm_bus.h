@@ -24,9 +24,6 @@ namespace bdrl {
 inline constexpr const char* kDefaultLcmUrl =
     "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
 
-// The channel liblcm's udpm provider sends its start-up self-test on.
-inline constexpr const char* kLcmSelfTestChannel = "LCM_SELF_TEST";
-
 class MessageTagger;
 
 class LcmBus {

@@ -48,6 +48,10 @@ struct LcmCheck {
 
 namespace lcm_wire {
 
+// The channel liblcm's udpm provider sends its start-up self-test on: no message of a run,
+// untagged by design.
+inline constexpr const char* kSelfTestChannel = "LCM_SELF_TEST";
+
 // The trailer a tagged message ends in: the magic, then the HMAC-SHA256 tag. The magic lets a
 // reader without the key tell a tagged message from a payload with stray trailing bytes.
 inline constexpr uint8_t kTagMagic[4] = {'B', 'D', 'T', '1'};

@@ -7,6 +7,8 @@
 #include <optional>
 #include <string>
 
+#include "lcmtypes/lcm_validate.h"
+
 namespace bdrl::logger {
 
 // Channels of the messages the logger and the dashboard decode.
@@ -18,7 +20,7 @@ inline constexpr const char* kAgentTrainChannel = "AGENT_TRAIN";
 inline constexpr const char* kBayesTrainChannel = "BAYES_TRAIN";
 inline constexpr const char* kEvalChannel = "AGENT_EVAL";
 inline constexpr const char* kVideoChannel = "RENDER_VIDEO";
-inline constexpr const char* kSelfTestChannel = "LCM_SELF_TEST";
+inline constexpr const char* kSelfTestChannel = lcm_wire::kSelfTestChannel;
 
 // The run id of an encoded bdrl message, or nullopt when the fingerprint is not a bdrl type
 // or the bytes fail validation as that type (lcmtypes/lcm_validate.h).

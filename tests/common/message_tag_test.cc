@@ -224,7 +224,8 @@ TEST(KeyedLcmBusTest, LcmsOwnSelfTestIsDroppedUncounted) {
   std::vector<std::string> channels;
   bus.SubscribeRaw(".*", [&](const std::string& c, const void*, int) { channels.push_back(c); });
   const std::string probe = "self test";
-  bus.PublishRaw(kLcmSelfTestChannel, probe.data(), static_cast<int>(probe.size()));  // untagged
+  bus.PublishRaw(lcm_wire::kSelfTestChannel, probe.data(),
+                 static_cast<int>(probe.size()));  // untagged
   bus.UseKey(Key(4));
   bus.PublishRaw("OTHER", probe.data(), static_cast<int>(probe.size()));  // tagged by the bus
   bus.Handle(100);
