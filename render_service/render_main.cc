@@ -69,13 +69,14 @@ int Run(const bdrl::sim::RenderWorkerOptions& options, const std::string& url,
 }
 
 // --from-log: 0 when every missing video was made, 1 otherwise (the log line says why).
-int FromLog(bdrl::sim::RenderWorkerOptions options, std::filesystem::path run_dir,
-            std::string run_id, std::string key_file) {
+// out_dir_given: --out-dir was on the command line; otherwise the run folder's parent.
+int FromLog(bdrl::sim::RenderWorkerOptions options, bool out_dir_given,
+            std::filesystem::path run_dir, std::string run_id, std::string key_file) {
   run_dir = std::filesystem::absolute(run_dir).lexically_normal();
   if (run_dir.filename().empty()) run_dir = run_dir.parent_path();  // "runs/x/"
   if (run_id.empty()) run_id = run_dir.filename().string();
   spdlog::set_pattern("%v");  // bare lines: bdrl-launch logs them with its own prefix
-  if (options.out_dir == "runs") options.out_dir = run_dir.parent_path().string();
+  if (!out_dir_given) options.out_dir = run_dir.parent_path().string();
   // A tagged run's log holds its messages with their tags: checked with the run's key.
   if (key_file.empty() && std::filesystem::exists(run_dir / "run.key")) {
     key_file = (run_dir / "run.key").string();
@@ -109,7 +110,8 @@ int main(int argc, char** argv) {
   bdrl::sim::RenderWorkerOptions options;
   std::string url;
   std::string run_id;
-  app.add_option("--out-dir", options.out_dir, "runs folder; videos go to <run_id>/videos/");
+  const CLI::Option* out_dir =
+      app.add_option("--out-dir", options.out_dir, "runs folder; videos go to <run_id>/videos/");
   app.add_option("--max-queue", options.max_queue, "finished episodes waiting to render")
       ->check(CLI::Range(1, 1024));
   app.add_option("--nice", options.nice, "nice value of the render thread (0: unchanged)")
@@ -144,7 +146,7 @@ int main(int argc, char** argv) {
     if (!from_log.empty()) {
       if (key_file.empty() && std::getenv(bdrl::kKeyFileEnv))
         key_file = std::getenv(bdrl::kKeyFileEnv);
-      return FromLog(options, from_log, run_id, key_file);
+      return FromLog(options, out_dir->count() > 0, from_log, run_id, key_file);
     }
     return Run(options, url, run_id);
   } catch (const std::exception& e) {
