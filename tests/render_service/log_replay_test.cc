@@ -16,39 +16,13 @@
 #include "common/message_tag.h"
 #include "lcmtypes/lcm_validate.h"
 #include "logger/event_log.h"
-#include "sim_service/fetch_env.h"
 #include "sim_service/sim_protocol.h"
+#include "support/recorded_states.h"
 
 namespace bdrl::sim {
 namespace {
 
 namespace fs = std::filesystem;
-
-// States 0..last_step of one FetchReach episode, as bdrl-sim records them; `last` false on the
-// final one leaves it incomplete.
-std::vector<sim_state_t> Episode(const std::string& run, int64_t episode, int last_step,
-                                 bool complete = true) {
-  FetchEnv env(TaskId::kReach);
-  env.Reset(5);
-  std::vector<sim_state_t> states;
-  for (int t = 0; t <= last_step; ++t) {
-    sim_state_t s{};
-    s.run_id = run;
-    s.env_id = 1;
-    s.episode = episode;
-    s.seed = 5;
-    s.task = "FetchReach";
-    s.step = t;
-    s.last = complete && t == last_step;
-    s.nq = env.nq();
-    s.qpos.resize(static_cast<size_t>(env.nq()));
-    env.GetQpos(s.qpos.data());
-    for (int k = 0; k < 3; ++k) s.desired_goal[k] = env.desired_goal()[static_cast<size_t>(k)];
-    s.reward = t == 0 ? 0.0 : -1.0;
-    states.push_back(s);
-  }
-  return states;
-}
 
 class LogReplayTest : public ::testing::Test {
  protected:
@@ -104,11 +78,13 @@ class LogReplayTest : public ::testing::Test {
 TEST_F(LogReplayTest, RendersWhatTheIndexLacksAndNothingElse) {
   {
     logger::EventLogWriter log((run_dir_ / "log.lcmlog").string());
-    Log(log, Episode("ep run", 3, 4), key_);
-    Log(log, Episode("other run", 9, 4), key_);                                // another run's
-    Log(log, Episode("ep run", 5, 4), std::vector<uint8_t>(kRunKeyBytes, 8));  // forged
-    Log(log, Episode("ep run", 4, 4), key_);
-    Log(log, Episode("ep run", 6, 2, /*complete=*/false), key_);  // the agent died mid-episode
+    Log(log, testing::RecordedReachStates("ep run", 3, 4), key_);
+    Log(log, testing::RecordedReachStates("other run", 9, 4), key_);  // another run's
+    Log(log, testing::RecordedReachStates("ep run", 5, 4),
+        std::vector<uint8_t>(kRunKeyBytes, 8));  // forged
+    Log(log, testing::RecordedReachStates("ep run", 4, 4), key_);
+    Log(log, testing::RecordedReachStates("ep run", 6, 2, /*complete=*/false),
+        key_);  // the agent died mid-episode
     log.Flush(0.0);
   }
   // Episode 3 has its video; episode 4's file is what a killed renderer left half-written.
@@ -151,11 +127,11 @@ TEST_F(LogReplayTest, AnEpisodeLoggedTwiceWithOneVideoGetsItsSecond) {
   {
     // A resumed run redid episode 4: the log holds it twice, in two files of the rotation.
     logger::EventLogWriter first((run_dir_ / "log.lcmlog").string());
-    Log(first, Episode("ep run", 4, 3), key_);
+    Log(first, testing::RecordedReachStates("ep run", 4, 3), key_);
   }
   {
     logger::EventLogWriter second((run_dir_ / "log.lcmlog").string());
-    Log(second, Episode("ep run", 4, 3), key_);
+    Log(second, testing::RecordedReachStates("ep run", 4, 3), key_);
   }
   ASSERT_EQ(Replay().submitted, 2);
   EXPECT_EQ(IndexedFiles(),

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "bdrl/video_t.hpp"
-#include "sim_service/fetch_env.h"
 #include "sim_service/sim_protocol.h"
+#include "support/recorded_states.h"
 
 namespace bdrl::sim {
 namespace {
@@ -36,29 +36,9 @@ class RenderEndpointTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  // States 0..last_step of one FetchReach episode, as bdrl-sim records them.
+  // States 0..last_step of one FetchReach episode of "ep run", as bdrl-sim records them.
   std::vector<sim_state_t> Episode(int64_t episode, int last_step) {
-    FetchEnv env(TaskId::kReach);
-    env.Reset(5);
-    std::vector<sim_state_t> states;
-    for (int t = 0; t <= last_step; ++t) {
-      sim_state_t s{};
-      s.run_id = "ep run";
-      s.env_id = 1;
-      s.episode = episode;
-      s.seed = 5;
-      s.task = "FetchReach";
-      s.step = t;
-      s.last = t == last_step;
-      s.nq = env.nq();
-      s.qpos.resize(static_cast<size_t>(env.nq()));
-      env.GetQpos(s.qpos.data());
-      for (int k = 0; k < 3; ++k) s.desired_goal[k] = env.desired_goal()[static_cast<size_t>(k)];
-      s.reward = t == 0 ? 0.0 : -1.0;
-      s.success = false;
-      states.push_back(s);
-    }
-    return states;
+    return testing::RecordedReachStates("ep run", episode, last_step);
   }
 
   // Handles traffic and publishes videos until `count` arrived or 60 s passed.
