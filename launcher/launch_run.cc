@@ -119,9 +119,9 @@ int RunController::Run() {
     return 1;
   }
   rc = RunAgent();
-  const bool rendered = DrainRenderer(rc);
+  DrainRenderer(rc);
   for (const auto& name : sup_.StopAll()) spdlog::info("stopped {}", name);
-  if (rc == 0) ReportVideos(rendered);
+  if (rc == 0) ReportVideos();
   const bool summary = std::filesystem::exists(plan_.run_dir + "/summary.json");
   std::string records;
   if (rc == 0 && !CheckRecords(&records)) {
@@ -322,9 +322,8 @@ int RunController::RunAgent() {
 
 // After a successful run (rc 0), lets bdrl-render finish the queued videos (it drops its queue
 // when stopped).
-bool RunController::DrainRenderer(int rc) {
-  if (render_ == SIZE_MAX || rc != 0 || !settings_.record) return true;
-  if (!sup_.running(render_)) return recorded_ == 0;
+void RunController::DrainRenderer(int rc) {
+  if (render_ == SIZE_MAX || rc != 0 || !settings_.record || !sup_.running(render_)) return;
   const double start = MonotonicSeconds();
   // Given up only when no video is finished for drain_timeout_s: a loaded machine renders
   // slower, and every video it still finishes is one the user keeps.
@@ -364,8 +363,6 @@ bool RunController::DrainRenderer(int rc) {
                 " recorded before a restart of bdrl-render are left for the run's LCM log"
           : "";
   spdlog::info("bdrl-render: {} of {} recorded episodes done{}", done, owed(), lost);
-  // Dropped, failed or incomplete episodes count as done above but have no video.
-  return NewVideos() >= recorded_;
 }
 
 int64_t RunController::IndexedVideos() const {
@@ -400,9 +397,10 @@ int64_t RunController::RemakeVideos() {
   return NewVideos() - before;
 }
 
-void RunController::ReportVideos(bool rendered) {
+void RunController::ReportVideos() {
   if (render_ == SIZE_MAX || !settings_.record) return;
-  const int64_t made = rendered ? 0 : RemakeVideos();
+  // Dropped, failed or incomplete episodes count as done in the drain but have no video.
+  const int64_t made = NewVideos() < recorded_ ? RemakeVideos() : 0;
   const int64_t have = NewVideos();
   const std::string from_log =
       made > 0 ? " (" + std::to_string(made) + " made from the run's LCM log)" : "";

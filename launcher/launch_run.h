@@ -73,13 +73,12 @@ class RunController {
   void AddServices();
   bool StartServices();  // false: a service sent no heartbeat in time
   int RunAgent();
-  // Returns true when every episode recorded has been rendered by a renderer of the run.
-  bool DrainRenderer(int rc);
-  // With every service stopped: unless `rendered`, bdrl-render --from-log makes the videos that
+  void DrainRenderer(int rc);
+  // With every service stopped: when videos are missing, bdrl-render --from-log makes those that
   // no renderer finished (lost with a killed one, dropped, or not done when the drain gave up)
   // from the run's LCM log (RemakeVideos: how many it made); then the launch log says how many
   // of the recorded episodes have a video.
-  void ReportVideos(bool rendered);
+  void ReportVideos();
   int64_t RemakeVideos();
   // Rows of the run's videos/index.csv, and those added since this launch began.
   int64_t IndexedVideos() const;
