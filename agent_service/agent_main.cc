@@ -33,6 +33,7 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
   for (const auto& [k, v] : shortcuts) flat[k] = v;
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema->Apply(flat);
+  ResolveBayesMechanism(flat, options);
   ValidateRunOptions(*options, services);
   // The variants' targets read the agent's networks; default runs publish no snapshots.
   options->trainer.policy_snapshot_every =

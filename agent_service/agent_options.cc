@@ -68,6 +68,11 @@ ConfigSchema MakeAgentSchema(AgentOptions* o) {
   s.Add("stats_every", &t.stats_every, "episode batches between training stats");
   s.Add("critic_gate", &t.critic_gate,
         "execute a Bayesian action only if the critic rates it >= the policy's: off, eval, all");
+  s.Add("bayes_mechanism", &t.bayes_mechanism,
+        "what --bayes on does where bayes_exploration, bayes_bonus, bayes_eval are not given: "
+        "selector (the paper's: it picks the executed action, replaced/0/selector), bonus (the "
+        "policy acts, U_model a decaying reward bonus, tested alone: policy/0.3/policy; "
+        "off-policy), auto (bonus for ddpg, td3, sac; selector for ppo)");
   s.Add("bayes_exploration", &t.bayes_exploration,
         "replaced: the selector sees the policy's exploring action and may replace it; kept: it "
         "chooses between the policy's mean action and the network's, and the policy's own noise "
@@ -169,6 +174,11 @@ void ValidateAgentOptions(const AgentOptions& o) {
           "ppo.foreign_actions", "must be exclude, surrogate or trace_cut");
   require(o.ppo.rollout_batches >= 1 && o.ppo.rollout_batches <= 4096, "ppo.rollout_batches",
           "must be in 1..4096");
+  const std::string& mechanism = o.trainer.bayes_mechanism;
+  require(mechanism == "auto" || mechanism == "selector" || mechanism == "bonus", "bayes_mechanism",
+          "'" + mechanism + "' is not auto, selector or bonus");
+  require(mechanism != "bonus" || a != "ppo", "bayes_mechanism",
+          "bonus needs an off-policy algorithm's replay (PPO: selector)");
   const std::string& explore = o.trainer.bayes_exploration;
   require(explore == "replaced" || explore == "kept" || explore == "policy", "bayes_exploration",
           "must be replaced, kept or policy");
@@ -192,6 +202,18 @@ void ValidateAgentOptions(const AgentOptions& o) {
   require(o.sim_timeout_ms >= 1 && o.sim_attempts >= 1, "sim_timeout_ms", "must be >= 1");
   require(o.bayes_timeout_ms >= 1, "bayes_timeout_ms", "must be >= 1");
   require(o.bayes_lockstep_timeout_ms >= 1, "bayes_lockstep_timeout_ms", "must be >= 1");
+}
+
+void ResolveBayesMechanism(const FlatConfig& given, AgentOptions* o) {
+  TrainerConfig& t = o->trainer;
+  if (!t.bayes) return;  // a plain run keeps every key as it was
+  std::string& mechanism = t.bayes_mechanism;
+  if (mechanism == "auto") mechanism = t.algorithm == "ppo" ? "selector" : "bonus";
+  if (mechanism != "bonus") return;  // "selector" is the keys' own defaults; others: Validate
+  // The screened `bonus` variant (docs/bayes_study.md): beta_0 0.3 over 1000 episodes.
+  if (given.count("bayes_exploration") == 0) t.bayes_exploration = "policy";
+  if (given.count("bayes_bonus") == 0) t.bayes_bonus = 0.3;
+  if (given.count("bayes_eval") == 0) t.bayes_eval = "policy";
 }
 
 AlgorithmPair MakeAlgorithm(const AgentOptions& o, int input_dim, int action_dim) {

@@ -44,6 +44,12 @@ ConfigSchema MakeAgentSchema(AgentOptions* options);
 // Checks cross-field rules (known task and algorithm, positive sizes); throws ConfigError.
 void ValidateAgentOptions(const AgentOptions& options);
 
+// Fills the keys of trainer.bayes_mechanism's preset that `given` (the config as read, before
+// the schema's defaults) does not name, and replaces "auto" by the mechanism it stands for. A
+// run without Bayes is left as it is. Throws ConfigError on an unknown mechanism or "bonus"
+// with PPO.
+void ResolveBayesMechanism(const FlatConfig& given, AgentOptions* options);
+
 struct AlgorithmPair {
   std::unique_ptr<OffPolicyAlgorithm> off_policy;
   std::unique_ptr<OnPolicyAlgorithm> on_policy;

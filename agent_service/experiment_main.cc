@@ -31,6 +31,7 @@ int Run(const Cli& cli) {
   FlatConfig flat = cli.config.empty() ? FlatConfig{} : LoadConfigFile(cli.config);
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
   schema.Apply(flat);
+  ResolveBayesMechanism(flat, &o);
   ValidateRunOptions(o, services);
   const sim::TaskId task = RequireTask(o.task);
   FetchVectorEnv fetch(task, o.envs);

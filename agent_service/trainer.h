@@ -51,6 +51,13 @@ struct TrainerConfig {
   // high as the policy's a_pi, Q(s, a_hat) >= Q(s, a_pi); else a_pi. "off", "eval" (evaluation
   // episodes only) or "all" (training too).
   std::string critic_gate = "off";
+  // What --bayes on does, as defaults for bayes_exploration, bayes_bonus and bayes_eval where
+  // the config does not give them (ResolveBayesMechanism). "selector": the paper's reading, the
+  // selector picks the executed action in training and test (replaced, 0, selector). "bonus":
+  // the policy always acts, U_model is a decaying exploration bonus, the test is the policy's
+  // (policy, 0.3, policy; off-policy only). "auto": bonus for DDPG, TD3 and SAC, selector for
+  // PPO (no replay to carry a bonus). Resolved before the run's config.yaml is written.
+  std::string bayes_mechanism = "auto";
   // How the selector meets exploration (DDPG, TD3, SAC). "replaced": it is asked about the
   // policy's exploring action a_pi and may replace it. "kept": it chooses between the policy's
   // mean action mu and the network's, and the policy's own perturbation a_pi - mu is added to

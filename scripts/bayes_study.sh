@@ -5,14 +5,16 @@
 # policy alone), each variant in its own folder <out>/<variant>; then the study report
 # (scripts/bayes_study_report.py): <results>/bayes_study.md and one success plot per task.
 # Finished runs are skipped, so it resumes where it stopped.
-#   scripts/bayes_study.sh [--variants "plain default kept upper kept_upper fixed gate"]
-#   (also: critic, critic_policy, policy, thompson, thompson_kept; not in the default list)
+#   scripts/bayes_study.sh [--variants "plain default selector bonus critic gate kept fixed"]
+#   (also: upper, kept_upper, critic_policy, policy, thompson, thompson_kept, bonus_slow,
+#   bonus_select; not in the default list). `default` is what --bayes on does (bonus for the
+#   off-policy algorithms, selector for PPO); `selector` is the paper's reading.
 #     [--algos "sac ddpg"] [--tasks "FetchPush FetchPickAndPlace"] [--seeds "1 2"] [--jobs N]
 #     [--episodes 3000] [--config configs/reproduce_fast.yaml] [--out runs/bayes_study]
 #     [--results results/bayes_study] [--no-build] [--report-only]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-variants="plain default kept upper kept_upper fixed gate"; algos="sac ddpg"; seeds="1 2"
+variants="plain default selector bonus critic gate kept fixed"; algos="sac ddpg"; seeds="1 2"
 tasks="FetchPush FetchPickAndPlace"; jobs=1; episodes=3000
 config="$root/configs/reproduce_fast.yaml"; out="$root/runs/bayes_study"
 results="$root/results/bayes_study"; pass=()
@@ -29,7 +31,7 @@ while [ $# -gt 0 ]; do
     --results) results="$2"; shift 2 ;;
     --no-build) pass+=(--no-build); shift ;;
     --report-only) pass+=(--report-only); shift ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "bayes_study.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -38,6 +40,7 @@ done
 variant_sets() {  # variant -> the --set arguments of its runs
   case "$1" in
     plain|default) ;;
+    selector) echo "--set bayes_mechanism=selector" ;;
     kept) echo "--set bayes_exploration=kept" ;;
     upper) echo "--set uncertainty.selector=upper" ;;
     kept_upper) echo "--set bayes_exploration=kept --set uncertainty.selector=upper" ;;
@@ -48,7 +51,8 @@ variant_sets() {  # variant -> the --set arguments of its runs
     policy) echo "--set uncertainty.action_target=policy" ;;
     thompson) echo "--set uncertainty.selector=thompson" ;;
     thompson_kept) echo "--set uncertainty.selector=thompson --set bayes_exploration=kept" ;;
-    bonus) echo "--set bayes_exploration=policy --set bayes_bonus=0.3 --set bayes_eval=policy" ;;
+    bonus) echo "--set bayes_mechanism=bonus" ;;
+    bonus_slow) echo "--set bayes_mechanism=bonus --set bayes_bonus_episodes=3000" ;;
     bonus_select) echo "--set bayes_bonus=0.3 --set critic_gate=all" ;;
     *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
   esac
@@ -56,6 +60,8 @@ variant_sets() {  # variant -> the --set arguments of its runs
 
 for v in $variants; do
   sets=$(variant_sets "$v")
+  # Every variant but `default` and `bonus` changes the paper's selector, whatever --bayes on is.
+  case "$v" in plain|default|bonus|bonus_slow|selector) ;; *) sets="--set bayes_mechanism=selector $sets" ;; esac
   kind=bayes
   if [ "$v" = plain ]; then kind=plain; fi
   # shellcheck disable=SC2086

@@ -110,8 +110,8 @@ run_one() {  # name task algo variant seed port cpu (the run's agent and sim)
 }
 
 # A run's test evaluations: none unless its algorithm is in --eval-algos; 0, through the
-# selector (plain runs: the policy); for a Bayes run also 1, its policy alone (the selector not
-# asked). Both are reported.
+# selector (plain runs: the policy), whatever the run's own bayes_eval; for a Bayes run also 1,
+# its policy alone (the selector not asked). Both are reported.
 tests_of() {  # algo variant
   case " $eval_algos " in *" $1 "*) ;; *) return 0 ;; esac
   if [ "$2" = bayes ]; then echo "0 1"; else echo 0; fi
@@ -120,7 +120,11 @@ tests_of() {  # algo variant
 eval_run() {  # run-name k -> eval_name and eval_args of the run's k-th test evaluation
   eval_args=(--resume "$out/$1" --eval "$eval_episodes" --set runs_dir="$out")
   local tag="eval$eval_episodes"
-  if [ "$2" = 1 ]; then eval_args+=(--set bayes_eval=policy); tag+=policy; fi
+  if [ "$2" = 1 ]; then
+    eval_args+=(--set bayes_eval=policy); tag+=policy
+  else
+    eval_args+=(--set bayes_eval=selector)
+  fi
   eval_name=$("$launch" --print-run-name --run-tag "$tag" "${eval_args[@]}" 2> /dev/null)
 }
 

@@ -122,5 +122,61 @@ TEST(RunSchema, UnknownUncertaintyKeyAndTheLockstepRuleAreNamed) {
   }
 }
 
+// What --bayes on does: `auto` is the screened bonus for the off-policy algorithms and the
+// selector for PPO; a key the config names wins over the preset; a plain run is untouched and
+// its config.yaml keeps the keys' own defaults.
+AgentOptions Resolved(const FlatConfig& flat) {
+  AgentOptions a;
+  ServiceOptions services;
+  const ConfigSchema schema = MakeRunSchema(&a, &services);
+  schema.Apply(flat);
+  ResolveBayesMechanism(flat, &a);
+  ValidateRunOptions(a, services);
+  return a;
+}
+
+TEST(RunSchema, BayesOnResolvesToTheBonusOffPolicyAndTheSelectorForPpo) {
+  for (const char* algo : {"sac", "ddpg", "td3"}) {
+    const TrainerConfig t = Resolved({{"algorithm", algo}, {"bayes", "on"}}).trainer;
+    EXPECT_EQ(t.bayes_mechanism, "bonus") << algo;
+    EXPECT_EQ(t.bayes_exploration, "policy") << algo;
+    EXPECT_DOUBLE_EQ(t.bayes_bonus, 0.3) << algo;
+    EXPECT_EQ(t.bayes_eval, "policy") << algo;
+  }
+  const TrainerConfig ppo = Resolved({{"algorithm", "ppo"}, {"bayes", "on"}}).trainer;
+  EXPECT_EQ(ppo.bayes_mechanism, "selector");
+  EXPECT_EQ(ppo.bayes_exploration, "replaced");
+  EXPECT_EQ(ppo.bayes_bonus, 0.0);
+  EXPECT_EQ(ppo.bayes_eval, "selector");
+  const TrainerConfig selector =
+      Resolved({{"algorithm", "sac"}, {"bayes", "on"}, {"bayes_mechanism", "selector"}}).trainer;
+  EXPECT_EQ(selector.bayes_exploration, "replaced");
+  EXPECT_EQ(selector.bayes_bonus, 0.0);
+  EXPECT_EQ(selector.bayes_eval, "selector");
+  // A named key wins; the others still come from the preset.
+  const TrainerConfig given =
+      Resolved({{"algorithm", "sac"}, {"bayes", "on"}, {"bayes_bonus", "0.1"}}).trainer;
+  EXPECT_DOUBLE_EQ(given.bayes_bonus, 0.1);
+  EXPECT_EQ(given.bayes_exploration, "policy");
+  const TrainerConfig plain = Resolved({{"algorithm", "sac"}, {"bayes", "off"}}).trainer;
+  EXPECT_EQ(plain.bayes_mechanism, "auto");
+  EXPECT_EQ(plain.bayes_exploration, "replaced");
+  EXPECT_EQ(plain.bayes_bonus, 0.0);
+  EXPECT_EQ(plain.bayes_eval, "selector");
+}
+
+TEST(RunSchema, BayesMechanismErrorsNameTheKey) {
+  for (const FlatConfig& flat :
+       {FlatConfig{{"algorithm", "sac"}, {"bayes", "on"}, {"bayes_mechanism", "greedy"}},
+        FlatConfig{{"algorithm", "ppo"}, {"bayes", "on"}, {"bayes_mechanism", "bonus"}}}) {
+    try {
+      Resolved(flat);
+      FAIL() << "accepted bayes_mechanism " << flat.at("bayes_mechanism");
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("'bayes_mechanism'"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace bdrl::agent

@@ -1,9 +1,10 @@
 // The whole Bayesian loop over LCM in a private network namespace: bdrl-sim, bdrl-uncertainty
 // and bdrl-agent --bayes on as real processes, SAC + HER on FetchReach. Every published
-// uncertainty is finite and non-negative, the Bayesian network's actions are executed after
-// warm-up, the service trains on the agent's episodes, and U_model falls as it trains: along
-// the episodes the agent publishes and on the service's fixed reference states (BAYES_TRAIN).
-// Both cases run bdrl-uncertainty --lockstep; two runs with one seed publish identical episodes.
+// uncertainty is finite and non-negative, with the selector (bayes_mechanism: selector) the
+// Bayesian network's actions are executed after warm-up, the service trains on the agent's
+// episodes, and U_model falls as it trains: along the episodes the agent publishes and on the
+// service's fixed reference states (BAYES_TRAIN). With the default mechanism (SAC: the bonus)
+// two runs with one seed publish identical episodes. Both cases run bdrl-uncertainty --lockstep.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -46,7 +47,8 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   testing::ChildProcess agent({BDRL_BINARY_DIR "/agent_service/bdrl-agent", "--config",
                                BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml", "--bayes", "on",
                                "--episodes", "120", "--set", "runs_dir=" + runs, "--set",
-                               "eval_episodes=10", "--set", "bayes_lockstep=true"});
+                               "eval_episodes=10", "--set", "bayes_lockstep=true", "--set",
+                               "bayes_mechanism=selector"});
   const double deadline = MonotonicSeconds() + 900.0;
   while (agent.running() && MonotonicSeconds() < deadline) bus.Handle(50);
   const int status = agent.Stop();
@@ -98,8 +100,8 @@ TEST(BayesNetnsTest, UncertaintiesAreFiniteAndTheServiceTrains) {
   EXPECT_EQ(agent_stats.degraded_steps, 0) << "steps without a lockstep reply";
 }
 
-// One SAC + Bayes FetchReach run of `episodes` training episodes with bdrl-uncertainty
-// --lockstep; the summaries of its training and evaluation episodes, in order.
+// One SAC + Bayes FetchReach run (the default mechanism) of `episodes` training episodes with
+// bdrl-uncertainty --lockstep; the summaries of its training and evaluation episodes, in order.
 std::vector<episode_summary_t> LockstepRun(const std::string& runs, int episodes,
                                            int64_t* degraded) {
   LcmBus bus;
@@ -140,7 +142,9 @@ TEST(BayesNetnsTest, LockstepRunsWithOneSeedAreIdentical) {
   ASSERT_GE(a.size(), 40u);
   EXPECT_EQ(degraded_a, 0);
   EXPECT_EQ(degraded_b, 0);
-  double bayes_fraction = 0.0;
+  // --bayes on is the default mechanism, for SAC the bonus: the policy acts, and each step's
+  // U_model from the service goes into the replay as its bonus.
+  double u_model_after_warmup = 0.0;
   for (size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].episode, b[i].episode);
     EXPECT_EQ(a[i].evaluation, b[i].evaluation);
@@ -149,10 +153,11 @@ TEST(BayesNetnsTest, LockstepRunsWithOneSeedAreIdentical) {
     EXPECT_EQ(a[i].mean_u_aleatoric, b[i].mean_u_aleatoric) << "episode " << a[i].episode;
     EXPECT_EQ(a[i].mean_u_reward, b[i].mean_u_reward) << "episode " << a[i].episode;
     EXPECT_EQ(a[i].bayes_action_fraction, b[i].bayes_action_fraction) << "episode " << a[i].episode;
-    bayes_fraction += a[i].bayes_action_fraction;
+    EXPECT_EQ(a[i].bayes_action_fraction, 0.0) << "the bonus runs the policy's actions";
+    if (!a[i].evaluation && a[i].episode > 6) u_model_after_warmup += a[i].mean_u_model;
   }
-  // The comparison covers the selector at work, not only the warm-up.
-  EXPECT_GT(bayes_fraction, 0.0) << "the Bayesian network's action was never executed";
+  // The comparison covers the service's answers at work, not only the warm-up.
+  EXPECT_GT(u_model_after_warmup, 0.0) << "no uncertainty reached the agent after warm-up";
 }
 
 }  // namespace

@@ -116,7 +116,8 @@ TEST_F(GoldenRunNetnsTest, SacHerReachFiftyEpisodes) {
 }
 
 TEST_F(GoldenRunNetnsTest, SacBayesLockstepReachTwentyEpisodes) {
-  const std::string dir = Run("golden_bayes", {"--episodes", "20", "--bayes", "true"});
+  const std::string dir = Run(
+      "golden_bayes", {"--episodes", "20", "--bayes", "true", "--set", "bayes_mechanism=selector"});
   ExpectSame("reach_bayes_episodes.csv", dir, kColumns, 7, 1e-5);
 }
 

@@ -134,6 +134,11 @@ TEST_F(LauncherNetnsTest, TinyRunRestartsAKilledServiceAndLeavesACompleteFolder)
   EXPECT_EQ(summary.at("config_fnv1a64"), Fnv1a64Hex(config));
   // bdrl-uncertainty started from this file (the launcher passes --config, not its keys).
   EXPECT_NE(config.find("\nuncertainty.mc_samples: 20"), std::string::npos) << config;
+  // --bayes on with SAC is the bonus mechanism, resolved before the file was written.
+  for (const char* line : {"\nbayes_mechanism: \"bonus\"", "\nbayes_exploration: \"policy\"",
+                           "\nbayes_bonus: 0.3", "\nbayes_eval: \"policy\""}) {
+    EXPECT_NE(config.find(line), std::string::npos) << line << "\n" << config;
+  }
   // The launcher started bdrl-render with the file's render.* keys.
   EXPECT_NE(config.find("\nrender.max_queue: 256"), std::string::npos) << config;
   EXPECT_NE(Read(dir + "/logs/bdrl-uncertainty.log").find("state_dim 13, T 20"), std::string::npos);
