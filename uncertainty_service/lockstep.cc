@@ -156,6 +156,23 @@ void LockstepService::Stop() {
   snapshot_cv_.notify_all();
 }
 
+int LockstepService::IngestHeld() {
+  std::map<int64_t, episode_data_t> held;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    held.swap(buffered_);
+    if (!held.empty()) next_ = held.rbegin()->first + 1;
+  }
+  int added = 0;
+  for (const auto& [index, episode] : held) {
+    std::string error;
+    if (server_.AddEpisode(episode, &error)) ++added;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  ingested_ += added;
+  return added;
+}
+
 int64_t LockstepService::next_episode() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return next_;

@@ -58,6 +58,10 @@ class LockstepService {
   /// Blocks until Offer, a request or Stop may have made work, or timeout_s passes.
   void WaitForWork(double timeout_s);
   void Stop();
+  /// After Stop, with the training thread joined: ingests every held episode in index order,
+  /// without their updates, so the checkpoint saved at exit holds what the agent sent. Returns
+  /// how many were ingested.
+  int IngestHeld();
 
   int64_t next_episode() const;  // the next episode index to ingest
   int64_t updates() const;       // updates done in this mode

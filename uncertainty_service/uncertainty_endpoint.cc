@@ -203,6 +203,9 @@ int UncertaintyEndpoint::Run() {
     bus_->Handle(50);
     Beat(MonotonicSeconds());
   }
+  // The agent's last episodes may still be in the socket: read what is queued (bounded).
+  for (int i = 0; i < 64 && bus_->Handle(0) > 0; ++i) {
+  }
   StopTraining();
   SaveCheckpoint(server_, options_.checkpoint, &checkpointed_);
   heartbeat_->SetState(heartbeat_t::STATE_STOPPED, "stopped");
@@ -250,6 +253,19 @@ void UncertaintyEndpoint::StopTraining() {
   episodes_.Close();
   if (lockstep_) lockstep_->Stop();
   if (training_.joinable()) training_.join();
+  // Episodes received but not yet taken by the training thread go into the replay untrained,
+  // so the checkpoint saved next holds every episode the agent sent.
+  int added = lockstep_ ? lockstep_->IngestHeld() : 0;
+  std::deque<episode_data_t> pending;
+  episodes_.PopAllFor(&pending, std::chrono::milliseconds(0));
+  for (const auto& episode : pending) {
+    std::string error;
+    if (server_.AddEpisode(episode, &error)) ++added;
+  }
+  if (added > 0) {
+    spdlog::info("bdrl-uncertainty: kept the {} episode(s) still held at the stop, untrained",
+                 added);
+  }
 }
 
 void UncertaintyEndpoint::PinTrainingThread() const {

@@ -1,6 +1,7 @@
 // The lockstep mode without LCM: replies are a function of the request stream alone, however
 // fast the training thread runs and wherever the agent's seqs start; a lost episode is skipped
-// after the gap and counted; a snapshot that never comes costs one bounded wait, never a hang.
+// after the gap and counted; a snapshot that never comes costs one bounded wait, never a hang;
+// episodes still held at the stop are kept.
 #include "uncertainty_service/lockstep.h"
 
 #include <gtest/gtest.h>
@@ -194,6 +195,33 @@ TEST(LockstepTest, ASnapshotThatNeverComesCostsOneBoundedWait) {
   uncertainty_request_t foreign = synthetic::MakeRequest("other", 4, kEnvs, kState);
   EXPECT_EQ(service.HandleRequest(foreign, &reply), UncertaintyServer::Outcome::kForeign);
   EXPECT_EQ(server.counters().Get("lockstep_late"), 1);
+}
+
+// Episodes still waiting for their turn when the service stops (their updates not yet done)
+// go into the replay untrained, in index order, so the checkpoint at exit holds them.
+TEST(LockstepTest, EpisodesHeldAtTheStopAreIngestedUntrained) {
+  LockstepConfig config;
+  config.updates_per_episode = 1e6;  // the first episode's budget is never done
+  UncertaintyServer server(SmallConfig());
+  LockstepService service(server, config);
+  std::mt19937_64 rng(3);
+  for (int64_t i : {0, 1, 2, 3}) {
+    const rl::Episode e = synthetic::RandomEpisode(kSteps, kObs, kAct, rng);
+    service.Offer(synthetic::ToMessage(e, kObs, kAct, "run", i));
+  }
+  // The training thread's work, on this thread: snapshot 0, ingest episode 0, then it owes
+  // episode 0 a million updates and the others wait.
+  for (int i = 0; i < 8 && server.episodes() < 1; ++i) service.Work();
+  ASSERT_EQ(server.episodes(), 1);
+  service.Work();
+  service.Stop();  // as the endpoint does at SIGTERM, then joins the training thread
+  EXPECT_FALSE(service.Work());
+  const int64_t updates = server.updates();
+  EXPECT_EQ(service.IngestHeld(), 3);
+  EXPECT_EQ(server.episodes(), 4);
+  EXPECT_EQ(server.updates(), updates) << "ingested without training";
+  EXPECT_EQ(service.next_episode(), 4);
+  EXPECT_EQ(service.IngestHeld(), 0);
 }
 
 TEST(LockstepTest, RefusesABadConfig) {
