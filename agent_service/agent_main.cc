@@ -32,9 +32,7 @@ AgentOptions BuildOptions(const Cli& cli, const FlatConfig& shortcuts, ConfigSch
   }
   for (const auto& [k, v] : shortcuts) flat[k] = v;
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
-  schema->Apply(flat);
-  ResolveBayesMechanism(flat, options);
-  ValidateRunOptions(*options, services);
+  ApplyRunConfig(flat, *schema, options, services);
   // The variants' targets read the agent's networks; default runs publish no snapshots.
   options->trainer.policy_snapshot_every =
       options->trainer.bayes && uncertainty::NeedsPolicySnapshots(services.uncertainty)

@@ -30,9 +30,7 @@ int Run(const Cli& cli) {
   ConfigSchema schema = MakeRunSchema(&o, &services);
   FlatConfig flat = cli.config.empty() ? FlatConfig{} : LoadConfigFile(cli.config);
   for (const auto& s : cli.sets) ApplyOverride(s, &flat);
-  schema.Apply(flat);
-  ResolveBayesMechanism(flat, &o);
-  ValidateRunOptions(o, services);
+  ApplyRunConfig(flat, schema, &o, services);
   const sim::TaskId task = RequireTask(o.task);
   FetchVectorEnv fetch(task, o.envs);
   DenseRewardEnv dense(fetch);

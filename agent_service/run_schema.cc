@@ -22,6 +22,13 @@ void ValidateRunOptions(const AgentOptions& agent, const ServiceOptions& service
   }
 }
 
+void ApplyRunConfig(const FlatConfig& flat, const ConfigSchema& schema, AgentOptions* agent,
+                    const ServiceOptions& services) {
+  schema.Apply(flat);
+  ResolveBayesMechanism(flat, agent);
+  ValidateRunOptions(*agent, services);
+}
+
 uncertainty::RunKeys RunKeysOf(const AgentOptions& a) {
   uncertainty::RunKeys k;
   k.task = a.task;

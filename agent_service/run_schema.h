@@ -21,6 +21,11 @@ ConfigSchema MakeRunSchema(AgentOptions* agent, ServiceOptions* services);
 // ValidateAgentOptions, then the uncertainty.* checks with this run's bayes_lockstep and the
 // render.* checks.
 void ValidateRunOptions(const AgentOptions& agent, const ServiceOptions& services);
+// What every entry point does with a run's merged config: the schema's values into `agent` and
+// `services` (the schema made by MakeRunSchema on them), bayes_mechanism's presets for the keys
+// `flat` does not name, then ValidateRunOptions. @throws ConfigError naming the key.
+void ApplyRunConfig(const FlatConfig& flat, const ConfigSchema& schema, AgentOptions* agent,
+                    const ServiceOptions& services);
 // The run keys bdrl-uncertainty reads back from the run's config.yaml, as this agent has them.
 uncertainty::RunKeys RunKeysOf(const AgentOptions& agent);
 

@@ -36,32 +36,32 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-# The variants, as config keys (docs/method.md, "Variants of the mechanism").
+# The variants, as config keys (docs/method.md, "Variants of the mechanism"). Every variant that
+# changes the paper's selector pins it ($S), whatever --bayes on resolves to.
 variant_sets() {  # variant -> the --set arguments of its runs
+  local S="--set bayes_mechanism=selector"
   case "$1" in
     plain|default) ;;
-    selector) echo "--set bayes_mechanism=selector" ;;
-    kept) echo "--set bayes_exploration=kept" ;;
-    upper) echo "--set uncertainty.selector=upper" ;;
-    kept_upper) echo "--set bayes_exploration=kept --set uncertainty.selector=upper" ;;
-    fixed) echo "--set uncertainty.fixed_dropout=true" ;;
-    gate) echo "--set critic_gate=all" ;;
-    critic) echo "--set uncertainty.return_target=critic" ;;
-    critic_policy) echo "--set uncertainty.return_target=critic --set uncertainty.action_target=policy" ;;
-    policy) echo "--set uncertainty.action_target=policy" ;;
-    thompson) echo "--set uncertainty.selector=thompson" ;;
-    thompson_kept) echo "--set uncertainty.selector=thompson --set bayes_exploration=kept" ;;
+    selector) echo "$S" ;;
+    kept) echo "$S --set bayes_exploration=kept" ;;
+    upper) echo "$S --set uncertainty.selector=upper" ;;
+    kept_upper) echo "$S --set bayes_exploration=kept --set uncertainty.selector=upper" ;;
+    fixed) echo "$S --set uncertainty.fixed_dropout=true" ;;
+    gate) echo "$S --set critic_gate=all" ;;
+    critic) echo "$S --set uncertainty.return_target=critic" ;;
+    critic_policy) echo "$S --set uncertainty.return_target=critic --set uncertainty.action_target=policy" ;;
+    policy) echo "$S --set uncertainty.action_target=policy" ;;
+    thompson) echo "$S --set uncertainty.selector=thompson" ;;
+    thompson_kept) echo "$S --set uncertainty.selector=thompson --set bayes_exploration=kept" ;;
     bonus) echo "--set bayes_mechanism=bonus" ;;
     bonus_slow) echo "--set bayes_mechanism=bonus --set bayes_bonus_episodes=3000" ;;
-    bonus_select) echo "--set bayes_bonus=0.3 --set critic_gate=all" ;;
+    bonus_select) echo "$S --set bayes_bonus=0.3 --set critic_gate=all" ;;
     *) echo "bayes_study.sh: unknown variant $1" >&2; return 2 ;;
   esac
 }
 
 for v in $variants; do
   sets=$(variant_sets "$v")
-  # Every variant but `default` and `bonus` changes the paper's selector, whatever --bayes on is.
-  case "$v" in plain|default|bonus|bonus_slow|selector) ;; *) sets="--set bayes_mechanism=selector $sets" ;; esac
   kind=bayes
   if [ "$v" = plain ]; then kind=plain; fi
   # shellcheck disable=SC2086

@@ -120,11 +120,7 @@ bool LockstepService::Work() {
     buffered_.erase(it);
     ++next_;
     waiting_since_ = -1.0;
-    lock.unlock();
-    std::string error;
-    const bool added = server_.AddEpisode(episode, &error);
-    lock.lock();
-    if (added) ++ingested_;
+    Ingest(lock, episode);
     return true;
   }
   // 4. A gap: next_ should exist (a later episode is here, or a request needs a later key) but
@@ -156,20 +152,22 @@ void LockstepService::Stop() {
   snapshot_cv_.notify_all();
 }
 
+bool LockstepService::Ingest(std::unique_lock<std::mutex>& lock, const episode_data_t& episode) {
+  lock.unlock();
+  std::string error;  // the server counts what it drops
+  const bool added = server_.AddEpisode(episode, &error);
+  lock.lock();
+  if (added) ++ingested_;
+  return added;
+}
+
 int LockstepService::IngestHeld() {
+  std::unique_lock<std::mutex> lock(mutex_);
   std::map<int64_t, episode_data_t> held;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    held.swap(buffered_);
-    if (!held.empty()) next_ = held.rbegin()->first + 1;
-  }
+  held.swap(buffered_);
+  if (!held.empty()) next_ = held.rbegin()->first + 1;
   int added = 0;
-  for (const auto& [index, episode] : held) {
-    std::string error;
-    if (server_.AddEpisode(episode, &error)) ++added;
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  ingested_ += added;
+  for (const auto& [index, episode] : held) added += Ingest(lock, episode) ? 1 : 0;
   return added;
 }
 

@@ -69,6 +69,9 @@ class LockstepService {
  private:
   // mutex_ held: keep the current weights as snapshot `key`, drop those no request can need.
   void Publish(int64_t key);
+  // `lock` (on mutex_) held: adds one episode to the server's replay with the lock released,
+  // and counts it as ingested if the server took it.
+  bool Ingest(std::unique_lock<std::mutex>& lock, const episode_data_t& episode);
   bool Has(int64_t episode) const { return buffered_.count(episode) > 0; }
 
   UncertaintyServer& server_;

@@ -258,10 +258,7 @@ void UncertaintyEndpoint::StopTraining() {
   int added = lockstep_ ? lockstep_->IngestHeld() : 0;
   std::deque<episode_data_t> pending;
   episodes_.PopAllFor(&pending, std::chrono::milliseconds(0));
-  for (const auto& episode : pending) {
-    std::string error;
-    if (server_.AddEpisode(episode, &error)) ++added;
-  }
+  added += AddEpisodes(&pending);
   if (added > 0) {
     spdlog::info("bdrl-uncertainty: kept the {} episode(s) still held at the stop, untrained",
                  added);
@@ -275,6 +272,20 @@ void UncertaintyEndpoint::PinTrainingThread() const {
   }
 }
 
+int UncertaintyEndpoint::AddEpisodes(std::deque<episode_data_t>* pending) {
+  int added = 0;
+  for (const auto& episode : *pending) {
+    std::string error;
+    if (server_.AddEpisode(episode, &error)) {
+      ++added;
+    } else if (!error.empty()) {
+      spdlog::warn("dropped episode data: {}", error);
+    }
+  }
+  pending->clear();
+  return added;
+}
+
 void UncertaintyEndpoint::TrainLoop() {
   PinTrainingThread();
   Reporter reporter(server_, options_, &checkpointed_);
@@ -286,13 +297,7 @@ void UncertaintyEndpoint::TrainLoop() {
     const bool train = server_.CanTrain() && budget;
     // Waits for an episode only when there is no update to do.
     episodes_.PopAllFor(&pending, std::chrono::milliseconds(train ? 0 : 50));
-    for (const auto& episode : pending) {
-      std::string error;
-      if (!server_.AddEpisode(episode, &error) && !error.empty()) {
-        spdlog::warn("dropped episode data: {}", error);
-      }
-    }
-    pending.clear();
+    AddEpisodes(&pending);
     if (train) server_.Train();
     reporter.Poll();
   }

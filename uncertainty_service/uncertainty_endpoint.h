@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <thread>
@@ -73,6 +74,9 @@ class UncertaintyEndpoint {
   CounterSet BeatCounters();
   void StopTraining();
   void PinTrainingThread() const;
+  // Adds the queued episodes to the replay (a rejected one is logged and counted) and clears
+  // `pending`; returns how many the server took.
+  int AddEpisodes(std::deque<episode_data_t>* pending);
   void TrainLoop();     // asynchronous: ingest queued episodes, train within the budget
   void LockstepLoop();  // LockstepService's schedule, checked every 50 ms for gaps
 

@@ -129,9 +129,7 @@ AgentOptions Resolved(const FlatConfig& flat) {
   AgentOptions a;
   ServiceOptions services;
   const ConfigSchema schema = MakeRunSchema(&a, &services);
-  schema.Apply(flat);
-  ResolveBayesMechanism(flat, &a);
-  ValidateRunOptions(a, services);
+  ApplyRunConfig(flat, schema, &a, services);
   return a;
 }
 
