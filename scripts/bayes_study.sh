@@ -12,12 +12,14 @@
 #     [--algos "sac ddpg"] [--tasks "FetchPush FetchPickAndPlace"] [--seeds "1 2"] [--jobs N]
 #     [--episodes 3000] [--config configs/reproduce_fast.yaml] [--out runs/bayes_study]
 #     [--results results/bayes_study] [--no-build] [--report-only]
+#     [--confirm bonus [--confirm-seeds "3 4 5"]]   the report checks the study's targets for
+#     that variant against plain on those seeds
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 variants="plain default selector bonus critic gate kept fixed"; algos="sac ddpg"; seeds="1 2"
 tasks="FetchPush FetchPickAndPlace"; jobs=1; episodes=3000
 config="$root/configs/reproduce_fast.yaml"; out="$root/runs/bayes_study"
-results="$root/results/bayes_study"; pass=()
+results="$root/results/bayes_study"; pass=(); confirm=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --variants) variants="$2"; shift 2 ;;
@@ -29,9 +31,11 @@ while [ $# -gt 0 ]; do
     --config) config="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --results) results="$2"; shift 2 ;;
+    --confirm) confirm+=(--confirm "$2"); shift 2 ;;
+    --confirm-seeds) confirm+=(--confirm-seeds "$2"); shift 2 ;;
     --no-build) pass+=(--no-build); shift ;;
     --report-only) pass+=(--report-only); shift ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "bayes_study.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -71,4 +75,4 @@ for v in $variants; do
   case " ${pass[*]:-} " in *" --no-build "*) ;; *) pass+=(--no-build) ;; esac  # built once
 done
 python3 "$root/scripts/bayes_study_report.py" --runs "$out" --results "$results" \
-  --variants "$variants"
+  --variants "$variants" "${confirm[@]}"

@@ -8,7 +8,9 @@ Writes <results>/bayes_study.md (one row per variant, task and algorithm: mean +
 seeds found, with the seeds named) and <results>/success_<task>_<algo>.png (training success,
 a 100-episode moving mean, against episodes; mean +- std over seeds per variant).
   scripts/bayes_study_report.py --runs runs/bayes_study --results results/bayes_study
-      [--variants "plain default kept ..."]
+      [--variants "plain default kept ..."] [--confirm bonus [--confirm-seeds "3 4 5"]]
+With --confirm, a last section checks the study's targets for that variant against plain on the
+confirmation seeds (targets()).
 """
 import argparse
 import csv
@@ -67,13 +69,15 @@ def mean_of(rows, key, lo=0, hi=None, only_bayes=False):
 def test_success(path):
     if not os.path.exists(path):
         return None
-    rows = list(csv.DictReader(open(path)))
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
     return float(rows[-1]["success_rate"]) if rows else None
 
 
 def read_run(variant_dir, name, eval_episodes):
     d = os.path.join(variant_dir, name)
-    s = json.load(open(os.path.join(d, "summary.json")))
+    with open(os.path.join(d, "summary.json")) as f:
+        s = json.load(f)
     rows = training_rows(os.path.join(d, "episodes.csv"))
     curve = moving_success(rows)
     tag = f"__eval{eval_episodes}"
@@ -95,6 +99,78 @@ def read_run(variant_dir, name, eval_episodes):
             r[key] = mean_of(rows, key, only_bayes=True)
         r["bayes_rank_corr"] = mean_of(rows, "bayes_rank_corr", 100)
     return r
+
+
+def mean_std(vals):
+    return statistics.mean(vals), (statistics.stdev(vals) if len(vals) > 1 else 0.0)
+
+
+def targets(task, variant_runs, plain_runs, seeds, test_key="test_policy"):
+    """The study's targets on the confirmation seeds (bayes_study.md, "Targets"), a variant's
+    runs against plain's on the same seeds. PickAndPlace: mean final test success at least 75 %
+    and at least 10 points above plain's. Push: mean episodes to 90 % training success at least
+    20 % fewer than plain's, with mean final test success no lower. A plain run that never
+    reaches 90 % counts as its whole budget (in plain's favour); a variant run that never
+    reaches it fails the Push target. Returns None without a pair on every seed, else a dict:
+    pairs [(seed, variant test, plain test, variant ep90, plain ep90)], means, diff (mean, std
+    of the paired differences in test success), met (bool) and why (one line)."""
+    v = {r["seed"]: r for r in variant_runs if r["seed"] in seeds}
+    p = {r["seed"]: r for r in plain_runs if r["seed"] in seeds}
+    if any(s not in v or s not in p for s in seeds):
+        return None
+    pairs, missing = [], []
+    for s in seeds:
+        vt, pt = v[s].get(test_key), p[s]["test"]
+        if vt is None or pt is None:
+            missing.append(s)
+        pairs.append((s, vt, pt, v[s]["ep90"], p[s]["ep90"]))
+    if missing:
+        return None
+    vm, pm = statistics.mean(x[1] for x in pairs), statistics.mean(x[2] for x in pairs)
+    diff = mean_std([x[1] - x[2] for x in pairs])
+    out = {"pairs": pairs, "variant": vm, "plain": pm, "diff": diff}
+    if "PickAndPlace" in task:
+        out["met"] = vm >= 0.75 and vm - pm >= 0.10
+        out["why"] = (f"test {100 * vm:.1f} % against plain {100 * pm:.1f} % "
+                      f"(needs >= 75 % and >= +10 points)")
+    elif "Push" in task:
+        never = [x[0] for x in pairs if x[3] is None]
+        if never:
+            out["met"] = False
+            out["why"] = f"seed(s) {' '.join(map(str, never))} never reached 90 %"
+            return out
+        budget = {s: len(p[s]["curve"]) for s in seeds}
+        ve = statistics.mean(x[3] for x in pairs)
+        pe = statistics.mean(x[4] if x[4] is not None else budget[x[0]] for x in pairs)
+        out["met"] = ve <= 0.8 * pe and vm >= pm
+        out["why"] = (f"episodes to 90 % {ve:.0f} against plain {pe:.0f} ({100 * (1 - ve / pe):.0f} "
+                      f"% fewer, needs >= 20 %), test {100 * vm:.1f} % against {100 * pm:.1f} %")
+    else:
+        out["met"] = None
+        out["why"] = "no target set for this task"
+    return out
+
+
+def targets_md(cells, variant, seeds, test_key):
+    md = [f"## Targets on the confirmation seeds ({' '.join(map(str, seeds))}): `{variant}` "
+          "against plain", "",
+          "| task | algorithm | seed: variant / plain test % (ep to 90 %) | paired difference | "
+          "target |", "|---|---|---|---|---|"]
+    for (task, algo) in sorted(cells):
+        vs = cells[(task, algo)]
+        if variant not in vs or "plain" not in vs:
+            continue
+        t = targets(task, vs[variant], vs["plain"], seeds, test_key)
+        if t is None:
+            md.append(f"| {task} | {algo.upper()} | runs missing | – | not decided |")
+            continue
+        per_seed = "; ".join(
+            f"{s}: {100 * vt:.1f} / {100 * pt:.1f} ({ve or 'never'} / {pe or 'never'})"
+            for s, vt, pt, ve, pe in t["pairs"])
+        verdict = {True: "met", False: "not met", None: "–"}[t["met"]]
+        md.append(f"| {task} | {algo.upper()} | {per_seed} | {100 * t['diff'][0]:+.1f} ± "
+                  f"{100 * t['diff'][1]:.1f} | {verdict}: {t['why']} |")
+    return md + [""]
 
 
 def fmt(values, f="{:.1f}", scale=1.0):
@@ -143,6 +219,11 @@ def main():
     ap.add_argument("--results", required=True)
     ap.add_argument("--variants", default="")
     ap.add_argument("--eval-episodes", type=int, default=300)
+    ap.add_argument("--confirm", default="",
+                    help="a variant whose targets against plain are checked on --confirm-seeds")
+    ap.add_argument("--confirm-seeds", default="3 4 5")
+    ap.add_argument("--confirm-test", default="policy", choices=("policy", "selector"),
+                    help="the variant's test the targets read (the default tests the policy)")
     a = ap.parse_args()
     os.makedirs(a.results, exist_ok=True)
     variants = a.variants.split() or sorted(os.listdir(a.runs))
@@ -199,6 +280,9 @@ def main():
             md.append("| " + " | ".join(row) + " |")
         md += ["", f"![{task} {algo}](success_{task}_{algo}.png)", ""]
         plot(a.results, task, algo, series)
+    if a.confirm:
+        md += targets_md(cells, a.confirm, [int(x) for x in a.confirm_seeds.split()],
+                         "test_policy" if a.confirm_test == "policy" else "test")
     with open(os.path.join(a.results, "bayes_study.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     print(f"bayes_study_report: {os.path.join(a.results, 'bayes_study.md')}")

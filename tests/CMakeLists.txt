@@ -88,6 +88,9 @@ add_test(NAME integration_slurm_grid
                  "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
 set_tests_properties(integration_slurm_grid PROPERTIES SKIP_RETURN_CODE 77
                      LABELS "netns;multiprocess")
+# The study report's arithmetic (episodes to a success level, the target verdicts).
+add_test(NAME scripts_bayes_study_report_test
+         COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/bayes_study_report_test.py")
 # Load rules. The learning tests train agents (or run whole launcher runs) for minutes: each
 # takes the lock "learning", so no two of them overlap and each has at least one core (the
 # short unit tests run beside it), and every deadline they set themselves holds on a loaded
