@@ -156,8 +156,12 @@ class AuthNetnsTest : public ::testing::Test {
   std::map<std::string, std::map<std::string, int64_t>> counters_;  // service -> most seen
 };
 
+// Long enough that the run outlives the stopped renderer's 20 s of silence and its restart on a
+// fast machine too (40 episodes can take under 15 s).
+constexpr int kTaggedEpisodes = 120;
+
 TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
-  auto launcher = Launch("auth_on", 40, {});
+  auto launcher = Launch("auth_on", kTaggedEpisodes, {});
   ASSERT_TRUE(HandleUntil([&] { return !pids_["bdrl-agent"].empty(); }, 120.0))
       << "the agent never started (no heartbeat)";
   ASSERT_TRUE(HandleUntil([&] { return last_.count("bdrl-render") > 0; }, 10.0));
@@ -201,7 +205,7 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
   EXPECT_EQ(counters_["bdrl-sim"]["seq_jump"], 0);
   EXPECT_EQ(counters_["bdrl-sim"]["stale_seq"], 0);
   const std::string csv = Read(dir + "/episodes.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 40 + 2);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + kTaggedEpisodes + 2);
 
   struct stat st {};
   ASSERT_EQ(stat((dir + "/run.key").c_str(), &st), 0);
@@ -225,7 +229,7 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
                                          "--run-id", "auth_on", "--width", "120"},
                                         &screen);
   EXPECT_TRUE(WIFEXITED(dump) && WEXITSTATUS(dump) == 0) << screen;
-  EXPECT_NE(screen.find("episode 40"), std::string::npos) << screen;
+  EXPECT_NE(screen.find("episode " + std::to_string(kTaggedEpisodes)), std::string::npos) << screen;
   EXPECT_NE(screen.find("bad_tag="), std::string::npos) << screen;
 }
 

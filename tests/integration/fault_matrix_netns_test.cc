@@ -99,14 +99,16 @@ TEST_F(FaultMatrixNetnsTest, StoppedUncertaintyServiceDegradesToThePolicyAndAnsw
   EXPECT_EQ(summary.at("discarded_episodes").get<int64_t>(), 0);
 }
 
-// Render rows: a longer run (80 episodes, more updates), so that it goes on well after the
-// restart; every 10th batch of 2 episodes is recorded, and the final evaluation's 2 episodes.
+// Render rows: a longer run (80 episodes, one update per env step), so that it goes on well
+// after the hang is detected (6 s) and the renderer restarted, on a fast machine too (at 0.3
+// updates a step the run can end within those 6 s); every 10th batch of 2 episodes is
+// recorded, and the final evaluation's 2 episodes.
 constexpr int kRenderEpisodes = 80;
 constexpr int64_t kRenderRecords = kRenderEpisodes + kEvalEpisodes + 1;
 
 std::vector<std::string> RenderArgs(std::vector<std::string> extra) {
   std::vector<std::string> args =
-      RunArgs({"--set", "record_every=10", "--set", "record_eval=true"}, kRenderEpisodes, "0.3");
+      RunArgs({"--set", "record_every=10", "--set", "record_eval=true"}, kRenderEpisodes, "1.0");
   args.insert(args.end(), extra.begin(), extra.end());
   return args;
 }

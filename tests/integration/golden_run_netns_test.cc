@@ -2,6 +2,7 @@
 // (lockstep service) FetchReach run under bdrl-launch give the episodes.csv rows recorded in
 // tests/data/golden/ (returns, successes and step counts exactly; the Bayes run's uncertainties
 // to 1e-5 relative, float printing aside). A change that alters what a seed trains fails here.
+// The rows are those of the CI machine's -march=native build (tests/data/golden/README.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
