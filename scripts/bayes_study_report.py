@@ -118,13 +118,8 @@ def targets(task, variant_runs, plain_runs, seeds, test_key="test_policy"):
     p = {r["seed"]: r for r in plain_runs if r["seed"] in seeds}
     if any(s not in v or s not in p for s in seeds):
         return None
-    pairs, missing = [], []
-    for s in seeds:
-        vt, pt = v[s].get(test_key), p[s]["test"]
-        if vt is None or pt is None:
-            missing.append(s)
-        pairs.append((s, vt, pt, v[s]["ep90"], p[s]["ep90"]))
-    if missing:
+    pairs = [(s, v[s].get(test_key), p[s]["test"], v[s]["ep90"], p[s]["ep90"]) for s in seeds]
+    if any(x[1] is None or x[2] is None for x in pairs):  # a test not run
         return None
     vm, pm = statistics.mean(x[1] for x in pairs), statistics.mean(x[2] for x in pairs)
     diff = mean_std([x[1] - x[2] for x in pairs])

@@ -5,7 +5,6 @@ import csv
 import importlib.util
 import json
 import os
-import sys
 import tempfile
 import unittest
 
@@ -88,4 +87,4 @@ class Targets(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    sys.exit(unittest.main(verbosity=2, exit=False).result.wasSuccessful() is False)
+    unittest.main(verbosity=2)  # exits 1 on a failure
