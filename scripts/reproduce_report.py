@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
 """Report of scripts/reproduce.sh: results/table2.md (Table II beside the paper's numbers),
 Fig. 4-style learning curves and Fig. 5-style success bars, drawn with gnuplot (pngcairo).
-Inputs: <runs>/<run>/{summary.json,episodes.csv} (task, algorithm, Bayes and seed are the
-summary's) and the test evaluations <runs>/<run>__eval<N>/evaluation.csv (whose run is named by
-their config.yaml)."""
+Inputs: <runs>/<run>/{summary.json,episodes.csv,config.yaml} (task, algorithm, Bayes and seed
+are the summary's, the Bayes mechanism the config's) and the test evaluations
+<runs>/<run>__eval<N>/evaluation.csv (whose run is named by their config.yaml). A Bayes run has
+two tests: through the selector and by the policy alone (bayes_eval: policy); both are shown.
+"Bayes against plain" gives each cell's verdict: better or worse where the means differ by more
+than the larger of the two standard deviations, level otherwise."""
 import argparse, csv, json, os, statistics, subprocess, sys
 
 TASKS = ["FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide"]
@@ -44,7 +47,9 @@ def identity(summary, name):
 def read_config(path):
     """The flat `key: value  # help` lines of a run's config.yaml (bdrl-agent writes it)."""
     out = {}
-    for line in open(path):
+    with open(path) as f:
+        lines = f.readlines()
+    for line in lines:
         if line.startswith("#") or ": " not in line:
             continue
         key, value = line.rstrip("\n").split(": ", 1)
@@ -54,26 +59,134 @@ def read_config(path):
 
 
 def test_runs(root):
-    """(task, algo, bayes, seed) -> (success rate, episodes) of the test evaluations in root:
-    the runs named with the tag eval<N> (scripts/reproduce.sh, bdrl-agent --eval N)."""
+    """(task, algo, bayes, seed) -> {"policy" | "selector": (success rate, episodes)}: the test
+    evaluations in root, the runs named with the tag eval<N> (scripts/reproduce.sh, bdrl-agent
+    --eval N). A plain run's test is its policy's; a Bayes run's follows its bayes_eval."""
     out = {}
     for d in sorted(os.listdir(root)):
         parts = d.split("__")
         config, path = os.path.join(root, d, "config.yaml"), os.path.join(root, d, "evaluation.csv")
         if len(parts) != 4 or not parts[3].startswith("eval") or not os.path.exists(path):
             continue
-        rows = list(csv.DictReader(open(path)))
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
         if not rows:
             continue
+        mode = "selector"
         if os.path.exists(config):
             c = read_config(config)
-            if c.get("bayes_eval") == "policy":
-                continue  # a Bayes run's policy-alone test; Table II tests through the selector
             key = (c.get("task"), c.get("algorithm"), c.get("bayes") == "true", c.get("seed"))
+            if c.get("bayes_eval") == "policy":
+                mode = "policy"
         else:
             key = parse_name("__".join(parts[:3]))
-        out.setdefault(key, (float(rows[-1]["success_rate"]), int(rows[-1]["num_episodes"])))
+        if key and not key[2]:
+            mode = "policy"
+        tests = out.setdefault(key, {})
+        tests.setdefault(mode, (float(rows[-1]["success_rate"]), int(rows[-1]["num_episodes"])))
     return out
+
+
+def mechanism(root, name, bayes):
+    """The Bayes mechanism a run trained with (its config.yaml's bayes_mechanism); runs from
+    before the key existed used the selector."""
+    if not bayes:
+        return ""
+    path = os.path.join(root, name, "config.yaml")
+    return read_config(path).get("bayes_mechanism", "selector") if os.path.exists(path) else "selector"
+
+
+def headline_test(r):
+    """The test a run is judged by: a plain run's; a Bayes run's policy-alone test where it has
+    one (the default's test), else its selector test."""
+    t = r.get("tests") or {}
+    return t.get("policy") or t.get("selector")
+
+
+def verdict(plain, bayes):
+    """Bayes against plain on one metric (higher is better): better or worse when the means
+    differ by more than the larger standard deviation, level otherwise; None below two seeds."""
+    if len(plain) < 2 or len(bayes) < 2:
+        return None
+    diff = statistics.mean(bayes) - statistics.mean(plain)
+    spread = max(statistics.stdev(plain), statistics.stdev(bayes))
+    if diff > spread:
+        return "better"
+    if -diff > spread:
+        return "worse"
+    return "level"
+
+
+def load_runs(roots):
+    """(task, algo, bayes) -> finished runs (their summary.json, with seed, name, curve, tests
+    and mechanism). Exits with a message when one cell mixes two Bayes mechanisms."""
+    runs = {}
+    for root in roots:
+        tests = test_runs(root)
+        for name in sorted(os.listdir(root)):
+            summary = os.path.join(root, name, "summary.json")
+            if not os.path.exists(summary):
+                continue
+            with open(summary) as f:
+                r = json.load(f)
+            key = identity(r, name)
+            if not key:
+                continue
+            task, algo, bayes, seed = key
+            r["seed"], r["name"] = seed, name
+            csv_path = os.path.join(root, name, "episodes.csv")
+            r["curve"] = returns_of(csv_path) if os.path.exists(csv_path) else []
+            r["tests"] = tests.get((task, algo, bayes, seed), {})
+            r["mechanism"] = mechanism(root, name, bayes)
+            runs.setdefault((task, algo, bayes), []).append(r)
+    for (task, algo, bayes), rs in runs.items():
+        kinds = sorted({r["mechanism"] for r in rs})
+        if len(kinds) > 1:
+            names = ", ".join(f"{r['name']} ({r['mechanism']})" for r in rs)
+            sys.exit(f"reproduce_report.py: {task} {algo} + Bayes mixes the mechanisms "
+                     f"{' and '.join(kinds)}: {names}; report them from separate --runs")
+    return runs
+
+
+def against_plain(runs, tasks, algos):
+    """The "Bayes against plain" section: per cell, the differences of the means (Bayes minus
+    plain) of the last-100 and all-episode returns and of the test success, each with its
+    verdict, then the count of cells Bayes wins on each."""
+    metrics = (("last-100 return", lambda r: r["mean_return_last100"], "{:+.2f}"),
+               ("all-episode return", lambda r: r["mean_return_all"], "{:+.2f}"),
+               ("test success", lambda r: 100 * headline_test(r)[0] if headline_test(r) else None,
+                "{:+.1f} points"))
+    md = ["## Bayes against plain", "",
+          "Bayes minus plain, difference of the means over seeds; *better* / *worse* where it",
+          "exceeds the larger of the two standard deviations, *level* otherwise (a cell needs two",
+          "seeds on each side). Test success: the Bayes run's policy-alone test where it has one.",
+          "", "| task | algorithm | mechanism | " + " | ".join(m[0] for m in metrics) + " |",
+          "|---|---|---|" + "---|" * len(metrics)]
+    wins = [0] * len(metrics)
+    judged = [0] * len(metrics)
+    for t in tasks:
+        for x in algos:
+            plain, bayes = runs.get((t, x, False), []), runs.get((t, x, True), [])
+            if not plain or not bayes:
+                continue
+            cells = []
+            for i, (_, value, fmt) in enumerate(metrics):
+                p = [v for v in map(value, plain) if v is not None]
+                b = [v for v in map(value, bayes) if v is not None]
+                if not p or not b:
+                    cells.append("–")
+                    continue
+                v = verdict(p, b)
+                text = fmt.format(statistics.mean(b) - statistics.mean(p))
+                cells.append(f"{text}, {v}" if v else f"{text} (under 2 seeds)")
+                judged[i] += v is not None
+                wins[i] += v == "better"
+            md.append(f"| {t} | {x.upper()} | {bayes[0]['mechanism']} | " + " | ".join(cells) + " |")
+    if md[-1].startswith("|---"):  # no row
+        return md[:2] + ["No cell has both plain and Bayes runs.", ""]
+    md += ["", "Cells where Bayes beats plain beyond one standard deviation: " +
+           "; ".join(f"{m[0]} {w} of {j}" for m, w, j in zip(metrics, wins, judged)) + ".", ""]
+    return md
 
 
 def cell(values, fmt="{:.2f}"):
@@ -108,23 +221,7 @@ def main():
     ap.add_argument("--eval-episodes", type=int, default=300)
     a = ap.parse_args()
     os.makedirs(a.results, exist_ok=True)
-    runs = {}  # (task, algo, bayes) -> list of dicts
-    for root in a.runs:
-        tests = test_runs(root)
-        for name in sorted(os.listdir(root)):
-            summary = os.path.join(root, name, "summary.json")
-            if not os.path.exists(summary):
-                continue
-            r = json.load(open(summary))
-            key = identity(r, name)
-            if not key:
-                continue
-            task, algo, bayes, seed = key
-            r["seed"], r["name"] = seed, name
-            csv_path = os.path.join(root, name, "episodes.csv")
-            r["curve"] = returns_of(csv_path) if os.path.exists(csv_path) else []
-            r["test"] = tests.get((task, algo, bayes, seed))
-            runs.setdefault((task, algo, bayes), []).append(r)
+    runs = load_runs(a.runs)
     if not runs:
         print("reproduce_report.py: no finished runs in " + " ".join(a.runs), file=sys.stderr)
         return 1
@@ -136,7 +233,8 @@ def main():
           "*last-100*: mean training return of each run's last 100 episodes; *all*: mean over",
           "every training episode (the paper does not say which it reports); *paper*: Zheng et",
           "al., Table II. *det. success*: deterministic success after training (the run's final",
-          f"evaluation; in brackets the {a.eval_episodes}-episode test of Fig. 5 where run).",
+          f"evaluation; in brackets the {a.eval_episodes}-episode tests of Fig. 5 where run:",
+          "a Bayes run's by the policy alone and through the selector).",
           "*deterministic return*: the final evaluation's mean return, without exploration.", ""]
     def grid(title, cell_of):  # one table: a row per task, a column per (algorithm, variant)
         rows = [f"## {title}", "",
@@ -155,12 +253,19 @@ def main():
 
     def success(t, x, b, rs):
         c = cell([100 * r["eval_success"] for r in rs], "{:.0f} %")
-        tests = [100 * r["test"][0] for r in rs if r["test"]]
-        return c + f" [{cell(tests, '{:.0f} %')}]" if tests else c
+        parts = []
+        for mode in ("policy", "selector"):
+            tests = [100 * r["tests"][mode][0] for r in rs if mode in r["tests"]]
+            if tests:
+                parts.append((f"{mode} " if b else "") + cell(tests, "{:.0f} %"))
+        return c + f" [{', '.join(parts)}]" if parts else c
 
     def seeds(t, x, b, rs):
         rs = sorted(rs, key=lambda r: int(r["seed"]))
-        return f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep." if rs else "–"
+        if not rs:
+            return "–"
+        kind = f"; {rs[0]['mechanism']}" if b else ""
+        return f"seeds {', '.join(r['seed'] for r in rs)}; {rs[0]['episodes']} ep.{kind}"
 
     md += grid("Deterministic success", success)
     # Training returns include the policy's exploration noise; an executed Bayesian action
@@ -169,7 +274,9 @@ def main():
     md += grid("Return, deterministic (the final evaluation)",
                lambda t, x, b, rs: cell([r["eval_return"] for r in rs if "eval_return" in r]))
     md += grid("Seeds and episodes per cell", seeds)
-    open(os.path.join(a.results, "table2.md"), "w").write("\n".join(md))
+    md += against_plain(runs, tasks, algos)
+    with open(os.path.join(a.results, "table2.md"), "w") as f:
+        f.write("\n".join(md))
     print("wrote " + os.path.join(a.results, "table2.md"))
 
     pngs = []
@@ -204,24 +311,31 @@ plot '{dat}' using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d62728' notitle,
             subprocess.run(["gnuplot"], input=gp, text=True, check=True)
             pngs.append(png)
 
+    # Fig. 5: SAC's test success per task; Bayes by the policy alone and through the selector.
+    columns = (("SAC", False, None, "#d62728"), ("SAC + Bayes, policy", True, "policy", "#1f77b4"),
+               ("SAC + Bayes, selector", True, "selector", "#9ecae1"))
     bars = []
     for t in tasks:
         row = [t]
-        for b in (False, True):
-            v = [100 * r["test"][0] for r in runs.get((t, "sac", b), []) if r["test"]]
+        for _, b, mode, _ in columns:
+            picked = [headline_test(r) if mode is None else r["tests"].get(mode)
+                      for r in runs.get((t, "sac", b), [])]
+            v = [100 * test[0] for test in picked if test]
             row += [f"{statistics.mean(v):.2f}" if v else "NaN",
                     f"{statistics.stdev(v):.2f}" if len(v) > 1 else "0"]
         bars.append(row)
-    if any(r[1] != "NaN" or r[3] != "NaN" for r in bars):
+    if any(r[i] != "NaN" for r in bars for i in range(1, len(r), 2)):
         dat = os.path.join(a.results, "fig5_success.dat")
         with open(dat, "w") as f:
-            f.write("# task sac std sac_bayes std (success %, deterministic test episodes)\n")
+            f.write("# task sac std bayes_policy std bayes_selector std "
+                    "(success %, deterministic test episodes)\n")
             for r in bars:
                 f.write(" ".join(r) + "\n")
         png = os.path.join(a.results, "fig5_success.png")
-        # Only the variants that have test results: gnuplot rejects an all-NaN histogram column.
+        # Only the columns that have test results: gnuplot rejects an all-NaN histogram column.
         clauses = []
-        for col, colour, title in ((2, "#d62728", "SAC"), (4, "#1f77b4", "SAC + Bayes")):
+        for i, (title, _, _, colour) in enumerate(columns):
+            col = 2 + 2 * i
             if any(r[col - 1] != "NaN" for r in bars):
                 src = f"'{dat}'" if not clauses else "''"
                 xtic = ":xtic(1)" if not clauses else ""

@@ -91,6 +91,9 @@ set_tests_properties(integration_slurm_grid PROPERTIES SKIP_RETURN_CODE 77
 # The study report's arithmetic (episodes to a success level, the target verdicts).
 add_test(NAME scripts_bayes_study_report_test
          COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/bayes_study_report_test.py")
+# Table II's report: a Bayes run's two tests, the Bayes-against-plain verdicts and their count.
+add_test(NAME scripts_reproduce_report_test
+         COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/reproduce_report_test.py")
 # Load rules. The learning tests train agents (or run whole launcher runs) for minutes: each
 # takes the lock "learning", so no two of them overlap and each has at least one core (the
 # short unit tests run beside it), and every deadline they set themselves holds on a loaded
