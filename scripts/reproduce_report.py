@@ -48,13 +48,12 @@ def read_config(path):
     """The flat `key: value  # help` lines of a run's config.yaml (bdrl-agent writes it)."""
     out = {}
     with open(path) as f:
-        lines = f.readlines()
-    for line in lines:
-        if line.startswith("#") or ": " not in line:
-            continue
-        key, value = line.rstrip("\n").split(": ", 1)
-        value = value.split("  # ", 1)[0].strip()
-        out[key] = value[1:-1] if len(value) >= 2 and value[0] == value[-1] == '"' else value
+        for line in f:
+            if line.startswith("#") or ": " not in line:
+                continue
+            key, value = line.rstrip("\n").split(": ", 1)
+            value = value.split("  # ", 1)[0].strip()
+            out[key] = value[1:-1] if len(value) >= 2 and value[0] == value[-1] == '"' else value
     return out
 
 
@@ -99,8 +98,7 @@ def mechanism(root, name, bayes):
 def headline_test(r):
     """The test a run is judged by: a plain run's; a Bayes run's policy-alone test where it has
     one (the default's test), else its selector test."""
-    t = r.get("tests") or {}
-    return t.get("policy") or t.get("selector")
+    return r["tests"].get("policy") or r["tests"].get("selector")
 
 
 def verdict(plain, bayes):
@@ -312,15 +310,14 @@ plot '{dat}' using 1:($2-$3):($2+$3) with filledcurves lc rgb '#d62728' notitle,
             pngs.append(png)
 
     # Fig. 5: SAC's test success per task; Bayes by the policy alone and through the selector.
-    columns = (("SAC", False, None, "#d62728"), ("SAC + Bayes, policy", True, "policy", "#1f77b4"),
+    columns = (("SAC", False, "policy", "#d62728"), ("SAC + Bayes, policy", True, "policy", "#1f77b4"),
                ("SAC + Bayes, selector", True, "selector", "#9ecae1"))
     bars = []
     for t in tasks:
         row = [t]
         for _, b, mode, _ in columns:
-            picked = [headline_test(r) if mode is None else r["tests"].get(mode)
-                      for r in runs.get((t, "sac", b), [])]
-            v = [100 * test[0] for test in picked if test]
+            v = [100 * r["tests"][mode][0] for r in runs.get((t, "sac", b), [])
+                 if mode in r["tests"]]
             row += [f"{statistics.mean(v):.2f}" if v else "NaN",
                     f"{statistics.stdev(v):.2f}" if len(v) > 1 else "0"]
         bars.append(row)
