@@ -94,6 +94,9 @@ add_test(NAME scripts_bayes_study_report_test
 # Table II's report: a Bayes run's two tests, the Bayes-against-plain verdicts and their count.
 add_test(NAME scripts_reproduce_report_test
          COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/reproduce_report_test.py")
+# The repository stands alone: Markdown links and paths named in sources resolve inside it.
+add_test(NAME repo_references_test
+         COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/repo_references_test.py")
 # Load rules. The learning tests train agents (or run whole launcher runs) for minutes: each
 # takes the lock "learning", so no two of them overlap and each has at least one core (the
 # short unit tests run beside it), and every deadline they set themselves holds on a loaded
