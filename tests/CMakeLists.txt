@@ -34,6 +34,25 @@ target_link_libraries(bdrl_gtest_main PUBLIC GTest::gtest PRIVATE bdrl_test_supp
 add_executable(support_gtest_main_probe support/gtest_main_probe.cc)
 target_link_libraries(support_gtest_main_probe PRIVATE bdrl_gtest_main bdrl_warnings)
 
+# The target the build's arithmetic is compiled for: the compiler's resolved target options
+# (-march=native resolves to the CPU's instruction set), hashed with the compiler's version.
+# Golden rows are exact for one such target, so tests/data/golden/ keeps them per signature.
+set(target_flags "")
+if(BDRL_NATIVE)
+  set(target_flags -march=native)
+endif()
+execute_process(COMMAND ${CMAKE_CXX_COMPILER} ${target_flags} -Q --help=target
+                OUTPUT_VARIABLE target_options ERROR_QUIET)
+string(REGEX MATCH "-march=[ \t]+([A-Za-z0-9_.-]+)" march_line "${target_options}")
+set(march "${CMAKE_MATCH_1}")
+if(march STREQUAL "")
+  set(march "unknown")
+endif()
+string(SHA1 target_hash "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${target_options}")
+string(SUBSTRING "${target_hash}" 0 10 target_hash)
+set(BDRL_TARGET_SIGNATURE "${march}-${target_hash}")
+message(STATUS "Golden rows' target signature: ${BDRL_TARGET_SIGNATURE}")
+
 foreach(area support common lcmtypes rl sim_service render_service agent_service
              uncertainty_service logger review integration)
   file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc")
@@ -60,7 +79,8 @@ foreach(area support common lcmtypes rl sim_service render_service agent_service
       add_dependencies(${target} bdrl_lcmtypes_jar)
     endif()
     target_compile_definitions(${target} PRIVATE
-      BDRL_BINARY_DIR="${CMAKE_BINARY_DIR}" BDRL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+      BDRL_BINARY_DIR="${CMAKE_BINARY_DIR}" BDRL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+      BDRL_TARGET_SIGNATURE="${BDRL_TARGET_SIGNATURE}")
     if(name MATCHES "_netns_test$")
       add_test(NAME ${target}
                COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/netns_run.sh" $<TARGET_FILE:${target}>)

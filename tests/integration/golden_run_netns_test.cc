@@ -2,7 +2,9 @@
 // (lockstep service) FetchReach run under bdrl-launch give the episodes.csv rows recorded in
 // tests/data/golden/ (returns, successes and step counts exactly; the Bayes run's uncertainties
 // to 1e-5 relative, float printing aside). A change that alters what a seed trains fails here.
-// The rows are those of the CI machine's -march=native build (tests/data/golden/README.md).
+// The rows are exact for one compile target, so they are kept per target signature (the
+// compiler's resolved -march=native options, tests/data/golden/README.md); a build for a target
+// without rows runs both and skips, naming the rows to record.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,7 +22,7 @@ namespace {
 
 const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
 const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
-const std::string kGolden = BDRL_SOURCE_DIR "/tests/data/golden/";
+const std::string kGolden = BDRL_SOURCE_DIR "/tests/data/golden/" BDRL_TARGET_SIGNATURE "/";
 
 using Table = std::vector<std::vector<std::string>>;
 
@@ -61,11 +63,11 @@ class GoldenRunNetnsTest : public ::testing::Test {
   void SetUp() override {
     BDRL_SKIP_WITHOUT_NETNS();
     runs_ = ::testing::TempDir() + "/golden_runs";
-    std::filesystem::remove_all(runs_);
   }
 
   // Runs bdrl-launch to the end and returns the run folder.
   std::string Run(const std::string& name, const std::vector<std::string>& extra) {
+    std::filesystem::remove_all(runs_ + "/" + name);  // each run's folder stays for a skip's copy
     std::vector<std::string> argv{
         kLaunch,    "--no-dashboard", "--no-render", "--run-name",       name,
         "--config", kConfig,          "--set",       "runs_dir=" + runs_};
@@ -80,6 +82,11 @@ class GoldenRunNetnsTest : public ::testing::Test {
   // Integer columns equal, float columns within `rel` (relative, absolute below 1e-6).
   void ExpectSame(const std::string& golden, const std::string& run_dir,
                   const std::vector<std::string>& columns, size_t first_float, double rel) {
+    if (!std::filesystem::exists(kGolden + golden)) {
+      GTEST_SKIP() << "no golden rows for this build's target " BDRL_TARGET_SIGNATURE " ("
+                   << kGolden << golden << "); on the commit before a change, copy " << run_dir
+                   << "/episodes.csv there";
+    }
     const Table want = ReadColumns(kGolden + golden, columns);
     const Table got = ReadColumns(run_dir + "/episodes.csv", columns);
     ASSERT_EQ(got.size(), want.size()) << "episodes.csv rows";
