@@ -2,6 +2,7 @@
 """The repository stands alone: every relative link of its Markdown files reaches a file of the
 repository (and, with #anchor, a heading of that file, by GitHub's anchor rule), and every
 repository path a source file names exists."""
+import functools
 import os
 import re
 import subprocess
@@ -53,6 +54,7 @@ def outside_code(lines):
             yield i, line
 
 
+@functools.lru_cache(maxsize=None)  # a file is parsed once, however many links name it
 def anchors(path):
     seen, out = {}, set()
     with open(path, encoding="utf-8") as f:
@@ -67,8 +69,20 @@ def anchors(path):
     return out
 
 
-def broken_links(md, files):
+def folders(files):
+    """Every folder that holds a file of `files` (a link may name a folder)."""
+    out = set()
+    for f in files:
+        d = os.path.dirname(f)
+        while d and d not in out:
+            out.add(d)
+            d = os.path.dirname(d)
+    return out
+
+
+def broken_links(md, files, dirs=None):
     """(line, target, why) for each relative link of md that does not resolve."""
+    dirs = folders(files) if dirs is None else dirs
     bad = []
     with open(os.path.join(ROOT, md), encoding="utf-8") as f:
         lines = f.read().splitlines()
@@ -78,7 +92,7 @@ def broken_links(md, files):
                 continue
             path, _, anchor = target.partition("#")
             dest = os.path.normpath(os.path.join(os.path.dirname(md), path)) if path else md
-            if dest not in files and not any(f.startswith(dest + "/") for f in files):
+            if dest not in files and dest not in dirs:
                 bad.append((i, target, "no such file in the repository"))
             elif anchor and dest.endswith(".md") and anchor not in anchors(os.path.join(ROOT, dest)):
                 bad.append((i, target, "no heading with that anchor"))
@@ -89,6 +103,7 @@ class RepoReferencesTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.files = set(tracked_files())
+        cls.dirs = folders(cls.files)
 
     def test_slug_follows_github(self):
         self.assertEqual(slug("The Bayes cells with the default `--bayes on` (`bonus`)"),
@@ -105,7 +120,7 @@ class RepoReferencesTest(unittest.TestCase):
     def test_markdown_links_resolve(self):
         bad = []
         for md in sorted(f for f in self.files if f.endswith(".md")):
-            bad += [f"{md}:{i}: ({t}) {why}" for i, t, why in broken_links(md, self.files)]
+            bad += [f"{md}:{i}: ({t}) {why}" for i, t, why in broken_links(md, self.files, self.dirs)]
         self.assertEqual(bad, [], "\n".join(bad))
 
     def test_paths_named_in_sources_exist(self):
