@@ -10,7 +10,9 @@
 #     [--tasks "FetchReach FetchPush FetchPickAndPlace FetchSlide"] [--seeds "1 2 3"]
 #     [--episodes 3000] [--eval-episodes 300] [--eval-algos sac] [--jobs N]
 #     [--config configs/learning_ebp.yaml] [--out runs/reproduce] [--results results]
-#     [--set key=value ...] [--no-build] [--report-only]
+#     [--set key=value ...] [--no-build] [--report-only] [--archive docs/data/grid]
+# --archive DIR copies what the report reads of every finished run into DIR (small enough to
+# commit; scripts/archive_runs.py), so a grid outlives the machine that ran it.
 # On a Slurm cluster: --slurm [--partition P] [--time-limit T] [--cpus-per-run N] [--wait]
 # submits the unfinished runs as one job array (one bdrl-launch per array task, each on its own
 # LCM port with ttl=0) and the report as a job that starts when the array has ended; --jobs N
@@ -24,7 +26,7 @@ tasks="FetchReach FetchPush FetchPickAndPlace FetchSlide"; eval_episodes=300; ev
 jobs=$(nproc); config="$root/configs/learning_ebp.yaml"; out="$root/runs/reproduce"
 results="$root/results"; extra=(); do_build=1; report_only=0; port=${BDRL_PORT_BASE:-7800}
 slurm=0; partition=""; time_limit=""; cpus_per_run=2; wait_slurm=0; throttle=""
-slurm_task=""; grid_file=""
+slurm_task=""; grid_file=""; archive=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --algos) algos="$2"; shift 2 ;;
@@ -41,6 +43,7 @@ while [ $# -gt 0 ]; do
     --set) extra+=(--set "$2"); shift 2 ;;
     --no-build) do_build=0; shift ;;
     --report-only) report_only=1; shift ;;
+    --archive) archive="$2"; shift 2 ;;
     --slurm) slurm=1; shift ;;
     --partition) partition="$2"; shift 2 ;;
     --time-limit) time_limit="$2"; shift 2 ;;
@@ -48,7 +51,7 @@ while [ $# -gt 0 ]; do
     --wait) wait_slurm=1; shift ;;
     --slurm-task) slurm_task="$2"; shift 2 ;;  # internal: the array task's index in --grid-file
     --grid-file) grid_file="$2"; shift 2 ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     *) echo "reproduce.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -233,7 +236,7 @@ if [ "$slurm" = 1 ] && [ "$report_only" = 0 ]; then
   {
     echo '#!/usr/bin/env bash'
     printf 'exec %q' "$0"
-    printf ' %q' --report-only "${common[@]}"
+    printf ' %q' --report-only "${common[@]}" ${archive:+--archive "$archive"}
     echo
   } > "$sdir/report-$stamp.sh"
   sb=(sbatch --parsable ${partition:+--partition="$partition"} ${time_limit:+--time="$time_limit"})
@@ -290,5 +293,6 @@ if [ "$report_only" = 0 ]; then
   wait
   progress
 fi
+if [ -n "$archive" ]; then python3 "$root/scripts/archive_runs.py" --runs "$out" --into "$archive"; fi
 python3 "$root/scripts/reproduce_report.py" --runs "$out" --results "$results" \
   --eval-episodes "$eval_episodes"

@@ -114,6 +114,9 @@ add_test(NAME scripts_bayes_study_report_test
 # Table II's report: a Bayes run's two tests, the Bayes-against-plain verdicts and their count.
 add_test(NAME scripts_reproduce_report_test
          COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/reproduce_report_test.py")
+# The run archive a study is committed as: the report of the archive equals the runs' report.
+add_test(NAME scripts_archive_runs_test
+         COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/archive_runs_test.py")
 # The repository stands alone: Markdown links and paths named in sources resolve inside it.
 add_test(NAME repo_references_test
          COMMAND python3 "${CMAKE_CURRENT_SOURCE_DIR}/scripts/repo_references_test.py")

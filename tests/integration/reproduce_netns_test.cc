@@ -1,6 +1,7 @@
 // Smoke test of scripts/reproduce.sh on a tiny grid (SAC x plain/Bayes x FetchReach x 1 seed x
 // 4 episodes, 2 test episodes) in a private network namespace: results/table2.md holds the row
-// beside the paper's numbers, the figures are PNG files, and a second call skips finished runs.
+// beside the paper's numbers, the figures are PNG files, the archive (--archive) reports the
+// same table as the runs, and a second call skips finished runs.
 // A run stopped midway (its bdrl-launch sent SIGTERM after a checkpoint) is resumed by the next
 // call from that checkpoint and completes with every episode once.
 #include <gtest/gtest.h>
@@ -40,7 +41,8 @@ TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
                                       "/scripts/reproduce.sh --no-build --algos sac --tasks "
                                       "FetchReach --seeds 1 --episodes 4 --eval-episodes 2 "
                                       "--set eval_episodes=2 --set eval_every=0 --out ") +
-                          dir + "/runs --results " + dir + "/results > " + dir + ".out 2>&1";
+                          dir + "/runs --results " + dir + "/results --archive " + dir +
+                          "/archive > " + dir + ".out 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << Read(dir + ".out");
@@ -67,6 +69,14 @@ TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/runs/" + run + "/episodes.csv")) << run;
     EXPECT_TRUE(std::filesystem::exists(dir + "/runs/" + run + ".log")) << run;
   }
+  // The archive (--archive) is all the report needs: its report is the runs' report.
+  const std::string again =
+      std::string("python3 " BDRL_SOURCE_DIR "/scripts/reproduce_report.py --runs ") + dir +
+      "/archive --eval-episodes 2 --results " + dir + "/from_archive > " + dir +
+      ".archive.out 2>&1";
+  ASSERT_EQ(std::system(again.c_str()), 0) << Read(dir + ".archive.out");
+  EXPECT_EQ(Read(dir + "/from_archive/table2.md"), table);
+  EXPECT_EQ(Read(dir + "/archive/FetchReach__sac__1/summary.json"), summary);
   // Resumes: everything is finished, so nothing runs again.
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_NE(Read(dir + ".out").find("2 runs (2 finished already)"), std::string::npos);
