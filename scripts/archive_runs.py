@@ -7,8 +7,8 @@ archive has the run folders' layout, so both reports read it as they read the ru
   scripts/archive_runs.py --runs runs/grid --into docs/data/grid
   scripts/reproduce_report.py --runs docs/data/grid --results docs/figures/grid
 A run without summary.json (unfinished) is left out; a run already archived is copied again
-only when its summary.json differs, and a run whose archived summary says another identity is
-refused."""
+only when its summary.json differs (a test's two small files are always copied), and a run
+whose archived summary says another identity is refused."""
 import argparse, csv, json, os, shutil, sys
 
 # The episodes.csv columns the reports read; other columns (losses, timings) stay behind.
@@ -32,7 +32,13 @@ def cut_episodes(src, dst, bayes):
         w = csv.writer(f, lineterminator="\n")
         w.writerow(keep)
         w.writerows(rows)
-    return len(rows)
+
+
+def copy_present(src, dst, names):
+    """Copies the files of `names` that src has into dst."""
+    for name in names:
+        if os.path.exists(os.path.join(src, name)):
+            shutil.copyfile(os.path.join(src, name), os.path.join(dst, name))
 
 
 def archive(runs, into):
@@ -58,10 +64,7 @@ def archive(runs, into):
                 if old == new:
                     continue
             os.makedirs(dst, exist_ok=True)
-            shutil.copyfile(summary, os.path.join(dst, "summary.json"))
-            for extra in ("config.yaml",):
-                if os.path.exists(os.path.join(src, extra)):
-                    shutil.copyfile(os.path.join(src, extra), os.path.join(dst, extra))
+            copy_present(src, dst, ("summary.json", "config.yaml"))
             episodes = os.path.join(src, "episodes.csv")
             if os.path.exists(episodes):
                 cut_episodes(episodes, os.path.join(dst, "episodes.csv"), bool(new.get("bayes")))
@@ -71,9 +74,7 @@ def archive(runs, into):
                 if len(f.read().splitlines()) < 2:  # header only: the test did not finish
                     continue
             os.makedirs(dst, exist_ok=True)
-            for f_name in ("config.yaml", "evaluation.csv"):
-                if os.path.exists(os.path.join(src, f_name)):
-                    shutil.copyfile(os.path.join(src, f_name), os.path.join(dst, f_name))
+            copy_present(src, dst, ("config.yaml", "evaluation.csv"))
             copied.append(name)
     return copied
 
