@@ -12,16 +12,20 @@
 //    end, so every recorded episode has its video;
 //  - bdrl-render stopped and left stopped: killed as hung and restarted, the same way;
 //  - bdrl-agent stopped: killed as hung (the launcher exits 137 and names --resume), and the
-//    resumed run completes from the agent's checkpoint;
+//    resumed run completes from the agent's checkpoint, episode for episode the run without the
+//    fault;
 //  - bdrl-agent killed with Bayes on, then resumed: bdrl-uncertainty drops the abandoned
 //    timeline's episodes from its replay.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -193,10 +197,39 @@ TEST_F(FaultMatrixNetnsTest, StoppedRenderIsKilledAsHungAndRestarted) {
   ExpectEveryRecordedEpisodeHasAVideo(run);
 }
 
+// What a run's episodes.csv says each episode did, keyed by (evaluation, episode, env): the
+// columns a deterministic run fixes (not times, run ids or timelines).
+std::map<std::tuple<std::string, std::string, std::string>, std::vector<std::string>> Outcomes(
+    const std::string& dir) {
+  const std::vector<logger::CsvRow> rows =
+      logger::ParseCsv(testing::ReadFile(dir + "/episodes.csv"));
+  std::map<std::tuple<std::string, std::string, std::string>, std::vector<std::string>> out;
+  if (rows.empty()) return out;
+  const auto col = [&](const std::string& name) {
+    const auto it = std::find(rows[0].begin(), rows[0].end(), name);
+    EXPECT_NE(it, rows[0].end()) << name;
+    return static_cast<size_t>(it - rows[0].begin());
+  };
+  const size_t evaluation = col("evaluation"), episode = col("episode"), env = col("env_id");
+  const std::vector<size_t> fixed{col("episode_return"), col("success"), col("length"),
+                                  col("env_steps")};
+  for (size_t i = 1; i < rows.size(); ++i) {
+    std::vector<std::string>& values =
+        out[{rows[i].at(evaluation), rows[i].at(episode), rows[i].at(env)}];
+    for (const size_t c : fixed) values.push_back(rows[i].at(c));
+  }
+  return out;
+}
+
 TEST_F(FaultMatrixNetnsTest, StoppedAgentIsKilledAsHungAndTheRunResumes) {
+  const std::vector<std::string> args = RunArgs(
+      {"--no-render", "--hang-timeout", "6", "--set", "checkpoint_every=10"}, kEpisodes, "0.3");
+  // The same run without a fault, for the resumed one to repeat.
+  LaunchedRun whole(runs_, "agent_whole");
+  whole.Start(kLaunch, args);
+  ASSERT_EQ(whole.WaitForExit(), 0) << whole.LaunchLog();
   LaunchedRun run(runs_, "agent_stopped");
-  run.Start(kLaunch, RunArgs({"--no-render", "--hang-timeout", "6", "--set", "checkpoint_every=10"},
-                             kEpisodes, "0.3"));
+  run.Start(kLaunch, args);
   ASSERT_TRUE(run.WaitForEpisode(16));  // past the checkpoint at 10
   const int agent = run.Pid("bdrl-agent");
   ASSERT_GT(agent, 0);
@@ -211,6 +244,12 @@ TEST_F(FaultMatrixNetnsTest, StoppedAgentIsKilledAsHungAndTheRunResumes) {
   resumed.Start(kLaunch, {"--no-dashboard", "--no-render", "--resume", run.Dir()});
   EXPECT_EQ(resumed.WaitForExit(), 0) << resumed.LaunchLog();
   resumed.ExpectEveryEpisodeOnce(kEpisodes, kEvalEpisodes, kSteps, kRecords);
+  // A plain run resumed from its checkpoint is the uninterrupted run: every training and
+  // evaluation episode has the same return, success and step count (the checkpoint holds the
+  // learner, its random streams and the replay; the agent seeds every reset).
+  const auto expected = Outcomes(whole.Dir());
+  ASSERT_EQ(expected.size(), static_cast<size_t>(kEpisodes + kEvalEpisodes));
+  EXPECT_EQ(Outcomes(run.Dir()), expected);
 }
 
 // The agent killed with Bayes on, then resumed from its checkpoint at episode 10: bdrl-uncertainty
