@@ -5,7 +5,8 @@
 # (bdrl-agent --resume <run> --eval N) and the report: results/table2.md (Table II, ours beside
 # the paper's), results/fig4_<task>_<algo>.png (return per episode, mean +- std over seeds) and
 # results/fig5_success.png (SAC vs SAC+Bayes). Finished runs (summary.json) are skipped and a run
-# stopped midway continues from its last checkpoint, so it resumes where it stopped.
+# stopped midway continues from its last checkpoint, so it resumes where it stopped. The report
+# covers what finished; the exit status is 1 when a run or one of its tests did not.
 #   scripts/reproduce.sh [--algos "ddpg td3 sac ppo"] [--variants "plain bayes"]
 #     [--tasks "FetchReach FetchPush FetchPickAndPlace FetchSlide"] [--seeds "1 2 3"]
 #     [--episodes 3000] [--eval-episodes 300] [--eval-algos sac] [--jobs N]
@@ -294,5 +295,21 @@ if [ "$report_only" = 0 ]; then
   progress
 fi
 if [ -n "$archive" ]; then python3 "$root/scripts/archive_runs.py" --runs "$out" --into "$archive"; fi
+report_rc=0
 python3 "$root/scripts/reproduce_report.py" --runs "$out" --results "$results" \
-  --eval-episodes "$eval_episodes"
+  --eval-episodes "$eval_episodes" || report_rc=$?
+# The report is drawn from what finished; a run or test that did not makes the exit status 1,
+# as the Slurm path's does, so a script or a scheduler sees the failure.
+if [ "$report_only" = 0 ]; then
+  failed=0
+  for i in "${!names[@]}"; do
+    read -r _ algo variant _ <<< "${grid[$i]}"
+    finished "${names[$i]}" "$algo" "$variant" || failed=$((failed + 1))
+  done
+  if [ "$failed" -gt 0 ]; then
+    echo "reproduce.sh: $failed of $total runs or their tests did not finish (FAILED above);" \
+      "the same command resumes them" >&2
+    exit 1
+  fi
+fi
+exit "$report_rc"

@@ -123,6 +123,7 @@ TEST(ReproduceNetns, AStoppedRunIsResumedFromItsCheckpointByTheNextCall) {
         if (!e.evaluation) episode = std::max(episode, e.episode);
       },
       nullptr, 1000);
+  int first_status = 0;
   {
     testing::ChildProcess first({"/bin/bash", "-c", cmd + " > " + dir + "/first.out 2>&1"});
     // Past the checkpoint at 10, then the run's launcher stopped as by a user's Ctrl-C.
@@ -135,10 +136,17 @@ TEST(ReproduceNetns, AStoppedRunIsResumedFromItsCheckpointByTheNextCall) {
     ASSERT_EQ(kill(launcher, SIGTERM), 0);
     ASSERT_TRUE(testing::HandleUntil(
         bus, [&] { return !first.running(); }, 300.0));
+    ASSERT_TRUE(first.WaitExit(0.0, &first_status));
   }
   EXPECT_FALSE(std::filesystem::exists(run + "/summary.json"));
   EXPECT_NE(Read(dir + "/first.out").find("FAILED FetchReach__sac__1"), std::string::npos)
       << Read(dir + "/first.out");
+  // The unfinished run is the call's failure: exit status 1, with the count.
+  EXPECT_TRUE(WIFEXITED(first_status) && WEXITSTATUS(first_status) == 1)
+      << "status " << first_status << "\n"
+      << Read(dir + "/first.out");
+  EXPECT_NE(Read(dir + "/first.out").find("1 of 1 runs or their tests did not finish"),
+            std::string::npos);
   const int status = std::system((cmd + " > " + dir + "/second.out 2>&1").c_str());
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << Read(dir + "/second.out");
