@@ -64,6 +64,9 @@ variant_sets() {  # variant -> the --set arguments of its runs
   esac
 }
 
+# A variant with a failed run (reproduce.sh exits 1) does not stop the others; the study's report
+# is drawn from what finished and the exit status is then 1.
+failed=()
 for v in $variants; do
   sets=$(variant_sets "$v")
   kind=bayes
@@ -71,8 +74,13 @@ for v in $variants; do
   # shellcheck disable=SC2086
   "$root/scripts/reproduce.sh" --config "$config" --algos "$algos" --variants "$kind" \
     --tasks "$tasks" --seeds "$seeds" --episodes "$episodes" --eval-algos "$algos" \
-    --jobs "$jobs" --out "$out/$v" --results "$out/$v/report" $sets "${pass[@]}"
+    --jobs "$jobs" --out "$out/$v" --results "$out/$v/report" $sets "${pass[@]}" ||
+    failed+=("$v")
   case " ${pass[*]:-} " in *" --no-build "*) ;; *) pass+=(--no-build) ;; esac  # built once
 done
 python3 "$root/scripts/bayes_study_report.py" --runs "$out" --results "$results" \
   --variants "$variants" "${confirm[@]}"
+if [ "${#failed[@]}" -gt 0 ]; then
+  echo "bayes_study.sh: reproduce.sh failed for variant(s) ${failed[*]} (a run unfinished or no report); the same command resumes them" >&2
+  exit 1
+fi

@@ -24,8 +24,11 @@ while [ $# -gt 0 ]; do
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
+# A failed run (reproduce.sh exits 1) still gets the table of the others, then the status.
+rc=0
 "$root/scripts/reproduce.sh" --algos "$algos" --variants plain --tasks "$tasks" --seeds "$seeds" \
   --episodes "$episodes" --jobs "$jobs" --config "$config" --out "$out" --eval-algos "" \
-  --results "$out/results" "${extra[@]}" >&2
+  --results "$out/results" "${extra[@]}" >&2 || rc=$?
 # The table goes to stdout; paste it into docs/results.md beside the analysis there.
 python3 "$root/scripts/learning_report.py" "$out"
+exit "$rc"
