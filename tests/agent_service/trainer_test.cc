@@ -14,7 +14,11 @@
 #include <string>
 
 #include "agent_service/agent_options.h"
+#include "agent_service/algorithms/ddpg.h"
+#include "agent_service/algorithms/ppo.h"
 #include "agent_service/algorithms/sac.h"
+#include "agent_service/algorithms/td3.h"
+#include "agent_service/algorithms/tqc.h"
 #include "agent_service/point_mass_env.h"
 #include "common/config_schema.h"
 #include "common/nn/serialize.h"
@@ -262,6 +266,57 @@ TEST(TrainerTest, ResumedRunContinuesBitForBit) {
   const auto ra = a->Evaluate(6);
   const auto rb = b->Evaluate(6);
   EXPECT_EQ(ra.mean_return, rb.mean_return);
+}
+
+// The same for every algorithm, with the grid's energy-based prioritisation: each one's own
+// streams (DDPG/TD3 action noise and random actions, TD3 target noise, SAC/TQC sampling, PPO's
+// rollout and minibatch order) and the replay's priorities are in the checkpoint.
+TEST(TrainerTest, ResumedRunOfEveryAlgorithmContinuesBitForBit) {
+  const std::string path = ::testing::TempDir() + "/trainer_resume_each.bnn";
+  for (const std::string algorithm : {"ddpg", "td3", "sac", "tqc", "ppo"}) {
+    TrainerConfig config = SmallConfig();
+    config.algorithm = algorithm == "tqc" ? "sac" : algorithm;
+    config.energy_priority.fraction = algorithm == "ppo" ? 0.0 : 0.8;
+    const auto make = [&](PointMassEnv& env) {
+      const int in = env.spec().obs_dim + env.spec().goal_dim, act = env.spec().action_dim;
+      std::unique_ptr<OffPolicyAlgorithm> off;
+      std::unique_ptr<OnPolicyAlgorithm> on;
+      if (algorithm == "ddpg") {
+        DdpgConfig c;
+        c.hidden = {32, 32};
+        off = std::make_unique<Ddpg>(in, act, c, 3);
+      } else if (algorithm == "td3") {
+        Td3Config c;
+        c.hidden = {32, 32};
+        off = std::make_unique<Td3>(in, act, c, 3);
+      } else if (algorithm == "sac") {
+        off = std::make_unique<Sac>(in, act, SmallSac(), 3);
+      } else if (algorithm == "tqc") {
+        SacConfig c = SmallSac();
+        c.quantiles = 5;
+        c.drop_per_net = 1;
+        off = std::make_unique<Tqc>(in, act, c, 3);
+      } else {
+        PpoConfig c;
+        c.hidden = {32, 32};
+        on = std::make_unique<Ppo>(in, act, c, 3);
+      }
+      return std::make_unique<Trainer>(config, env, std::move(off), std::move(on), nullptr);
+    };
+    PointMassEnv env_a({}), env_b({});
+    auto a = make(env_a);
+    a->Train(4);
+    a->SaveCheckpoint(path);
+    a->Train(6);
+    auto b = make(env_b);
+    b->LoadCheckpoint(path);
+    b->Train(6);
+    ASSERT_EQ(a->returns().size(), 20u) << algorithm;
+    EXPECT_EQ(b->returns(), a->returns()) << algorithm;
+    EXPECT_EQ(b->successes(), a->successes()) << algorithm;
+    EXPECT_EQ(a->Evaluate(4).mean_return, b->Evaluate(4).mean_return) << algorithm;
+  }
+  std::remove(path.c_str());
 }
 
 TEST(TrainerTest, SummariesAndEvaluationResultsShareOneRecordSequence) {
