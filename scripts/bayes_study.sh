@@ -81,6 +81,7 @@ done
 python3 "$root/scripts/bayes_study_report.py" --runs "$out" --results "$results" \
   --variants "$variants" "${confirm[@]}"
 if [ "${#failed[@]}" -gt 0 ]; then
-  echo "bayes_study.sh: reproduce.sh failed for variant(s) ${failed[*]} (a run unfinished or no report); the same command resumes them" >&2
+  echo "bayes_study.sh: reproduce.sh failed for variant(s) ${failed[*]} (a run unfinished or" \
+    "no report); the same command resumes them" >&2
   exit 1
 fi
