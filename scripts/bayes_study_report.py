@@ -9,7 +9,10 @@ seeds found, with the seeds named) and <results>/success_<task>_<algo>.png (trai
 a 100-episode moving mean, against episodes; mean +- std over seeds per variant).
   scripts/bayes_study_report.py --runs runs/bayes_study --results results/bayes_study
       [--variants "plain default kept ..."] [--confirm bonus [--confirm-seeds "3 4 5"]]
-With --confirm, a last section checks the study's targets for that variant against plain on the
+  scripts/bayes_study_report.py --grid docs/data/grid --results results/grid_study ...
+--grid reads a flat folder of scripts/reproduce.sh runs (<task>__<algo>[_bayes]__<seed>, as
+docs/data/grid keeps them) instead: a plain run is variant "plain", a Bayes run the variant its
+config.yaml names as bayes_mechanism (the default's, "bonus", for the grid). With --confirm, a last section checks the study's targets for that variant against plain on the
 confirmation seeds (targets()).
 """
 import argparse
@@ -99,6 +102,44 @@ def read_run(variant_dir, name, eval_episodes):
             r[key] = mean_of(rows, key, only_bayes=True)
         r["bayes_rank_corr"] = mean_of(rows, "bayes_rank_corr", 100)
     return r
+
+
+def grid_variant(run_dir):
+    """The study variant a reproduce.sh run is: "plain" with Bayes off, else its config's
+    bayes_mechanism (None when the file does not name one)."""
+    with open(os.path.join(run_dir, "summary.json")) as f:
+        if not json.load(f)["bayes"]:
+            return "plain"
+    with open(os.path.join(run_dir, "config.yaml")) as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            if key.strip() == "bayes_mechanism":
+                return value.split("#")[0].strip().strip('"') or None
+    return None
+
+
+def run_folders(a):
+    """(variant, folder holding the run, run name) for every finished run --runs or --grid
+    names, in a stable order."""
+    out = []
+    if a.grid:
+        for name in sorted(os.listdir(a.grid)):
+            d = os.path.join(a.grid, name)
+            if "__eval" in name or not os.path.exists(os.path.join(d, "summary.json")):
+                continue
+            v = grid_variant(d)
+            if v is not None:
+                out.append((v, a.grid, name))
+        return out
+    for v in sorted(os.listdir(a.runs)):
+        vdir = os.path.join(a.runs, v)
+        if not os.path.isdir(vdir):
+            continue
+        for name in sorted(os.listdir(vdir)):
+            if "__eval" in name or not os.path.exists(os.path.join(vdir, name, "summary.json")):
+                continue
+            out.append((v, vdir, name))
+    return out
 
 
 def mean_std(vals):
@@ -210,7 +251,9 @@ def plot(results, task, algo, series):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--runs", required=True)
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--runs", help="a bayes_study.sh folder: <runs>/<variant>/<run>")
+    src.add_argument("--grid", help="a flat folder of reproduce.sh runs (docs/data/grid)")
     ap.add_argument("--results", required=True)
     ap.add_argument("--variants", default="")
     ap.add_argument("--eval-episodes", type=int, default=300)
@@ -221,19 +264,17 @@ def main():
                     help="the variant's test the targets read (the default tests the policy)")
     a = ap.parse_args()
     os.makedirs(a.results, exist_ok=True)
-    variants = a.variants.split() or sorted(os.listdir(a.runs))
+    found = run_folders(a)
+    variants = a.variants.split() or sorted({v for v, _, _ in found})
     cells = {}  # (task, algo) -> {variant: [runs]}
-    for v in variants:
-        vdir = os.path.join(a.runs, v)
-        if not os.path.isdir(vdir):
+    for v, folder, name in found:
+        if v not in variants:
             continue
-        for name in sorted(os.listdir(vdir)):
-            if "__eval" in name or not os.path.exists(os.path.join(vdir, name, "summary.json")):
-                continue
-            r = read_run(vdir, name, a.eval_episodes)
-            cells.setdefault((r["task"], r["algorithm"]), {}).setdefault(v, []).append(r)
+        r = read_run(folder, name, a.eval_episodes)
+        cells.setdefault((r["task"], r["algorithm"]), {}).setdefault(v, []).append(r)
+    source = f"--grid {a.grid}" if a.grid else f"--runs {a.runs}"
     md = ["# The Bayesian-mechanism study: every variant's runs", "",
-          f"Written by `scripts/bayes_study_report.py --runs {a.runs}`. Mean ± std over the seeds "
+          f"Written by `scripts/bayes_study_report.py {source}`. Mean ± std over the seeds "
           "listed. *test*: success over the "
           f"{a.eval_episodes} deterministic test episodes, through the selector (Bayes) or the "
           "policy (plain); *policy alone*: a Bayes run's policy tested without the selector. "

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """scripts/bayes_study_report.py: episodes to a training-success level read from a hand-built run
-folder, and the study's target verdicts on hand-built pairs of runs."""
+folder, the variants a flat folder of grid runs is read as, and the study's target verdicts on
+hand-built pairs of runs."""
+import argparse
 import csv
 import importlib.util
 import json
@@ -43,6 +45,31 @@ class EpisodesTo(unittest.TestCase):
         self.assertEqual(r["ep90"], 190)
         self.assertEqual(len(r["curve"]), 200)
         self.assertIsNone(r["test"])
+
+
+class GridFolder(unittest.TestCase):
+    def make(self, d, name, bayes, config_lines, finished=True):
+        run_dir = os.path.join(d, name)
+        os.makedirs(run_dir)
+        with open(os.path.join(run_dir, "config.yaml"), "w") as f:
+            f.write("".join(line + "\n" for line in config_lines))
+        if finished:
+            with open(os.path.join(run_dir, "summary.json"), "w") as f:
+                json.dump({"bayes": bayes}, f)
+
+    def test_variants_of_reproduce_runs(self):
+        with tempfile.TemporaryDirectory() as d:
+            self.make(d, "FetchPush__sac__4", False, ['bayes_mechanism: "bonus"  # default'])
+            self.make(d, "FetchPush__sac_bayes__4", True,
+                      ["bayes: true", 'bayes_mechanism: "bonus"  # what --bayes on does'])
+            self.make(d, "FetchPush__ppo_bayes__4", True, ['bayes_mechanism: "selector"'])
+            self.make(d, "FetchPush__td3_bayes__4", True, ["bayes: true"])  # names none
+            self.make(d, "FetchPush__sac_bayes__5", True, [], finished=False)
+            os.makedirs(os.path.join(d, "FetchPush__sac_bayes__4__eval300policy"))
+            found = report.run_folders(argparse.Namespace(grid=d, runs=None))
+        self.assertEqual(found, [("selector", d, "FetchPush__ppo_bayes__4"),
+                                 ("plain", d, "FetchPush__sac__4"),
+                                 ("bonus", d, "FetchPush__sac_bayes__4")])
 
 
 class Targets(unittest.TestCase):
