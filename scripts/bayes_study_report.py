@@ -9,9 +9,9 @@ seeds found, with the seeds named) and <results>/success_<task>_<algo>.png (trai
 a 100-episode moving mean, against episodes; mean +- std over seeds per variant).
   scripts/bayes_study_report.py --runs runs/bayes_study --results results/bayes_study
       [--variants "plain default kept ..."] [--confirm bonus [--confirm-seeds "3 4 5"]]
-  scripts/bayes_study_report.py --grid docs/data/grid --results results/grid_study ...
---grid reads a flat folder of scripts/reproduce.sh runs (<task>__<algo>[_bayes]__<seed>, as
-docs/data/grid keeps them) instead: a plain run is variant "plain", a Bayes run the variant its
+  scripts/bayes_study_report.py --grid docs/data/grid docs/data/confirm --results ...
+--grid reads flat folders of scripts/reproduce.sh runs (<task>__<algo>[_bayes]__<seed>, as
+docs/data/ keeps them) instead: a plain run is variant "plain", a Bayes run the variant its
 config.yaml names as bayes_mechanism (the default's, "bonus", for the grid). With --confirm, a last section checks the study's targets for that variant against plain on the
 confirmation seeds (targets()).
 """
@@ -123,13 +123,14 @@ def run_folders(a):
     names, in a stable order."""
     out = []
     if a.grid:
-        for name in sorted(os.listdir(a.grid)):
-            d = os.path.join(a.grid, name)
-            if "__eval" in name or not os.path.exists(os.path.join(d, "summary.json")):
-                continue
-            v = grid_variant(d)
-            if v is not None:
-                out.append((v, a.grid, name))
+        for folder in a.grid:
+            for name in sorted(os.listdir(folder)):
+                d = os.path.join(folder, name)
+                if "__eval" in name or not os.path.exists(os.path.join(d, "summary.json")):
+                    continue
+                v = grid_variant(d)
+                if v is not None:
+                    out.append((v, folder, name))
         return out
     for v in sorted(os.listdir(a.runs)):
         vdir = os.path.join(a.runs, v)
@@ -253,7 +254,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--runs", help="a bayes_study.sh folder: <runs>/<variant>/<run>")
-    src.add_argument("--grid", help="a flat folder of reproduce.sh runs (docs/data/grid)")
+    src.add_argument("--grid", nargs="+", help="flat folders of reproduce.sh runs (docs/data/grid)")
     ap.add_argument("--results", required=True)
     ap.add_argument("--variants", default="")
     ap.add_argument("--eval-episodes", type=int, default=300)
@@ -272,7 +273,7 @@ def main():
             continue
         r = read_run(folder, name, a.eval_episodes)
         cells.setdefault((r["task"], r["algorithm"]), {}).setdefault(v, []).append(r)
-    source = f"--grid {a.grid}" if a.grid else f"--runs {a.runs}"
+    source = f"--grid {' '.join(a.grid)}" if a.grid else f"--runs {a.runs}"
     md = ["# The Bayesian-mechanism study: every variant's runs", "",
           f"Written by `scripts/bayes_study_report.py {source}`. Mean ± std over the seeds "
           "listed. *test*: success over the "

@@ -66,7 +66,7 @@ class GridFolder(unittest.TestCase):
             self.make(d, "FetchPush__td3_bayes__4", True, ["bayes: true"])  # names none
             self.make(d, "FetchPush__sac_bayes__5", True, [], finished=False)
             os.makedirs(os.path.join(d, "FetchPush__sac_bayes__4__eval300policy"))
-            found = report.run_folders(argparse.Namespace(grid=d, runs=None))
+            found = report.run_folders(argparse.Namespace(grid=[d], runs=None))
         self.assertEqual(found, [("selector", d, "FetchPush__ppo_bayes__4"),
                                  ("plain", d, "FetchPush__sac__4"),
                                  ("bonus", d, "FetchPush__sac_bayes__4")])
