@@ -8,7 +8,10 @@ archive has the run folders' layout, so both reports read it as they read the ru
   scripts/reproduce_report.py --runs docs/data/grid --results docs/figures/grid
 A run without summary.json (unfinished) is left out; a run already archived is copied again
 only when its summary.json differs (a test's two small files are always copied), and a run
-whose archived summary says another identity is refused."""
+whose archived summary says another identity is refused. --seeds "1 2 3" archives only the runs
+of those seeds (by their summary.json) and their tests, so that a grid's extra seeds can go to
+another folder:
+  scripts/archive_runs.py --runs runs/grid --into docs/data/confirm --seeds "4 5"""
 import argparse, csv, json, os, shutil, sys
 
 # The episodes.csv columns the reports read; other columns (losses, timings) stay behind.
@@ -41,11 +44,13 @@ def copy_present(src, dst, names):
             shutil.copyfile(os.path.join(src, name), os.path.join(dst, name))
 
 
-def archive(runs, into):
-    """Archives every finished run and test evaluation of `runs` into `into`; returns the names
-    copied. Raises ValueError when an archived run's identity differs from the run's."""
+def archive(runs, into, seeds=None):
+    """Archives every finished run and test evaluation of `runs` into `into` (with `seeds`, a
+    set of ints, only the runs of those seeds and their tests); returns the names copied.
+    Raises ValueError when an archived run's identity differs from the run's."""
     os.makedirs(into, exist_ok=True)
     copied = []
+    chosen = set()  # finished runs of the chosen seeds: their tests <run>__eval<N> go along
     for name in sorted(os.listdir(runs)):
         src = os.path.join(runs, name)
         dst = os.path.join(into, name)
@@ -54,6 +59,9 @@ def archive(runs, into):
         if os.path.exists(summary):
             with open(summary) as f:
                 new = json.load(f)
+            if seeds is not None and new.get("seed") not in seeds:
+                continue
+            chosen.add(name)
             old_path = os.path.join(dst, "summary.json")
             if os.path.exists(old_path):
                 with open(old_path) as f:
@@ -70,6 +78,8 @@ def archive(runs, into):
                 cut_episodes(episodes, os.path.join(dst, "episodes.csv"), bool(new.get("bayes")))
             copied.append(name)
         elif os.path.exists(evaluation) and "__eval" in name:
+            if seeds is not None and name.split("__eval")[0] not in chosen:
+                continue
             with open(evaluation) as f:
                 if len(f.read().splitlines()) < 2:  # header only: the test did not finish
                     continue
@@ -83,9 +93,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", required=True, help="run folder (scripts/reproduce.sh --out)")
     ap.add_argument("--into", required=True, help="archive folder")
+    ap.add_argument("--seeds", help='only the runs of these seeds, e.g. "1 2 3"')
     a = ap.parse_args()
     try:
-        copied = archive(a.runs, a.into)
+        seeds = None if a.seeds is None else {int(x) for x in a.seeds.split()}
+        copied = archive(a.runs, a.into, seeds)
     except (OSError, ValueError) as e:
         print(f"archive_runs.py: {e}", file=sys.stderr)
         return 1

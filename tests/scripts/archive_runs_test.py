@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """scripts/archive_runs.py: the archive keeps what the reports read (the report of the archive
-equals the report of the runs), drops the other columns, leaves unfinished runs out and refuses
-a run whose identity differs from the archived one."""
+equals the report of the runs), drops the other columns, leaves unfinished runs out, keeps only
+the chosen seeds' runs and tests when asked, and refuses a run whose identity differs from the
+archived one."""
 import csv
 import importlib.util
 import json
@@ -78,6 +79,21 @@ class Archive(unittest.TestCase):
                              ["FetchPush__sac__1__eval300policy",
                               "FetchPush__sac_bayes__1__eval300policy",
                               "FetchPush__sac_bayes__2__eval300policy"])
+
+    def test_only_the_chosen_seeds_and_their_tests(self):
+        with tempfile.TemporaryDirectory() as runs, tempfile.TemporaryDirectory() as into:
+            for seed in (1, 4, 5):
+                make_run(runs, seed, [-50, -9])
+            make_run(runs, 6, [-50, -9], finished=False)
+            # Seed 1 has a second test; it stays behind with its run, as seed 5 does.
+            os.makedirs(os.path.join(runs, "FetchPush__sac_bayes__1__eval300"))
+            with open(os.path.join(runs, "FetchPush__sac_bayes__1__eval300", "evaluation.csv"),
+                      "w") as f:
+                f.write("episode,success_rate,num_episodes\n2,0.4,300\n")
+            copied = archive_runs.archive(runs, into, seeds={4, 6})
+            self.assertEqual(copied, ["FetchPush__sac_bayes__4",
+                                      "FetchPush__sac_bayes__4__eval300policy"])
+            self.assertEqual(sorted(os.listdir(into)), copied)
 
     def test_refuses_a_run_archived_under_another_identity(self):
         with tempfile.TemporaryDirectory() as runs, tempfile.TemporaryDirectory() as into:
