@@ -5,7 +5,7 @@ episodes.csv cut to the columns scripts/reproduce_report.py and scripts/bayes_st
 read; per test evaluation (<run>__eval<N>[policy]) its config.yaml and evaluation.csv. The
 archive has the run folders' layout, so both reports read it as they read the runs:
   scripts/archive_runs.py --runs runs/grid --into docs/data/grid
-  scripts/reproduce_report.py --runs docs/data/grid --results docs/figures/grid
+  scripts/reproduce_report.py --runs docs/data/grid --results docs/figures
 A run without summary.json (unfinished) is left out; a run already archived is copied again
 only when its summary.json differs (a test's two small files are always copied), and a run
 whose archived summary says another identity is refused. --seeds "1 2 3" archives only the runs
