@@ -12,8 +12,9 @@ a 100-episode moving mean, against episodes; mean +- std over seeds per variant)
   scripts/bayes_study_report.py --grid docs/data/grid docs/data/confirm --results ...
 --grid reads flat folders of scripts/reproduce.sh runs (<task>__<algo>[_bayes]__<seed>, as
 docs/data/ keeps them) instead: a plain run is variant "plain", a Bayes run the variant its
-config.yaml names as bayes_mechanism (the default's, "bonus", for the grid). With --confirm, a last section checks the study's targets for that variant against plain on the
-confirmation seeds (targets()).
+config.yaml names as bayes_mechanism (the default's, "bonus", for the grid). With --confirm, a
+last section checks the study's targets for that variant against plain on the confirmation seeds
+(targets()).
 """
 import argparse
 import csv
@@ -21,6 +22,10 @@ import json
 import os
 import statistics
 import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from reproduce_report import read_config  # noqa: E402  (one parser of run configs)
 
 WINDOW = 100  # training episodes in the moving success rate
 
@@ -110,36 +115,26 @@ def grid_variant(run_dir):
     with open(os.path.join(run_dir, "summary.json")) as f:
         if not json.load(f)["bayes"]:
             return "plain"
-    with open(os.path.join(run_dir, "config.yaml")) as f:
-        for line in f:
-            key, _, value = line.partition(":")
-            if key.strip() == "bayes_mechanism":
-                return value.split("#")[0].strip().strip('"') or None
-    return None
+    return read_config(os.path.join(run_dir, "config.yaml")).get("bayes_mechanism") or None
 
 
 def run_folders(a):
     """(variant, folder holding the run, run name) for every finished run --runs or --grid
     names, in a stable order."""
-    out = []
     if a.grid:
-        for folder in a.grid:
-            for name in sorted(os.listdir(folder)):
-                d = os.path.join(folder, name)
-                if "__eval" in name or not os.path.exists(os.path.join(d, "summary.json")):
-                    continue
-                v = grid_variant(d)
-                if v is not None:
-                    out.append((v, folder, name))
-        return out
-    for v in sorted(os.listdir(a.runs)):
-        vdir = os.path.join(a.runs, v)
-        if not os.path.isdir(vdir):
-            continue
-        for name in sorted(os.listdir(vdir)):
-            if "__eval" in name or not os.path.exists(os.path.join(vdir, name, "summary.json")):
+        places = [(None, folder) for folder in a.grid]
+    else:
+        places = [(v, os.path.join(a.runs, v)) for v in sorted(os.listdir(a.runs))
+                  if os.path.isdir(os.path.join(a.runs, v))]
+    out = []
+    for variant, folder in places:
+        for name in sorted(os.listdir(folder)):
+            d = os.path.join(folder, name)
+            if "__eval" in name or not os.path.exists(os.path.join(d, "summary.json")):
                 continue
-            out.append((v, vdir, name))
+            v = variant or grid_variant(d)
+            if v is not None:
+                out.append((v, folder, name))
     return out
 
 
