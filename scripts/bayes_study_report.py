@@ -11,10 +11,13 @@ a 100-episode moving mean, against episodes; mean +- std over seeds per variant)
       [--variants "plain default kept ..."] [--confirm bonus [--confirm-seeds "3 4 5"]]
   scripts/bayes_study_report.py --grid docs/data/grid docs/data/confirm --results ...
 --grid reads flat folders of scripts/reproduce.sh runs (<task>__<algo>[_bayes]__<seed>, as
-docs/data/ keeps them) instead: a plain run is variant "plain", a Bayes run the variant its
-config.yaml names as bayes_mechanism (the default's, "bonus", for the grid). With --confirm, a
-last section checks the study's targets for that variant against plain on the confirmation seeds
-(targets()).
+docs/data/ keeps them): a plain run is variant "plain", a Bayes run the variant its config.yaml
+names as bayes_mechanism (the default's, "bonus", for the grid). Both may be given, so a study
+folder's variants are set against the archive's plain runs:
+  scripts/bayes_study_report.py --runs runs/screen --grid docs/data/grid --variants "plain policy"
+      --seeds 1 --results ...
+--seeds keeps only the runs of those seeds. With --confirm, a last section checks the study's
+targets for that variant against plain on the confirmation seeds (targets()).
 """
 import argparse
 import csv
@@ -119,19 +122,25 @@ def grid_variant(run_dir):
 
 
 def run_folders(a):
-    """(variant, folder holding the run, run name) for every finished run --runs or --grid
-    names, in a stable order."""
-    if a.grid:
-        places = [(None, folder) for folder in a.grid]
-    else:
-        places = [(v, os.path.join(a.runs, v)) for v in sorted(os.listdir(a.runs))
-                  if os.path.isdir(os.path.join(a.runs, v))]
+    """(variant, folder holding the run, run name) for every finished run --runs and --grid
+    name, of the seeds --seeds keeps (all when it is empty), in a stable order: --grid's
+    folders first, then --runs' variants."""
+    places = [(None, folder) for folder in a.grid or []]
+    if a.runs:
+        places += [(v, os.path.join(a.runs, v)) for v in sorted(os.listdir(a.runs))
+                   if os.path.isdir(os.path.join(a.runs, v))]
+    seeds = {int(x) for x in (a.seeds or "").split()}
     out = []
     for variant, folder in places:
         for name in sorted(os.listdir(folder)):
             d = os.path.join(folder, name)
-            if "__eval" in name or not os.path.exists(os.path.join(d, "summary.json")):
+            summary = os.path.join(d, "summary.json")
+            if "__eval" in name or not os.path.exists(summary):
                 continue
+            if seeds:
+                with open(summary) as f:
+                    if json.load(f)["seed"] not in seeds:
+                        continue
             v = variant or grid_variant(d)
             if v is not None:
                 out.append((v, folder, name))
@@ -247,9 +256,9 @@ def plot(results, task, algo, series):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    src = ap.add_mutually_exclusive_group(required=True)
-    src.add_argument("--runs", help="a bayes_study.sh folder: <runs>/<variant>/<run>")
-    src.add_argument("--grid", nargs="+", help="flat folders of reproduce.sh runs (docs/data/grid)")
+    ap.add_argument("--runs", help="a bayes_study.sh folder: <runs>/<variant>/<run>")
+    ap.add_argument("--grid", nargs="+", help="flat folders of reproduce.sh runs (docs/data/grid)")
+    ap.add_argument("--seeds", default="", help="only the runs of these seeds (default: all)")
     ap.add_argument("--results", required=True)
     ap.add_argument("--variants", default="")
     ap.add_argument("--eval-episodes", type=int, default=300)
@@ -259,6 +268,8 @@ def main():
     ap.add_argument("--confirm-test", default="policy", choices=("policy", "selector"),
                     help="the variant's test the targets read (the default tests the policy)")
     a = ap.parse_args()
+    if not a.runs and not a.grid:
+        ap.error("one of --runs or --grid is required")
     os.makedirs(a.results, exist_ok=True)
     found = run_folders(a)
     variants = a.variants.split() or sorted({v for v, _, _ in found})
@@ -268,7 +279,9 @@ def main():
             continue
         r = read_run(folder, name, a.eval_episodes)
         cells.setdefault((r["task"], r["algorithm"]), {}).setdefault(v, []).append(r)
-    source = f"--grid {' '.join(a.grid)}" if a.grid else f"--runs {a.runs}"
+    source = " ".join(([f"--runs {a.runs}"] if a.runs else []) +
+                      ([f"--grid {' '.join(a.grid)}"] if a.grid else []) +
+                      ([f'--seeds "{a.seeds}"'] if a.seeds else []))
     md = ["# The Bayesian-mechanism study: every variant's runs", "",
           f"Written by `scripts/bayes_study_report.py {source}`. Mean ± std over the seeds "
           "listed. *test*: success over the "

@@ -55,7 +55,7 @@ class GridFolder(unittest.TestCase):
             f.write("".join(line + "\n" for line in config_lines))
         if finished:
             with open(os.path.join(run_dir, "summary.json"), "w") as f:
-                json.dump({"bayes": bayes}, f)
+                json.dump({"bayes": bayes, "seed": int(name.split("__")[2])}, f)
 
     def test_variants_of_reproduce_runs(self):
         with tempfile.TemporaryDirectory() as d:
@@ -66,10 +66,25 @@ class GridFolder(unittest.TestCase):
             self.make(d, "FetchPush__td3_bayes__4", True, ["bayes: true"])  # names none
             self.make(d, "FetchPush__sac_bayes__5", True, [], finished=False)
             os.makedirs(os.path.join(d, "FetchPush__sac_bayes__4__eval300policy"))
-            found = report.run_folders(argparse.Namespace(grid=[d], runs=None))
+            found = report.run_folders(argparse.Namespace(grid=[d], runs=None, seeds=""))
         self.assertEqual(found, [("selector", d, "FetchPush__ppo_bayes__4"),
                                  ("plain", d, "FetchPush__sac__4"),
                                  ("bonus", d, "FetchPush__sac_bayes__4")])
+
+    def test_study_variants_beside_the_archive_and_a_seed_filter(self):
+        with tempfile.TemporaryDirectory() as d:
+            grid, runs = os.path.join(d, "grid"), os.path.join(d, "runs")
+            self.make(grid, "FetchPush__sac__1", False, [])
+            self.make(grid, "FetchPush__sac__2", False, [])
+            # A study run names its variant by its folder, not by its config.
+            self.make(os.path.join(runs, "upper"), "FetchPush__sac_bayes__1", True,
+                      ['bayes_mechanism: "selector"'])
+            self.make(os.path.join(runs, "upper"), "FetchPush__sac_bayes__2", True,
+                      ['bayes_mechanism: "selector"'])
+            found = report.run_folders(argparse.Namespace(grid=[grid], runs=runs, seeds="1"))
+        self.assertEqual(found, [("plain", grid, "FetchPush__sac__1"),
+                                 ("upper", os.path.join(runs, "upper"),
+                                  "FetchPush__sac_bayes__1")])
 
 
 class Targets(unittest.TestCase):
