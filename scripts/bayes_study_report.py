@@ -147,6 +147,25 @@ def run_folders(a):
     return out
 
 
+def read_cells(found, variants, eval_episodes):
+    """{(task, algo): {variant: [runs]}} of the runs run_folders() found, for the variants
+    named. A seed counts once per variant and cell: a second run of it (the same run in two
+    folders named) is left out with a line on stderr."""
+    cells, seen = {}, {}
+    for v, folder, name in found:
+        if v not in variants:
+            continue
+        r = read_run(folder, name, eval_episodes)
+        key = (v, r["task"], r["algorithm"], r["seed"])
+        if key in seen:
+            print(f"bayes_study_report: {v} {name} in {folder} left out, already read from "
+                  f"{seen[key]}", file=sys.stderr)
+            continue
+        seen[key] = folder
+        cells.setdefault((r["task"], r["algorithm"]), {}).setdefault(v, []).append(r)
+    return cells
+
+
 def mean_std(vals):
     return statistics.mean(vals), (statistics.stdev(vals) if len(vals) > 1 else 0.0)
 
@@ -273,12 +292,7 @@ def main():
     os.makedirs(a.results, exist_ok=True)
     found = run_folders(a)
     variants = a.variants.split() or sorted({v for v, _, _ in found})
-    cells = {}  # (task, algo) -> {variant: [runs]}
-    for v, folder, name in found:
-        if v not in variants:
-            continue
-        r = read_run(folder, name, a.eval_episodes)
-        cells.setdefault((r["task"], r["algorithm"]), {}).setdefault(v, []).append(r)
+    cells = read_cells(found, variants, a.eval_episodes)
     source = " ".join(([f"--runs {a.runs}"] if a.runs else []) +
                       ([f"--grid {' '.join(a.grid)}"] if a.grid else []) +
                       ([f'--seeds "{a.seeds}"'] if a.seeds else []))

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """scripts/bayes_study_report.py: episodes to a training-success level read from a hand-built run
-folder, the variants a flat folder of grid runs is read as, and the study's target verdicts on
-hand-built pairs of runs."""
+folder, the variants a flat folder of grid runs is read as (beside a study folder, a seed
+filter, a seed counted once), and the study's target verdicts on hand-built pairs of runs."""
 import argparse
 import csv
 import importlib.util
@@ -85,6 +85,24 @@ class GridFolder(unittest.TestCase):
         self.assertEqual(found, [("plain", grid, "FetchPush__sac__1"),
                                  ("upper", os.path.join(runs, "upper"),
                                   "FetchPush__sac_bayes__1")])
+
+    def test_a_seed_in_two_folders_counts_once(self):
+        with tempfile.TemporaryDirectory() as d:
+            for folder, ret in (("a", -30.0), ("b", -40.0)):
+                run_dir = os.path.join(d, folder, "FetchPush__sac__1")
+                os.makedirs(run_dir)
+                with open(os.path.join(run_dir, "summary.json"), "w") as f:
+                    json.dump({"task": "FetchPush", "algorithm": "sac", "bayes": False,
+                               "seed": 1, "mean_return_all": ret, "mean_return_last100": ret,
+                               "wall_s": 60}, f)
+                with open(os.path.join(run_dir, "episodes.csv"), "w") as f:
+                    f.write("episode,evaluation,grasped_start,success\n1,0,0,0\n")
+            found = report.run_folders(argparse.Namespace(
+                grid=[os.path.join(d, "a"), os.path.join(d, "b")], runs=None, seeds=""))
+            self.assertEqual(len(found), 2)
+            cells = report.read_cells(found, ["plain"], 300)
+        runs = cells[("FetchPush", "sac")]["plain"]
+        self.assertEqual([r["return_all"] for r in runs], [-30.0])  # the first folder's
 
 
 class Targets(unittest.TestCase):
