@@ -112,12 +112,11 @@ def read_run(variant_dir, name, eval_episodes):
     return r
 
 
-def grid_variant(run_dir):
-    """The study variant a reproduce.sh run is: "plain" with Bayes off, else its config's
-    bayes_mechanism (None when the file does not name one)."""
-    with open(os.path.join(run_dir, "summary.json")) as f:
-        if not json.load(f)["bayes"]:
-            return "plain"
+def grid_variant(run_dir, summary):
+    """The study variant a reproduce.sh run is (summary: its summary.json): "plain" with Bayes
+    off, else its config's bayes_mechanism (None when the file does not name one)."""
+    if not summary["bayes"]:
+        return "plain"
     return read_config(os.path.join(run_dir, "config.yaml")).get("bayes_mechanism") or None
 
 
@@ -134,14 +133,14 @@ def run_folders(a):
     for variant, folder in places:
         for name in sorted(os.listdir(folder)):
             d = os.path.join(folder, name)
-            summary = os.path.join(d, "summary.json")
-            if "__eval" in name or not os.path.exists(summary):
+            path = os.path.join(d, "summary.json")
+            if "__eval" in name or not os.path.exists(path):
                 continue
-            if seeds:
-                with open(summary) as f:
-                    if json.load(f)["seed"] not in seeds:
-                        continue
-            v = variant or grid_variant(d)
+            with open(path) as f:
+                summary = json.load(f)
+            if seeds and summary["seed"] not in seeds:
+                continue
+            v = variant or grid_variant(d, summary)
             if v is not None:
                 out.append((v, folder, name))
     return out
