@@ -158,10 +158,15 @@ TEST(UncertaintyOptions, UnknownAndBadKeysAreNamed) {
 class UncertaintyConfigProcess : public ::testing::Test {
  protected:
   // Runs bdrl-uncertainty for about a second (SIGINT then); its exit status, output in *out.
+  // What is checked is the start and the clean stop, not leaks: under ASan the child's exit-time
+  // leak check is off, since LeakSanitizer's StopTheWorld can hang at exit on a loaded machine
+  // (google/sanitizers #777), and a child that still does not stop is killed 20 s later, which
+  // fails the test instead of hanging it.
   int Run(const std::string& args, std::string* out) {
     const std::string log = ::testing::TempDir() + "/uo_process.log";
     const std::string cmd =
-        "LCM_DEFAULT_URL=memq:// timeout --preserve-status -s INT 1.5 " BDRL_BINARY_DIR
+        "LCM_DEFAULT_URL=memq:// ASAN_OPTIONS=\"${ASAN_OPTIONS:-}:detect_leaks=0\" "
+        "timeout --preserve-status -k 20 -s INT 1.5 " BDRL_BINARY_DIR
         "/uncertainty_service/bdrl-uncertainty " +
         args + " > " + log + " 2>&1";
     const int status = std::system(cmd.c_str());
