@@ -16,23 +16,55 @@
 
 namespace bdrl::testing {
 
+// Where a child's output goes and what it finds in its environment.
+struct ChildOptions {
+  std::string stderr_path;       // a file for the child's standard error (empty: the test's)
+  std::string stdout_path;       // a file for its standard output (empty: the test's); the same
+                                 // path as stderr_path puts both streams in one file
+  std::vector<std::string> env;  // "KEY=value" entries over the test's environment
+};
+
 class ChildProcess {
  public:
   // stderr_path: a file that receives the child's standard error (empty: the test's).
-  explicit ChildProcess(const std::vector<std::string>& argv, const std::string& stderr_path = "") {
+  explicit ChildProcess(const std::vector<std::string>& argv, const std::string& stderr_path = "")
+      : ChildProcess(argv, ChildOptions{stderr_path, "", {}}) {}
+
+  ChildProcess(const std::vector<std::string>& argv, const ChildOptions& options) {
     std::vector<char*> args;
     for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
     args.push_back(nullptr);
+    // The environment is built before fork: the child of a threaded test may only call
+    // async-signal-safe functions, so it cannot edit its environment itself.
+    std::vector<std::string> env_strings = options.env;
+    for (char** e = environ; *e != nullptr; ++e) {
+      const std::string entry(*e);
+      const std::string key = entry.substr(0, entry.find('='));
+      bool overridden = false;
+      for (const auto& o : options.env) overridden |= o.compare(0, key.size() + 1, key + "=") == 0;
+      if (!overridden) env_strings.push_back(entry);
+    }
+    std::vector<char*> envp;
+    for (auto& entry : env_strings) envp.push_back(entry.data());
+    envp.push_back(nullptr);
     pid_ = fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
-      if (!stderr_path.empty()) {
-        const int fd = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const auto redirect = [](const std::string& path, int target) {
+        const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         if (fd < 0) std::_Exit(126);
-        dup2(fd, STDERR_FILENO);
+        dup2(fd, target);
         close(fd);
+      };
+      if (!options.stderr_path.empty()) redirect(options.stderr_path, STDERR_FILENO);
+      if (!options.stdout_path.empty()) {
+        if (options.stdout_path == options.stderr_path) {
+          dup2(STDERR_FILENO, STDOUT_FILENO);
+        } else {
+          redirect(options.stdout_path, STDOUT_FILENO);
+        }
       }
-      execv(args[0], args.data());
+      execve(args[0], args.data(), envp.data());
       std::_Exit(127);
     }
   }

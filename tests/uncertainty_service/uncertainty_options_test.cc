@@ -3,14 +3,18 @@
 #include "uncertainty_service/uncertainty_options.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "support/child_process.h"
 
 namespace bdrl::uncertainty {
 namespace {
@@ -157,19 +161,37 @@ TEST(UncertaintyOptions, UnknownAndBadKeysAreNamed) {
 // bdrl-uncertainty --config: the file's settings, the flags over them, a bad key a failed start.
 class UncertaintyConfigProcess : public ::testing::Test {
  protected:
-  // Runs bdrl-uncertainty for about a second (SIGINT then); its exit status, output in *out.
-  // What is checked is the start and the clean stop, not leaks: under ASan the child's exit-time
-  // leak check is off, since LeakSanitizer's StopTheWorld can hang at exit on a loaded machine
-  // (google/sanitizers #777), and a child that still does not stop is killed 20 s later, which
-  // fails the test instead of hanging it.
-  int Run(const std::string& args, std::string* out) {
+  // Starts bdrl-uncertainty with `args` and returns its exit status, its output in *out: a
+  // service that logs its start line is stopped with SIGINT and must exit cleanly; one that
+  // refuses its config exits by itself. What is checked is the start and the clean stop, not
+  // leaks: under ASan the child's exit-time leak check is off, since LeakSanitizer's
+  // StopTheWorld can hang at exit on a loaded machine (google/sanitizers #777). A child that
+  // neither starts nor exits in 60 s, or does not stop 20 s after SIGINT, is killed, which fails
+  // the test instead of hanging it.
+  int Run(const std::vector<std::string>& args, std::string* out) {
     const std::string log = ::testing::TempDir() + "/uo_process.log";
-    const std::string cmd =
-        "LCM_DEFAULT_URL=memq:// ASAN_OPTIONS=\"${ASAN_OPTIONS:-}:detect_leaks=0\" "
-        "timeout --preserve-status -k 20 -s INT 1.5 " BDRL_BINARY_DIR
-        "/uncertainty_service/bdrl-uncertainty " +
-        args + " > " + log + " 2>&1";
-    const int status = std::system(cmd.c_str());
+    std::vector<std::string> argv{BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    bdrl::testing::ChildProcess child(
+        argv, bdrl::testing::ChildOptions{
+                  log,
+                  log,
+                  {"LCM_DEFAULT_URL=memq://",
+                   "ASAN_OPTIONS=" + std::string(asan ? asan : "") + ":detect_leaks=0"}});
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    int status = 0;
+    while (!child.WaitExit(0.05, &status)) {
+      if (Read(log).find("bdrl-uncertainty: state_dim") != std::string::npos) {
+        status = child.Stop(SIGINT, 20.0);
+        break;
+      }
+      if (std::chrono::steady_clock::now() > deadline) {
+        child.Stop(SIGKILL, 1.0);
+        *out = Read(log) + "\n(neither a start line nor an exit in 60 s)";
+        return -1;
+      }
+    }
     *out = Read(log);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
@@ -181,23 +203,24 @@ TEST_F(UncertaintyConfigProcess, StartsFromARunConfigAndFlagsOverride) {
             "task: FetchReach\nbayes: true\nbayes_lockstep: false\nuncertainty.mc_samples: 6\n"
             "uncertainty.dropout: 0.2\nuncertainty.hidden: [16, 16]\n");
   std::string out;
-  EXPECT_EQ(Run("--config " + config, &out), 0) << out;
+  EXPECT_EQ(Run({"--config", config}, &out), 0) << out;
   EXPECT_NE(out.find("state_dim 13, T 6, dropout 0.2 (learned), asynchronous"), std::string::npos)
       << out;
-  EXPECT_EQ(Run("--config=" + config + " --mc-samples 3 --fixed-dropout --lockstep", &out), 0)
+  EXPECT_EQ(Run({"--config=" + config, "--mc-samples", "3", "--fixed-dropout", "--lockstep"}, &out),
+            0)
       << out;
   EXPECT_NE(out.find("state_dim 13, T 3, dropout 0.2 (fixed), lockstep"), std::string::npos) << out;
-  EXPECT_EQ(Run("--config " + config + " --task FetchPush", &out), 0) << out;
+  EXPECT_EQ(Run({"--config", config, "--task", "FetchPush"}, &out), 0) << out;
   EXPECT_NE(out.find("state_dim 28, T 6"), std::string::npos) << out;
 }
 
 TEST_F(UncertaintyConfigProcess, UnknownOrBadKeyStopsTheStartNamingIt) {
   std::string out;
-  EXPECT_EQ(Run("--config " + Write("uo_bad1.yaml", "uncertainty:\n  mc_sampels: 4\n"), &out), 2);
+  EXPECT_EQ(Run({"--config", Write("uo_bad1.yaml", "uncertainty:\n  mc_sampels: 4\n")}, &out), 2);
   EXPECT_NE(out.find("'uncertainty.mc_sampels'"), std::string::npos) << out;
-  EXPECT_EQ(Run("--config " + Write("uo_bad2.yaml", "uncertainty.return_hidden: 0\n"), &out), 2);
+  EXPECT_EQ(Run({"--config", Write("uo_bad2.yaml", "uncertainty.return_hidden: 0\n")}, &out), 2);
   EXPECT_NE(out.find("'uncertainty.return_hidden'"), std::string::npos) << out;
-  EXPECT_EQ(Run("--config " + Write("uo_bad3.yaml", "seed: high\n"), &out), 2);
+  EXPECT_EQ(Run({"--config", Write("uo_bad3.yaml", "seed: high\n")}, &out), 2);
   EXPECT_NE(out.find("'seed'"), std::string::npos) << out;
 }
 
