@@ -12,13 +12,11 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
 #include <regex>
 #include <set>
-#include <sstream>
 
 #include "bdrl/heartbeat_t.hpp"
 #include "bdrl/sim_batch_command_t.hpp"
@@ -32,20 +30,16 @@
 #include "sim_service/sim_protocol.h"
 #include "support/child_process.h"
 #include "support/handle_until.h"
+#include "support/read_file.h"
 
 namespace bdrl {
 namespace {
 
+using bdrl::testing::ReadFile;
+
 const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
 const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
 const std::string kDashboard = BDRL_BINARY_DIR "/logger/bdrl-dashboard";
-
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // The number in the launcher's last "dropped N message(s) ...; rejected M heartbeat(s)" line.
 int64_t LaunchLogCount(const std::string& log, const std::string& pattern) {
@@ -192,7 +186,7 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
 
-  const std::string launch_log = Read(dir + "/logs/launch.log");
+  const std::string launch_log = ReadFile(dir + "/logs/launch.log");
   EXPECT_NE(launch_log.find("complete (summary.json written"), std::string::npos) << launch_log;
   EXPECT_NE(launch_log.find("bdrl-render sent no heartbeat"), std::string::npos) << launch_log;
   EXPECT_NE(launch_log.find("message tags on"), std::string::npos);
@@ -204,7 +198,7 @@ TEST_F(AuthNetnsTest, TaggedRunDropsForgeriesAndAForgedBeatHidesNoHang) {
   EXPECT_GE(counters_["bdrl-sim"]["bad_tag"], forged_commands);
   EXPECT_EQ(counters_["bdrl-sim"]["seq_jump"], 0);
   EXPECT_EQ(counters_["bdrl-sim"]["stale_seq"], 0);
-  const std::string csv = Read(dir + "/episodes.csv");
+  const std::string csv = ReadFile(dir + "/episodes.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + kTaggedEpisodes + 2);
 
   struct stat st {};
@@ -252,14 +246,14 @@ TEST_F(AuthNetnsTest, UntaggedRunDropsTheForgedResetBySeqAndRejectsAGuessedBeat)
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << "the forged RESET stopped the run";
   const std::string dir = runs_ + "/auth_off";
-  const std::string launch_log = Read(dir + "/logs/launch.log");
+  const std::string launch_log = ReadFile(dir + "/logs/launch.log");
   EXPECT_NE(launch_log.find("complete (summary.json written"), std::string::npos) << launch_log;
   EXPECT_NE(launch_log.find("message tags off"), std::string::npos);
   EXPECT_GE(LaunchLogCount(launch_log, "rejected (\\d+) heartbeat\\(s\\)"), 5) << launch_log;
   EXPECT_EQ(counters_["bdrl-sim"]["stale_seq"], 0);
   EXPECT_EQ(counters_["bdrl-sim"].count("bad_tag"), 0u);
   EXPECT_FALSE(std::filesystem::exists(dir + "/run.key"));
-  const std::string csv = Read(dir + "/episodes.csv");
+  const std::string csv = ReadFile(dir + "/episodes.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 16 + 2);
   for (const auto& e : ReadLogWithLcm(dir + "/log.lcmlog.00")) {
     bool known = false;

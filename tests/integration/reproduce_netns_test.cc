@@ -13,8 +13,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "bdrl/episode_summary_t.hpp"
 #include "common/clock.h"
@@ -22,16 +20,12 @@
 #include "support/child_process.h"
 #include "support/handle_until.h"
 #include "support/launched_run.h"
+#include "support/read_file.h"
 
 namespace bdrl {
 namespace {
 
-std::string Read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using bdrl::testing::ReadFile;
 
 TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
   BDRL_SKIP_WITHOUT_NETNS();
@@ -45,13 +39,13 @@ TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
                           "/archive > " + dir + ".out 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
-  ASSERT_EQ(WEXITSTATUS(status), 0) << Read(dir + ".out");
-  const std::string table = Read(dir + "/results/table2.md");
+  ASSERT_EQ(WEXITSTATUS(status), 0) << ReadFile(dir + ".out");
+  const std::string table = ReadFile(dir + "/results/table2.md");
   EXPECT_NE(table.find("| FetchReach |"), std::string::npos) << table;
   EXPECT_NE(table.find("paper -5.84±1.04"), std::string::npos);
   EXPECT_NE(table.find("Deterministic success"), std::string::npos);
   // The deterministic return table shows the run's final evaluation return, to 2 decimals.
-  const std::string summary = Read(dir + "/runs/FetchReach__sac__1/summary.json");
+  const std::string summary = ReadFile(dir + "/runs/FetchReach__sac__1/summary.json");
   const size_t key = summary.find("\"eval_return\": ");
   ASSERT_NE(key, std::string::npos) << summary;
   char want[32];
@@ -60,7 +54,7 @@ TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
   ASSERT_NE(section, std::string::npos) << table;
   EXPECT_NE(table.find(want, section), std::string::npos) << want << "\n" << table;
   for (const char* png : {"fig4_FetchReach_sac.png", "fig5_success.png"}) {
-    const std::string bytes = Read(dir + "/results/" + png);
+    const std::string bytes = ReadFile(dir + "/results/" + png);
     ASSERT_GE(bytes.size(), 8u) << png;
     EXPECT_EQ(bytes.substr(0, 8), "\x89PNG\r\n\x1a\n") << png;
   }
@@ -74,12 +68,12 @@ TEST(ReproduceNetns, TinyGridWritesTableAndFigures) {
       std::string("python3 " BDRL_SOURCE_DIR "/scripts/reproduce_report.py --runs ") + dir +
       "/archive --eval-episodes 2 --results " + dir + "/from_archive > " + dir +
       ".archive.out 2>&1";
-  ASSERT_EQ(std::system(again.c_str()), 0) << Read(dir + ".archive.out");
-  EXPECT_EQ(Read(dir + "/from_archive/table2.md"), table);
-  EXPECT_EQ(Read(dir + "/archive/FetchReach__sac__1/summary.json"), summary);
+  ASSERT_EQ(std::system(again.c_str()), 0) << ReadFile(dir + ".archive.out");
+  EXPECT_EQ(ReadFile(dir + "/from_archive/table2.md"), table);
+  EXPECT_EQ(ReadFile(dir + "/archive/FetchReach__sac__1/summary.json"), summary);
   // Resumes: everything is finished, so nothing runs again.
   ASSERT_EQ(std::system(cmd.c_str()), 0);
-  EXPECT_NE(Read(dir + ".out").find("2 runs (2 finished already)"), std::string::npos);
+  EXPECT_NE(ReadFile(dir + ".out").find("2 runs (2 finished already)"), std::string::npos);
 }
 
 // The pid of the bdrl-launch whose command line holds `marker` (this test's output folder, so
@@ -88,7 +82,7 @@ int LauncherPid(const std::string& marker) {
   for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
     const std::string name = entry.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = Read(entry.path().string() + "/cmdline");
+    std::string cmdline = ReadFile(entry.path().string() + "/cmdline");
     for (char& c : cmdline) {
       if (c == '\0') c = ' ';
     }
@@ -129,7 +123,7 @@ TEST(ReproduceNetns, AStoppedRunIsResumedFromItsCheckpointByTheNextCall) {
     // Past the checkpoint at 10, then the run's launcher stopped as by a user's Ctrl-C.
     ASSERT_TRUE(testing::HandleUntil(
         bus, [&] { return episode >= 14 || !first.running(); }, 300.0));
-    ASSERT_TRUE(first.running()) << Read(dir + "/first.out");
+    ASSERT_TRUE(first.running()) << ReadFile(dir + "/first.out");
     ASSERT_TRUE(std::filesystem::exists(run + "/checkpoint.bnn"));
     const int launcher = LauncherPid(runs);
     ASSERT_GT(launcher, 0) << "no bdrl-launch of this test's grid";
@@ -139,18 +133,18 @@ TEST(ReproduceNetns, AStoppedRunIsResumedFromItsCheckpointByTheNextCall) {
     ASSERT_TRUE(first.WaitExit(0.0, &first_status));
   }
   EXPECT_FALSE(std::filesystem::exists(run + "/summary.json"));
-  EXPECT_NE(Read(dir + "/first.out").find("FAILED FetchReach__sac__1"), std::string::npos)
-      << Read(dir + "/first.out");
+  EXPECT_NE(ReadFile(dir + "/first.out").find("FAILED FetchReach__sac__1"), std::string::npos)
+      << ReadFile(dir + "/first.out");
   // The unfinished run is the call's failure: exit status 1, with the count.
   EXPECT_TRUE(WIFEXITED(first_status) && WEXITSTATUS(first_status) == 1)
       << "status " << first_status << "\n"
-      << Read(dir + "/first.out");
-  EXPECT_NE(Read(dir + "/first.out").find("1 of 1 runs or their tests did not finish"),
+      << ReadFile(dir + "/first.out");
+  EXPECT_NE(ReadFile(dir + "/first.out").find("1 of 1 runs or their tests did not finish"),
             std::string::npos);
   const int status = std::system((cmd + " > " + dir + "/second.out 2>&1").c_str());
   ASSERT_TRUE(WIFEXITED(status));
-  ASSERT_EQ(WEXITSTATUS(status), 0) << Read(dir + "/second.out");
-  EXPECT_NE(Read(runs + "/FetchReach__sac__1.log")
+  ASSERT_EQ(WEXITSTATUS(status), 0) << ReadFile(dir + "/second.out");
+  EXPECT_NE(ReadFile(runs + "/FetchReach__sac__1.log")
                 .find("resuming FetchReach__sac__1 from its checkpoint"),
             std::string::npos);
   // Resumed, not restarted: the stopped agent's rows past its checkpoint are the abandoned ones.

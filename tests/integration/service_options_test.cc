@@ -7,23 +7,20 @@
 #include <sys/wait.h>
 
 #include <cstdlib>
-#include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
+#include "support/read_file.h"
+
 namespace bdrl {
 namespace {
+
+using bdrl::testing::ReadFile;
 
 const std::string kUncertainty = BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty";
 const std::string kRender = BDRL_BINARY_DIR "/render_service/bdrl-render";
 const std::string kLaunch = BDRL_BINARY_DIR "/launcher/bdrl-launch";
 const std::string kConfig = BDRL_SOURCE_DIR "/configs/sac_her_reach.yaml";
-
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 struct Outcome {
   int status = -1;  // exit status; -1: killed by a signal
@@ -39,7 +36,7 @@ Outcome RunProgram(const std::string& program, const std::string& args) {
   const int status = std::system(cmd.c_str());
   Outcome o;
   o.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  o.err = Read(err);
+  o.err = ReadFile(err);
   return o;
 }
 

@@ -1,24 +1,16 @@
 // The multi-process tests' child: its output files, its environment, and the bounded stop.
 #include "support/child_process.h"
+#include "support/read_file.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 namespace bdrl::testing {
 namespace {
-
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 TEST(ChildProcess, SeparateFilesAndTheEnvironmentOverTheTests) {
   setenv("BDRL_CHILD_KEPT", "parent", 1);
@@ -33,8 +25,8 @@ TEST(ChildProcess, SeparateFilesAndTheEnvironmentOverTheTests) {
   ASSERT_TRUE(child.WaitExit(30.0, &status));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 3);
-  EXPECT_EQ(Read(out), "out parent child new\n");
-  EXPECT_EQ(Read(err), "err\n");
+  EXPECT_EQ(ReadFile(out), "out parent child new\n");
+  EXPECT_EQ(ReadFile(err), "err\n");
 }
 
 TEST(ChildProcess, OnePathTakesBothStreamsInOrder) {
@@ -43,7 +35,7 @@ TEST(ChildProcess, OnePathTakesBothStreamsInOrder) {
                      ChildOptions{log, log, {}});
   int status = 0;
   ASSERT_TRUE(child.WaitExit(30.0, &status));
-  EXPECT_EQ(Read(log), "one\ntwo\nthree\n");
+  EXPECT_EQ(ReadFile(log), "one\ntwo\nthree\n");
 }
 
 TEST(ChildProcess, StopSendsTheSignalThenKillsAChildThatIgnoresIt) {
@@ -59,10 +51,10 @@ TEST(ChildProcess, StopSendsTheSignalThenKillsAChildThatIgnoresIt) {
   ChildProcess ignores({"/bin/sh", "-c", "trap '' INT; echo ready; exec sleep 30"},
                        ChildOptions{"", ready, {}});
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (Read(ready) != "ready\n" && std::chrono::steady_clock::now() < deadline) {
+  while (ReadFile(ready) != "ready\n" && std::chrono::steady_clock::now() < deadline) {
     usleep(1000);  // poll interval of the file check, not a wait for an event
   }
-  ASSERT_EQ(Read(ready), "ready\n");
+  ASSERT_EQ(ReadFile(ready), "ready\n");
   status = ignores.Stop(SIGINT, 0.3);
   ASSERT_TRUE(WIFSIGNALED(status));
   EXPECT_EQ(WTERMSIG(status), SIGKILL);

@@ -6,10 +6,8 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,15 +20,9 @@
 #include "support/child_process.h"
 #include "support/handle_until.h"
 #include "support/heartbeat_counter.h"
+#include "support/read_file.h"
 
 namespace bdrl::testing {
-
-inline std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // In run folder `dir`: training episodes 0..episodes-1 once each in episodes.csv, eval_episodes
 // evaluation rows, every row a whole episode of `steps`, and the launcher's records check passed

@@ -9,22 +9,17 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "support/child_process.h"
+#include "support/read_file.h"
 
 namespace bdrl::uncertainty {
 namespace {
 
-std::string Read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using bdrl::testing::ReadFile;
 
 std::string Write(const std::string& name, const std::string& text) {
   const std::string path = ::testing::TempDir() + "/" + name;
@@ -182,17 +177,17 @@ class UncertaintyConfigProcess : public ::testing::Test {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     int status = 0;
     while (!child.WaitExit(0.05, &status)) {
-      if (Read(log).find("bdrl-uncertainty: state_dim") != std::string::npos) {
+      if (ReadFile(log).find("bdrl-uncertainty: state_dim") != std::string::npos) {
         status = child.Stop(SIGINT, 20.0);
         break;
       }
       if (std::chrono::steady_clock::now() > deadline) {
         child.Stop(SIGKILL, 1.0);
-        *out = Read(log) + "\n(neither a start line nor an exit in 60 s)";
+        *out = ReadFile(log) + "\n(neither a start line nor an exit in 60 s)";
         return -1;
       }
     }
-    *out = Read(log);
+    *out = ReadFile(log);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
 };
