@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -165,6 +166,7 @@ class UncertaintyConfigProcess : public ::testing::Test {
   // the test instead of hanging it.
   int Run(const std::vector<std::string>& args, std::string* out) {
     const std::string log = ::testing::TempDir() + "/uo_process.log";
+    std::remove(log.c_str());  // the last run's start line would read as this one's
     std::vector<std::string> argv{BDRL_BINARY_DIR "/uncertainty_service/bdrl-uncertainty"};
     argv.insert(argv.end(), args.begin(), args.end());
     const char* asan = std::getenv("ASAN_OPTIONS");
