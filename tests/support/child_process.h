@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include "support/read_file.h"
+
 namespace bdrl::testing {
 
 // Where a child's output goes and what it finds in its environment.
@@ -92,6 +94,19 @@ class ChildProcess {
       usleep(10000);  // poll interval of the exit check, not a wait for an event
     }
     *status = exit_status_;
+    return true;
+  }
+  // Polls `path`, a file this child writes, until it holds `text`: true then; false when the
+  // child exits first or `timeout_s` passes.
+  bool WaitForText(const std::string& path, const std::string& text, double timeout_s) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (ReadFile(path).find(text) == std::string::npos) {
+      if (!running() || std::chrono::steady_clock::now() > deadline) {
+        return ReadFile(path).find(text) != std::string::npos;
+      }
+      usleep(1000);  // poll interval of the file check, not a wait for an event
+    }
     return true;
   }
   // Sends `signal` and waits up to `timeout_s` for the exit; then SIGKILL. Returns the status.

@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -50,11 +49,7 @@ TEST(ChildProcess, StopSendsTheSignalThenKillsAChildThatIgnoresIt) {
   std::remove(ready.c_str());  // a file left by an earlier run would read as ready at once
   ChildProcess ignores({"/bin/sh", "-c", "trap '' INT; echo ready; exec sleep 30"},
                        ChildOptions{"", ready, {}});
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (ReadFile(ready) != "ready\n" && std::chrono::steady_clock::now() < deadline) {
-    usleep(1000);  // poll interval of the file check, not a wait for an event
-  }
-  ASSERT_EQ(ReadFile(ready), "ready\n");
+  ASSERT_TRUE(ignores.WaitForText(ready, "ready\n", 30.0));
   status = ignores.Stop(SIGINT, 0.3);
   ASSERT_TRUE(WIFSIGNALED(status));
   EXPECT_EQ(WTERMSIG(status), SIGKILL);

@@ -6,7 +6,6 @@
 #include <signal.h>
 #include <sys/wait.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -176,18 +175,13 @@ class UncertaintyConfigProcess : public ::testing::Test {
                   log,
                   {"LCM_DEFAULT_URL=memq://",
                    "ASAN_OPTIONS=" + std::string(asan ? asan : "") + ":detect_leaks=0"}});
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     int status = 0;
-    while (!child.WaitExit(0.05, &status)) {
-      if (ReadFile(log).find("bdrl-uncertainty: state_dim") != std::string::npos) {
-        status = child.Stop(SIGINT, 20.0);
-        break;
-      }
-      if (std::chrono::steady_clock::now() > deadline) {
-        child.Stop(SIGKILL, 1.0);
-        *out = ReadFile(log) + "\n(neither a start line nor an exit in 60 s)";
-        return -1;
-      }
+    if (child.WaitForText(log, "bdrl-uncertainty: state_dim", 60.0)) {
+      status = child.Stop(SIGINT, 20.0);
+    } else if (!child.WaitExit(0.0, &status)) {
+      child.Stop(SIGKILL, 1.0);
+      *out = ReadFile(log) + "\n(neither a start line nor an exit in 60 s)";
+      return -1;
     }
     *out = ReadFile(log);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
